@@ -1,0 +1,2 @@
+"""lift_drake: multibody modeling and nonlinear control of pantograph
+scissor lifts, built on Drake."""

@@ -1,0 +1,132 @@
+"""The paper's controller as Drake LeafSystems (Sections 2.2, 2.3 and 4.4).
+
+* ``SmoothstepFeedforward``: the quasi-static feedforward F_a(t) of
+  eqs. (8)-(10), (61)-(62); no input, output ``feedforward_force``.
+* ``PdFeedback``: the error-based PD feedback F_b of eqs. (11)-(13),
+  (63)-(64); input ``roller_state`` = [s, s'], output ``feedback_force``.
+
+Both are scalar-type templates (float, AutoDiffXd, Expression), so a closed
+loop that contains them can be linearized with ``Linearize`` or analysed
+symbolically. ``AddPaperController`` adds both and their sum F_c (eq. 60) to
+a DiagramBuilder, the way the paper's Simscape model wires its controller
+blocks (Figure 12).
+"""
+
+from dataclasses import dataclass
+
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.symbolic import Expression, if_then_else
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.primitives import Adder
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from lift_drake.design import feedback_gains, final_force, initial_force
+from lift_drake.parameters import LiftParameters, _check_nonnegative, \
+    _check_positive
+
+
+def smoothstep(tau):
+    """f_u(tau) = 3 tau^2 - 2 tau^3 on [0, 1), 1 after, eq. (8) (tau >= 0)."""
+    if isinstance(tau, Expression):
+        return if_then_else(tau < 1.0, 3 * tau**2 - 2 * tau**3,
+                            Expression(1.0))
+    value = tau.value() if isinstance(tau, AutoDiffXd) else tau
+    return 3 * tau**2 - 2 * tau**3 if value < 1.0 else 0 * tau + 1.0
+
+
+@TemplateSystem.define("SmoothstepFeedforward_")
+def SmoothstepFeedforward_(T):
+
+    class Impl(LeafSystem_[T]):
+        """F_a(t) = F_0 + (3 tau^2 - 2 tau^3)(F_e - F_0) for t < T_a, F_e
+        after, tau = t / T_a: eqs. (61)-(62). Starts at F_0 and ends at F_e,
+        both with zero slope."""
+
+        def _construct(self, initial_force, final_force, actuation_time,
+                       converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            _check_positive("actuation_time", actuation_time)
+            self.initial_force = float(initial_force)
+            self.final_force = float(final_force)
+            self.actuation_time = float(actuation_time)
+            self.DeclareVectorOutputPort("feedforward_force", 1, self._calc)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.initial_force, other.final_force,
+                            other.actuation_time, converter=converter)
+
+        def force(self, t):
+            """F_a at time ``t`` (float, AutoDiffXd or Expression)."""
+            tau = t / self.actuation_time
+            return self.initial_force + smoothstep(tau) * (
+                self.final_force - self.initial_force)
+
+        def _calc(self, context, output):
+            output.SetAtIndex(0, self.force(context.get_time()))
+
+    return Impl
+
+
+@TemplateSystem.define("PdFeedback_")
+def PdFeedback_(T):
+
+    class Impl(LeafSystem_[T]):
+        """F_b = -k_c (s - s_e) - sigma_c s', eqs. (63)-(64): the PD law on
+        the error of the actuated roller from its *final* position s_e."""
+
+        def _construct(self, proportional_gain, derivative_gain,
+                       target_position, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            _check_nonnegative("proportional_gain", proportional_gain)
+            _check_nonnegative("derivative_gain", derivative_gain)
+            self.proportional_gain = float(proportional_gain)
+            self.derivative_gain = float(derivative_gain)
+            self.target_position = float(target_position)
+            self.DeclareVectorInputPort("roller_state", 2)
+            self.DeclareVectorOutputPort("feedback_force", 1, self._calc,
+                                         prerequisites_of_calc={
+                                             self.all_input_ports_ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.proportional_gain,
+                            other.derivative_gain, other.target_position,
+                            converter=converter)
+
+        def _calc(self, context, output):
+            s, s_dot = self.get_input_port().Eval(context)
+            delta = s - self.target_position                       # (64)
+            output.SetAtIndex(0, -self.proportional_gain * delta
+                              - self.derivative_gain * s_dot)      # (63)
+
+    return Impl
+
+
+SmoothstepFeedforward = SmoothstepFeedforward_[None]
+PdFeedback = PdFeedback_[None]
+
+
+@dataclass
+class ControllerPorts:
+    """The controller blocks added by ``AddPaperController``."""
+
+    feedforward: object
+    feedback: object
+    total: object
+    """The Adder; its output is F_c = F_FF + F_FB (eq. 60)."""
+
+
+def AddPaperController(builder, params: LiftParameters) -> ControllerPorts:
+    """Adds the feedforward, the PD feedback and their sum (eq. 60) to
+    ``builder``, with F_0, F_e, T_a, k_c, sigma_c and s_e from ``params``.
+    The caller connects ``feedback.get_input_port()`` to the model's roller
+    state and ``total.get_output_port()`` to the model's actuation."""
+    k_c, sigma_c = feedback_gains(params)
+    feedforward = builder.AddNamedSystem("feedforward", SmoothstepFeedforward(
+        initial_force(params), final_force(params),
+        params.control.actuation_time))
+    feedback = builder.AddNamedSystem(
+        "feedback", PdFeedback(k_c, sigma_c, params.s_e))
+    total = builder.AddNamedSystem("control_sum", Adder(2, 1))
+    builder.Connect(feedforward.get_output_port(), total.get_input_port(0))
+    builder.Connect(feedback.get_output_port(), total.get_input_port(1))
+    return ControllerPorts(feedforward, feedback, total)

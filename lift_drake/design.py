@@ -1,0 +1,171 @@
+"""Statics, linearization and feedback-gain design (Sections 4.2 and 4.4).
+
+All functions take the paper's parameters (``LiftParameters``) and work in
+closed form; ``lift_drake.minimal_model`` gives the same answers through
+Drake's ``Linearize``, which the tests compare against these formulas.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lift_drake.parameters import LiftParameters, check_angle
+
+
+def equilibrium_force(params: LiftParameters, theta: float) -> float:
+    """F_c = -m_e g cot(theta), eq. (39): the constant roller force that holds
+    the lift at rest at bar angle ``theta`` (negative: it pushes A toward O)."""
+    check_angle("theta", theta)
+    return -params.m_e * params.g / math.tan(theta)
+
+
+def equilibrium_force_at_height(params: LiftParameters, height: float) -> float:
+    """Eq. (39) at the platform height ``height`` (theta = asin(h / L))."""
+    return equilibrium_force(params, params.theta_of_height(height))
+
+
+def initial_force(params: LiftParameters) -> float:
+    """F_0: eq. (39) at theta_0."""
+    return equilibrium_force(params, params.theta_0)
+
+
+def final_force(params: LiftParameters) -> float:
+    """F_e: eq. (39) at theta_e."""
+    return equilibrium_force(params, params.theta_e)
+
+
+def equivalent_inertia(params: LiftParameters, theta: float) -> float:
+    """I_e(theta), eq. (48) (eq. 54 misprints 2 m_v L^2 for 2 m_r L^2)."""
+    L, m_r = params.L, params.inertia.roller_mass
+    return (params.m_w * L**2 * math.cos(theta) ** 2
+            + params.inertia.bar_mass * L**2 + 4 * params.bar_Izz
+            + 2 * m_r * L**2 * math.sin(theta) ** 2 + 2 * m_r * L**2)
+
+
+@dataclass
+class Linearization:
+    """Coefficients of eq. (68): I_e th'' + sigma_e th' + k_e th = 0 at theta_e."""
+
+    inertia: float
+    """I-bar_e (kg m^2), eq. (69)."""
+    damping: float
+    """sigma-bar_e (N m s/rad), eq. (70)."""
+    stiffness: float
+    """k-bar_e (N m/rad), eq. (71)."""
+
+    @property
+    def poles(self) -> np.ndarray:
+        """Roots of I s^2 + sigma s + k (rad/s), sorted by real part."""
+        roots = np.roots([self.inertia, self.damping, self.stiffness])
+        return np.sort_complex(roots.astype(complex))
+
+    @property
+    def natural_frequency(self) -> float:
+        """f_n = sqrt(k / I) / (2 pi) (Hz), eq. (74); NaN when k <= 0."""
+        if self.stiffness <= 0:
+            return float("nan")
+        return math.sqrt(self.stiffness / self.inertia) / (2 * math.pi)
+
+    @property
+    def damping_ratio(self) -> float:
+        """xi = sigma / (2 sqrt(k I)), eq. (75); NaN when k <= 0."""
+        if self.stiffness <= 0:
+            return float("nan")
+        return self.damping / (2 * math.sqrt(self.stiffness * self.inertia))
+
+
+def linearize_at(params: LiftParameters, theta_e: float,
+                 k_c: float, sigma_c: float) -> Linearization:
+    """Eqs. (69)-(71): the loop closed with the PD law of eq. (63), linearized
+    about the equilibrium ``theta_e``. With k_c = sigma_c = 0 it is the open
+    loop, whose stiffness -m_e g L / sin(theta_e) is negative (unstable)."""
+    check_angle("theta_e", theta_e)
+    L, s = params.L, math.sin(theta_e)
+    stiffness = (-params.m_e * params.g * L
+                 * (s + math.cos(theta_e) / math.tan(theta_e))
+                 + k_c * L**2 * s**2)
+    damping = (params.sigma_e + sigma_c) * L**2 * s**2
+    return Linearization(equivalent_inertia(params, theta_e), damping,
+                         stiffness)
+
+
+def design_gains(params: LiftParameters, natural_frequency: float,
+                 damping_ratio: float) -> tuple[float, float]:
+    """(k_c, sigma_c) that give the loop linearized at theta_e the requested
+    natural frequency (Hz) and damping ratio: eqs. (72)-(75)."""
+    theta_e, L = params.theta_e, params.L
+    inertia = equivalent_inertia(params, theta_e)
+    k_bar = 4 * math.pi**2 * inertia * natural_frequency**2          # (74)
+    sigma_bar = 2 * math.sqrt(k_bar * inertia) * damping_ratio        # (75)
+    csc = 1 / math.sin(theta_e)
+    cot = 1 / math.tan(theta_e)
+    k_c = (k_bar / L**2 * csc**2
+           + params.m_e * params.g / L * csc * (1 + cot**2))          # (72)
+    sigma_c = sigma_bar / L**2 * csc**2 - params.sigma_e              # (73)
+    return k_c, sigma_c
+
+
+def feedback_gains(params: LiftParameters) -> tuple[float, float]:
+    """The (k_c, sigma_c) in force: the explicit ``params.control`` gains
+    where given, else those designed from its f_n and xi (eqs. 72-75)."""
+    control = params.control
+    designed = design_gains(params, control.natural_frequency,
+                            control.damping_ratio)
+    k_c = designed[0] if control.proportional_gain is None \
+        else control.proportional_gain
+    sigma_c = designed[1] if control.derivative_gain is None \
+        else control.derivative_gain
+    return k_c, sigma_c
+
+
+@dataclass
+class DesignSummary:
+    """What Section 4 computes for one set of parameters."""
+
+    theta_0: float
+    theta_e: float
+    s_0: float
+    s_e: float
+    F_0: float
+    F_e: float
+    linearization: Linearization
+    k_c: float
+    sigma_c: float
+
+    def to_text(self) -> str:
+        lin = self.linearization
+        poles = ", ".join(f"{p.real:.4f}" if p.imag == 0
+                          else f"{p.real:.4f}{p.imag:+.4f}j"
+                          for p in lin.poles)
+        rows = [
+            ("theta_0", self.theta_0, "rad", "Table 3"),
+            ("theta_e", self.theta_e, "rad", "Table 3"),
+            ("s_0", self.s_0, "m", "Table 3"),
+            ("s_e", self.s_e, "m", "Table 3"),
+            ("F_0", self.F_0, "N", "eq. 39"),
+            ("F_e", self.F_e, "N", "eq. 39"),
+            ("I_e (linearized)", lin.inertia, "kg m^2", "eq. 69"),
+            ("sigma_e (linearized)", lin.damping, "N m s/rad", "eq. 70"),
+            ("k_e (linearized)", lin.stiffness, "N m/rad", "eq. 71"),
+            ("k_c", self.k_c, "N/m", "eqs. 72, 74"),
+            ("sigma_c", self.sigma_c, "N s/m", "eqs. 73, 75"),
+            ("f_n (closed loop)", lin.natural_frequency, "Hz", "eq. 74"),
+            ("xi (closed loop)", lin.damping_ratio, "-", "eq. 75"),
+        ]
+        lines = ["Design summary (paper Section 4)"]
+        lines += [f"  {name:<22s} {value:>14.6g}  {unit:<10s} ({ref})"
+                  for name, value, unit, ref in rows]
+        lines.append(f"  {'closed-loop poles':<22s} {poles} rad/s")
+        return "\n".join(lines)
+
+
+def design_summary(params: LiftParameters) -> DesignSummary:
+    """The design summary of Section 4 with the gains in force."""
+    k_c, sigma_c = feedback_gains(params)
+    return DesignSummary(
+        theta_0=params.theta_0, theta_e=params.theta_e,
+        s_0=params.s_0, s_e=params.s_e,
+        F_0=initial_force(params), F_e=final_force(params),
+        linearization=linearize_at(params, params.theta_e, k_c, sigma_c),
+        k_c=k_c, sigma_c=sigma_c)

@@ -1,0 +1,54 @@
+"""Atomic file output: an interrupted run never leaves a truncated file."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+
+
+def write_bytes_atomic(filename: str | Path, data: bytes) -> Path:
+    """Writes ``data`` to a temporary file beside ``filename``, then renames
+    it into place, so readers see either the old file or the whole new one."""
+    path = Path(filename)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.",
+                               suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def write_text_atomic(filename: str | Path, text: str) -> Path:
+    """Text version of write_bytes_atomic (UTF-8)."""
+    return write_bytes_atomic(filename, text.encode("utf-8"))
+
+
+class ConfigError(ValueError):
+    """A configuration file that cannot be read; the message is one line."""
+
+
+def load_yaml_typed(schema, filename: str | Path, child_name: str | None = None):
+    """``pydrake.common.yaml.yaml_load_typed`` with one-line errors.
+
+    Unknown keys, values of the wrong type and unreadable files raise
+    ``ConfigError`` naming the file, instead of a traceback from deep inside
+    the YAML loader.
+    """
+    from pydrake.common.yaml import yaml_load_typed
+
+    path = Path(filename)
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such file")
+    try:
+        return yaml_load_typed(schema=schema, filename=str(path),
+                               child_name=child_name)
+    except Exception as e:  # the loader raises several types
+        message = " ".join(str(e).split())
+        raise ConfigError(f"{path}: {message}") from None

@@ -1,0 +1,301 @@
+"""Parameters of the pantograph scissor lift (the paper's Tables 1, 2 and 3).
+
+Every quantity is stored once, in SI units; the quantities the paper derives
+from them (m_e, m_w, m_v, sigma_e, theta_0, theta_e, s_0, s_e, eqs. 35, 49, 52,
+57 and Section 4.1) are computed properties, never stored twice.
+
+The dataclasses load from and dump to YAML with ``pydrake.common.yaml``::
+
+    params = load_lift_parameters("scenarios/lift_paper.yaml")
+    print(dump_lift_parameters(params))
+
+Validation (``LiftParameters.validate()``) raises ``LiftParameterError`` with a
+one-line message that names the offending field, its value and the allowed
+range.
+"""
+
+
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_dump_typed
+
+
+class LiftParameterError(ValueError):
+    """An invalid lift parameter; the message names the field and the range."""
+
+
+def _check_positive(name: str, value) -> None:
+    """Raises unless ``value`` is a finite number > 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise LiftParameterError(
+            f"{name} = {value!r} is invalid: must be a finite number > 0")
+    if not math.isfinite(value) or value <= 0:
+        raise LiftParameterError(
+            f"{name} = {value!r} is invalid: must be a finite number > 0")
+
+
+def _check_nonnegative(name: str, value) -> None:
+    """Raises unless ``value`` is a finite number >= 0."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value) or value < 0:
+        raise LiftParameterError(
+            f"{name} = {value!r} is invalid: must be a finite number >= 0")
+
+
+def _check_moments(name: str, value) -> None:
+    """Raises unless ``value`` is three positive principal moments."""
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise LiftParameterError(
+            f"{name} = {value!r} is invalid: must be a list of three "
+            "principal moments [Ixx, Iyy, Izz], each a finite number > 0")
+    for axis, moment in zip("xyz", value):
+        _check_positive(f"{name}[I{axis}{axis}]", moment)
+
+
+def check_height(name: str, height, bar_length: float) -> None:
+    """Raises unless 0 < ``height`` < ``bar_length`` (a reachable height)."""
+    if isinstance(height, bool) or not isinstance(height, (int, float)) \
+            or not math.isfinite(height) or not 0 < height < bar_length:
+        raise LiftParameterError(
+            f"{name} = {height!r} m is unreachable: must lie in the open "
+            f"interval (0, L) = (0, {bar_length}) m")
+
+
+def check_angle(name: str, angle) -> None:
+    """Raises unless 0 < ``angle`` < pi/2 (the bar angle of an open lift)."""
+    if isinstance(angle, bool) or not isinstance(angle, (int, float)) \
+            or not math.isfinite(angle) or not 0 < angle < math.pi / 2:
+        raise LiftParameterError(
+            f"{name} = {angle!r} rad is invalid: must lie in the open "
+            f"interval (0, pi/2) = (0, {math.pi / 2:.6f}) rad")
+
+
+@dataclass
+class Geometry:
+    """Geometric parameters of Table 1 (metres).
+
+    Body frames are central and principal (Tables 2 and 4): a bar's local x
+    runs along its length L_b, its local y across its thickness H_b (in the
+    plane of the pantograph) and its local z across its width W_b.
+    """
+
+    bar_length: float = 1.2
+    """L = L_b: length of each of the four bars (characteristic length)."""
+    bar_thickness: float = 0.06
+    """H_b: in-plane thickness of a bar."""
+    bar_width: float = 0.025
+    """W_b: out-of-plane width of a bar."""
+    platform_length: float = 1.35
+    """L_p: length of the platform along global X."""
+    platform_thickness: float = 0.08
+    """H = H_p: thickness of the platform (vertical)."""
+    platform_width: float = 1.0
+    """W = W_p: width of the platform along global Y; also the distance
+    between the front (y = 0) and rear (y = W_p) pantographs."""
+    roller_diameter: float = 0.04
+    """D = D_r: roller diameter."""
+    roller_width: float = 0.075
+    """W_r: roller width (cylinder length, along global Y)."""
+
+    def validate(self, prefix: str = "geometry") -> None:
+        for f in dataclasses.fields(self):
+            _check_positive(f"{prefix}.{f.name}", getattr(self, f.name))
+
+
+@dataclass
+class Inertia:
+    """Inertial parameters of Table 2 (kg, kg m^2), central principal frames.
+
+    The roller moments are the physically consistent set of a 0.04 m x
+    0.075 m steel cylinder (one axial moment 1.482e-4 about its local x, two
+    transverse moments 4.213e-4): Table 2 prints two "axial" moments, a typo
+    (NOTES.md). Rollers only translate, so no result depends on it.
+    """
+
+    load_mass: float = 2000.0
+    """m_l: the load, rigidly attached to the platform."""
+    bar_mass: float = 14.148
+    """m_b: mass of each bar."""
+    bar_moments: list[float] = field(
+        default_factory=lambda: [4.981e-3, 1.698, 1.702])
+    """[I_xx, I_yy, I_zz] of a bar; I_zz,b is the in-plane moment of eq. 48."""
+    platform_mass: float = 848.88
+    """m_p: mass of the platform."""
+    platform_moments: list[float] = field(
+        default_factory=lambda: [71.193, 199.7, 129.4])
+    """[I_xx, I_yy, I_zz] of the platform."""
+    roller_mass: float = 0.741
+    """m_r: mass of each roller."""
+    roller_moments: list[float] = field(
+        default_factory=lambda: [1.482e-4, 4.213e-4, 4.213e-4])
+    """[I_xx (axial), I_yy, I_zz] of a roller (see the class docstring)."""
+
+    def validate(self, prefix: str = "inertia") -> None:
+        for name in ("load_mass", "bar_mass", "platform_mass", "roller_mass"):
+            _check_positive(f"{prefix}.{name}", getattr(self, name))
+        for name in ("bar_moments", "platform_moments", "roller_moments"):
+            _check_moments(f"{prefix}.{name}", getattr(self, name))
+
+
+@dataclass
+class Physical:
+    """Physical parameters of Table 3: gravity, friction and the motion."""
+
+    gravity: float = 9.807
+    """g (m/s^2), along -Z."""
+    viscous_damping: float = 100.0
+    """sigma (N s/m): linear viscous friction of each of the 4 roller guides
+    (Table 5)."""
+    initial_height: float = 0.3
+    """h_0 (m): platform height of the initial equilibrium."""
+    final_height: float = 1.0
+    """h_e (m): platform height of the final (target) equilibrium."""
+
+    def validate(self, bar_length: float, prefix: str = "physical") -> None:
+        _check_positive(f"{prefix}.gravity", self.gravity)
+        _check_positive(f"{prefix}.viscous_damping", self.viscous_damping)
+        check_height(f"{prefix}.initial_height", self.initial_height,
+                     bar_length)
+        check_height(f"{prefix}.final_height", self.final_height, bar_length)
+
+
+@dataclass
+class Control:
+    """Controller parameters of Table 3 (and Table 10).
+
+    The feedback gains are designed from the desired natural frequency and
+    damping ratio of the closed loop linearized at theta_e (eqs. 72-75) unless
+    they are given explicitly, as the tuned cases of Table 10 do.
+    """
+
+    actuation_time: float = 2.5
+    """T_a (s): duration of the smoothstep feedforward, eqs. (61)-(62)."""
+    natural_frequency: float = 5.0
+    """f_n,d (Hz): desired natural frequency of the linearized loop, eq. (74)."""
+    damping_ratio: float = 2.0
+    """xi_d: desired damping ratio of the linearized loop, eq. (75)."""
+    proportional_gain: typing.Optional[float] = None
+    """k_c (N/m) of eq. (63); None designs it with eqs. (72), (74)."""
+    derivative_gain: typing.Optional[float] = None
+    """sigma_c (N s/m) of eq. (63); None designs it with eqs. (73), (75)."""
+
+    def validate(self, prefix: str = "control") -> None:
+        for name in ("actuation_time", "natural_frequency", "damping_ratio"):
+            _check_positive(f"{prefix}.{name}", getattr(self, name))
+        for name in ("proportional_gain", "derivative_gain"):
+            value = getattr(self, name)
+            if value is not None:
+                _check_nonnegative(f"{prefix}.{name}", value)
+
+
+@dataclass
+class LiftParameters:
+    """All the parameters of the paper (Tables 1-3), with the derived ones.
+
+    The defaults are the paper's values.
+    """
+
+    geometry: Geometry = field(default_factory=Geometry)
+    inertia: Inertia = field(default_factory=Inertia)
+    physical: Physical = field(default_factory=Physical)
+    control: Control = field(default_factory=Control)
+
+    def __post_init__(self):
+        self.validate()
+
+    def validate(self) -> "LiftParameters":
+        """Raises LiftParameterError naming the first invalid field."""
+        self.geometry.validate()
+        self.inertia.validate()
+        self.physical.validate(self.geometry.bar_length)
+        self.control.validate()
+        return self
+
+    # Shorthands of the paper's symbols.
+    @property
+    def L(self) -> float:
+        """L = L_b (m)."""
+        return self.geometry.bar_length
+
+    @property
+    def g(self) -> float:
+        return self.physical.gravity
+
+    @property
+    def m_w(self) -> float:
+        """m_w = m_p + m_l, eq. (49)."""
+        return self.inertia.platform_mass + self.inertia.load_mass
+
+    @property
+    def m_e(self) -> float:
+        """m_e = m_p + m_l + 2 m_b + 2 m_r, eq. (35)."""
+        i = self.inertia
+        return i.platform_mass + i.load_mass + 2 * i.bar_mass \
+            + 2 * i.roller_mass
+
+    @property
+    def m_v(self) -> float:
+        """m_v = m_r - m_w / 2, eq. (57)."""
+        return self.inertia.roller_mass - 0.5 * self.m_w
+
+    @property
+    def sigma_e(self) -> float:
+        """sigma_e = 4 sigma, eq. (52)."""
+        return 4.0 * self.physical.viscous_damping
+
+    @property
+    def bar_Izz(self) -> float:
+        """I_zz,b: the in-plane moment of a bar (eq. 48)."""
+        return self.inertia.bar_moments[2]
+
+    def theta_of_height(self, height: float, name: str = "height") -> float:
+        """theta = asin(h / L), Section 4.1; raises for h outside (0, L)."""
+        check_height(name, height, self.L)
+        return math.asin(height / self.L)
+
+    @property
+    def theta_0(self) -> float:
+        """theta_0 (rad), Table 3."""
+        return self.theta_of_height(self.physical.initial_height,
+                                    "physical.initial_height")
+
+    @property
+    def theta_e(self) -> float:
+        """theta_e (rad), Table 3."""
+        return self.theta_of_height(self.physical.final_height,
+                                    "physical.final_height")
+
+    @property
+    def s_0(self) -> float:
+        """s_0 = L cos(theta_0) (m), Table 3."""
+        return self.L * math.cos(self.theta_0)
+
+    @property
+    def s_e(self) -> float:
+        """s_e = L cos(theta_e) (m), Table 3."""
+        return self.L * math.cos(self.theta_e)
+
+
+def load_lift_parameters(filename: str | Path) -> LiftParameters:
+    """Loads (and validates) LiftParameters from a YAML file; fields absent
+    from the file keep the paper's values."""
+    from lift_drake.io import load_yaml_typed
+
+    return load_yaml_typed(LiftParameters, filename).validate()
+
+
+def dump_lift_parameters(params: LiftParameters,
+                         filename: str | Path | None = None) -> str:
+    """Returns the YAML text of ``params``; also writes it when a filename
+    is given (atomically: a temporary file renamed into place)."""
+    from lift_drake.io import write_text_atomic
+
+    text = yaml_dump_typed(params)
+    if filename is not None:
+        write_text_atomic(filename, text)
+    return text
