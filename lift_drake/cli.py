@@ -1,5 +1,8 @@
 """The ``lift-drake`` command line.
 
+    lift-drake campaign [--out DIR] [--duration T]   the paper's Section 6
+    lift-drake run SCENARIO [--model M] [--out DIR] [--meshcat] [--html FILE]
+    lift-drake scenarios                   list the named scenarios
     lift-drake design [--params FILE]      Section 4 design summary
     lift-drake write-sdf [--params FILE] [--out FILE]
 
@@ -8,13 +11,27 @@ line ``lift-drake: error: ...`` with exit status 2.
 """
 
 import argparse
+import math
 import sys
+from pathlib import Path
 
 from lift_drake.io import ConfigError
 from lift_drake.parameters import LiftParameterError, LiftParameters, \
     load_lift_parameters
 
 USER_ERRORS = (ConfigError, LiftParameterError, ValueError, FileNotFoundError)
+MODELS_CHOICES = ("minimal", "plant")
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is invalid: must be a finite number > 0")
+    return value
 
 
 def _load_params(path) -> LiftParameters:
@@ -36,12 +53,100 @@ def _cmd_write_sdf(args) -> None:
     print(f"wrote {out}")
 
 
+def _cmd_campaign(args) -> None:
+    from lift_drake.campaign import run_campaign
+
+    results = run_campaign(args.out, duration=args.duration)
+    print()
+    print(results.tables_markdown)
+    print(f"campaign finished in {results.wall_time:.1f} s; outputs in "
+          f"{results.output_dir}/ (tables.md, metrics.json, figures/, "
+          "timeseries/, diagram_*.png)")
+
+
+def _cmd_scenarios(args) -> None:
+    from lift_drake.scenario import load_scenario, named_scenarios
+
+    for name in named_scenarios():
+        scenario = load_scenario(name)
+        print(f"{name:<8s} {scenario.model:<8s} {scenario.description}")
+
+
+def _cmd_run(args) -> None:
+    from lift_drake.metrics import run_metrics
+    from lift_drake.scenario import load_scenario
+    from lift_drake.simulation import simulate
+
+    scenario = load_scenario(args.scenario)
+    if args.model is not None:
+        scenario = scenario.replace(model=args.model)
+    if args.duration is not None:
+        scenario = scenario.replace(duration=args.duration)
+    scenario.validate()
+    meshcat = None
+    if args.meshcat or args.html:
+        if scenario.model != "plant":
+            raise ValueError(f"--meshcat/--html draw the 3D plant: use "
+                             f"--model plant (the scenario runs "
+                             f"{scenario.model!r})")
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+        print(f"meshcat: {meshcat.web_url()}")
+        if args.html:
+            meshcat.StartRecording()
+    result = simulate(scenario, meshcat=meshcat)
+    if args.html:
+        from lift_drake.io import write_text_atomic
+
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+        write_text_atomic(args.html, meshcat.StaticHtml())
+        print(f"wrote {args.html}")
+    out = Path(args.out)
+    label = f"{scenario.name}_{scenario.model}"
+    result.write_csv(out / f"{label}.csv")
+    metrics = run_metrics(result)
+    for key, value in metrics.as_dict().items():
+        print(f"  {key:<26s} {value}")
+    print(f"wrote {out / (label + '.csv')}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lift-drake",
         description="Modeling and control of a pantograph scissor lift "
                     "(Drake).")
     sub = parser.add_subparsers(dest="command", required=True)
+
+    campaign = sub.add_parser("campaign", help="run the paper's campaign "
+                              "(Section 6): cases A1-A3, B1-B3, agreement "
+                              "tests; tables, figures, time histories")
+    campaign.add_argument("--out", default="output/campaign",
+                          help="output folder (default: output/campaign)")
+    campaign.add_argument("--duration", type=_positive_float,
+                          help="shorten every run to this many seconds "
+                          "(default: each scenario's own, T_s = 10 s)")
+    campaign.set_defaults(func=_cmd_campaign)
+
+    run = sub.add_parser("run", help="run one scenario")
+    run.add_argument("scenario", help="a named scenario (see 'lift-drake "
+                     "scenarios') or a scenario YAML file")
+    run.add_argument("--model", choices=MODELS_CHOICES,
+                     help="override the scenario's model")
+    run.add_argument("--duration", type=_positive_float,
+                     help="override the simulated time (s)")
+    run.add_argument("--out", default="output/runs",
+                     help="folder of the CSV time history "
+                     "(default: output/runs)")
+    run.add_argument("--meshcat", action="store_true",
+                     help="show the plant live in meshcat")
+    run.add_argument("--html", help="save a self-contained meshcat "
+                     "recording of the run to this HTML file")
+    run.set_defaults(func=_cmd_run)
+
+    scenarios = sub.add_parser("scenarios", help="list the named scenarios")
+    scenarios.set_defaults(func=_cmd_scenarios)
 
     design = sub.add_parser("design", help="print the Section 4 design "
                             "summary (statics, linearization, gains)")

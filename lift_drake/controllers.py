@@ -16,13 +16,13 @@ from dataclasses import dataclass
 
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.symbolic import Expression, if_then_else
-from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.primitives import Adder
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.design import feedback_gains, final_force, initial_force
-from lift_drake.parameters import LiftParameters, _check_nonnegative, \
-    _check_positive
+from lift_drake.parameters import LiftParameters, check_nonnegative, \
+    check_positive
 
 
 def smoothstep(tau):
@@ -45,7 +45,7 @@ def SmoothstepFeedforward_(T):
         def _construct(self, initial_force, final_force, actuation_time,
                        converter=None):
             LeafSystem_[T].__init__(self, converter)
-            _check_positive("actuation_time", actuation_time)
+            check_positive("actuation_time", actuation_time)
             self.initial_force = float(initial_force)
             self.final_force = float(final_force)
             self.actuation_time = float(actuation_time)
@@ -77,8 +77,8 @@ def PdFeedback_(T):
         def _construct(self, proportional_gain, derivative_gain,
                        target_position, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            _check_nonnegative("proportional_gain", proportional_gain)
-            _check_nonnegative("derivative_gain", derivative_gain)
+            check_nonnegative("proportional_gain", proportional_gain)
+            check_nonnegative("derivative_gain", derivative_gain)
             self.proportional_gain = float(proportional_gain)
             self.derivative_gain = float(derivative_gain)
             self.target_position = float(target_position)
@@ -115,15 +115,23 @@ class ControllerPorts:
     """The Adder; its output is F_c = F_FF + F_FB (eq. 60)."""
 
 
-def AddPaperController(builder, params: LiftParameters) -> ControllerPorts:
+def AddPaperController(builder, params: LiftParameters,
+                       switched_off: bool = False) -> ControllerPorts:
     """Adds the feedforward, the PD feedback and their sum (eq. 60) to
     ``builder``, with F_0, F_e, T_a, k_c, sigma_c and s_e from ``params``.
     The caller connects ``feedback.get_input_port()`` to the model's roller
-    state and ``total.get_output_port()`` to the model's actuation."""
-    k_c, sigma_c = feedback_gains(params)
+    state and ``total.get_output_port()`` to the model's actuation.
+
+    ``switched_off``: the static test of Section 6.4, the controller "set on
+    its constant equilibrium force value": F_FF = F_e throughout and the
+    feedback gains zero.
+    """
+    if switched_off:
+        F_start, (k_c, sigma_c) = final_force(params), (0.0, 0.0)
+    else:
+        F_start, (k_c, sigma_c) = initial_force(params), feedback_gains(params)
     feedforward = builder.AddNamedSystem("feedforward", SmoothstepFeedforward(
-        initial_force(params), final_force(params),
-        params.control.actuation_time))
+        F_start, final_force(params), params.control.actuation_time))
     feedback = builder.AddNamedSystem(
         "feedback", PdFeedback(k_c, sigma_c, params.s_e))
     total = builder.AddNamedSystem("control_sum", Adder(2, 1))

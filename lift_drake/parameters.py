@@ -29,7 +29,7 @@ class LiftParameterError(ValueError):
     """An invalid lift parameter; the message names the field and the range."""
 
 
-def _check_positive(name: str, value) -> None:
+def check_positive(name: str, value) -> None:
     """Raises unless ``value`` is a finite number > 0."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise LiftParameterError(
@@ -39,7 +39,7 @@ def _check_positive(name: str, value) -> None:
             f"{name} = {value!r} is invalid: must be a finite number > 0")
 
 
-def _check_nonnegative(name: str, value) -> None:
+def check_nonnegative(name: str, value) -> None:
     """Raises unless ``value`` is a finite number >= 0."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) \
             or not math.isfinite(value) or value < 0:
@@ -54,7 +54,7 @@ def _check_moments(name: str, value) -> None:
             f"{name} = {value!r} is invalid: must be a list of three "
             "principal moments [Ixx, Iyy, Izz], each a finite number > 0")
     for axis, moment in zip("xyz", value):
-        _check_positive(f"{name}[I{axis}{axis}]", moment)
+        check_positive(f"{name}[I{axis}{axis}]", moment)
 
 
 def check_height(name: str, height, bar_length: float) -> None:
@@ -104,7 +104,7 @@ class Geometry:
 
     def validate(self, prefix: str = "geometry") -> None:
         for f in dataclasses.fields(self):
-            _check_positive(f"{prefix}.{f.name}", getattr(self, f.name))
+            check_positive(f"{prefix}.{f.name}", getattr(self, f.name))
 
 
 @dataclass
@@ -137,7 +137,7 @@ class Inertia:
 
     def validate(self, prefix: str = "inertia") -> None:
         for name in ("load_mass", "bar_mass", "platform_mass", "roller_mass"):
-            _check_positive(f"{prefix}.{name}", getattr(self, name))
+            check_positive(f"{prefix}.{name}", getattr(self, name))
         for name in ("bar_moments", "platform_moments", "roller_moments"):
             _check_moments(f"{prefix}.{name}", getattr(self, name))
 
@@ -157,8 +157,8 @@ class Physical:
     """h_e (m): platform height of the final (target) equilibrium."""
 
     def validate(self, bar_length: float, prefix: str = "physical") -> None:
-        _check_positive(f"{prefix}.gravity", self.gravity)
-        _check_positive(f"{prefix}.viscous_damping", self.viscous_damping)
+        check_positive(f"{prefix}.gravity", self.gravity)
+        check_positive(f"{prefix}.viscous_damping", self.viscous_damping)
         check_height(f"{prefix}.initial_height", self.initial_height,
                      bar_length)
         check_height(f"{prefix}.final_height", self.final_height, bar_length)
@@ -186,11 +186,11 @@ class Control:
 
     def validate(self, prefix: str = "control") -> None:
         for name in ("actuation_time", "natural_frequency", "damping_ratio"):
-            _check_positive(f"{prefix}.{name}", getattr(self, name))
+            check_positive(f"{prefix}.{name}", getattr(self, name))
         for name in ("proportional_gain", "derivative_gain"):
             value = getattr(self, name)
             if value is not None:
-                _check_nonnegative(f"{prefix}.{name}", value)
+                check_nonnegative(f"{prefix}.{name}", value)
 
 
 @dataclass

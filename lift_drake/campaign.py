@@ -1,0 +1,218 @@
+"""The paper's numerical campaign (Section 6) in one call.
+
+``run_campaign(output_dir)`` runs
+
+* cases A1-A3 (Table 10) on the minimal model: Table 8, Figures 4-7;
+* cases B1-B3 on the 3D plant: Table 9, Figures 8-11;
+* the static and dynamic agreement tests of Section 6.4 on every model:
+  Figure 13;
+
+and writes into ``output_dir``::
+
+    timeseries/<run>.csv   time histories (t, theta, ..., F_c)
+    metrics.json           every run's metrics, the agreement, Table 10
+    tables.md              Tables 8-10 and the agreement, as Markdown
+    figures/fig04_*.png .. fig13_agreement.png
+    diagram_<model>.dot/.png   the closed-loop diagrams (our Figure 12)
+"""
+
+import json
+import platform
+import shutil
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lift_drake import figures
+from lift_drake.design import feedback_gains
+from lift_drake.diagram import build_diagram, diagram_graphviz
+from lift_drake.io import write_bytes_atomic, write_text_atomic
+from lift_drake.metrics import run_metrics
+from lift_drake.scenario import (AGREEMENT_TESTS, MODELS, PAPER_CASES,
+                                 load_scenario)
+from lift_drake.simulation import RunResult, simulate
+
+FIGURES = {  # number: (cases, kind)
+    4: ("A", "bar"), 5: ("A", "platform"), 6: ("A", "roller"),
+    7: ("A", "forces"), 8: ("B", "bar"), 9: ("B", "platform"),
+    10: ("B", "roller"), 11: ("B", "forces"),
+}
+
+
+@dataclass
+class CampaignResults:
+    """Everything a campaign produced, keyed by run label."""
+
+    output_dir: Path
+    runs: dict = field(default_factory=dict)
+    """label -> RunResult; labels are case names (A1 ... B3) and
+    '<test>_<model>' for the agreement tests."""
+    metrics: dict = field(default_factory=dict)
+    """label -> RunMetrics."""
+    agreement: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+    tables_markdown: str = ""
+
+
+def _agreement(runs: dict, models) -> dict:
+    """Static: max |h - h_e| of each model. Dynamic: max |h - h_minimal|
+    over the common samples, for each model other than the minimal one."""
+    summary = {"static_max_height_deviation": {},
+               "dynamic_max_height_difference_to_minimal": {}}
+    for model in models:
+        static = runs[f"static_{model}"]
+        h_e = static.scenario.lift.physical.final_height
+        summary["static_max_height_deviation"][model] = float(
+            np.max(np.abs(static["h"] - h_e)))
+    reference = runs["dynamic_minimal"]["h"] if "minimal" in models else None
+    for model in models:
+        if model == "minimal" or reference is None:
+            continue
+        h = runs[f"dynamic_{model}"]["h"]
+        n = min(len(h), len(reference))
+        summary["dynamic_max_height_difference_to_minimal"][model] = float(
+            np.max(np.abs(h[:n] - reference[:n])))
+    return summary
+
+
+def _fmt(value, spec) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float) and np.isnan(value):
+        return "not settled"
+    return format(value, spec)
+
+
+def tables_markdown(results: CampaignResults) -> str:
+    """Tables 8-10 in the paper's layout, plus the agreement tests."""
+    lines = []
+    header = ("| Case | Rise time (s) | Maximum overshoot (%) | Settling time"
+              " (s) | Steady-state error (m) | Computational time (s) |"
+              " Peak force (N) |")
+    for table, cases, model in (
+            ("Table 8. Metrics of h, minimal model", "A", "minimal"),
+            ("Table 9. Metrics of h, 3D plant (SDF, SAP)", "B", "plant")):
+        lines += [f"**{table}**", "", header + (
+            " Max constraint violation (m) |" if model == "plant" else ""),
+            "|---" * (7 + (model == "plant")) + "|"]
+        for case in PAPER_CASES:
+            if not case.startswith(cases) or case not in results.metrics:
+                continue
+            m = results.metrics[case]
+            row = (f"| {case} | {_fmt(m.rise_time, '.4f')} | "
+                   f"{_fmt(m.maximum_overshoot, '.3f')} | "
+                   f"{_fmt(m.settling_time, '.4f')} | "
+                   f"{_fmt(m.steady_state_error, '.3e')} | "
+                   f"{_fmt(m.computational_time, '.3f')} | "
+                   f"{_fmt(m.peak_control_force, '.4e')} |")
+            if model == "plant":
+                row += f" {_fmt(m.max_constraint_violation, '.2e')} |"
+            lines.append(row)
+        lines.append("")
+    lines += ["**Table 10. Controller parameters of the cases**", "",
+              "| Case | Actuation time T_a (s) | k_c (N/m) | sigma_c (N s/m) |",
+              "|---|---|---|---|"]
+    for case in PAPER_CASES:
+        if case in results.runs:
+            lift = results.runs[case].scenario.lift
+            k_c, sigma_c = feedback_gains(lift)
+            lines.append(f"| {case} | {lift.control.actuation_time:.1f} | "
+                         f"{k_c:.4e} | {sigma_c:.4e} |")
+    lines += ["", "**Section 6.4 agreement tests (Figure 13)**", "",
+              "| Test | Model | Value |", "|---|---|---|"]
+    for model, value in results.agreement[
+            "static_max_height_deviation"].items():
+        lines.append(f"| static: max abs(h - h_e) (m) | {model} | "
+                     f"{value:.3e} |")
+    for model, value in results.agreement[
+            "dynamic_max_height_difference_to_minimal"].items():
+        lines.append(f"| dynamic: max abs(h - h_minimal) (m) | {model} | "
+                     f"{value:.3e} |")
+    return "\n".join(lines) + "\n"
+
+
+def _write_diagram_pictures(output_dir: Path, progress) -> None:
+    for model in MODELS:
+        scenario = load_scenario("B1").replace(model=model)
+        dot_source = diagram_graphviz(build_diagram(scenario))
+        dot_file = output_dir / f"diagram_{model}.dot"
+        write_text_atomic(dot_file, dot_source)
+        dot = shutil.which("dot")
+        if dot is None:
+            progress(f"  graphviz 'dot' not found: wrote {dot_file} only "
+                     "(render it with: dot -Tpng -O <file>)")
+            continue
+        png = subprocess.run([dot, "-Tpng"], input=dot_source.encode(),
+                             capture_output=True, check=True).stdout
+        write_bytes_atomic(output_dir / f"diagram_{model}.png", png)
+
+
+def _machine() -> dict:
+    import pydrake
+
+    import os
+    return {"python": platform.python_version(),
+            "drake": getattr(pydrake, "__version__", "unknown"),
+            "machine": platform.machine(), "cpus": os.cpu_count(),
+            "processor": platform.processor() or platform.machine()}
+
+
+def run_campaign(output_dir: str | Path = "output/campaign",
+                 duration: float | None = None,
+                 models=MODELS, progress=print) -> CampaignResults:
+    """Runs the campaign; ``duration`` shortens every run (for quick
+    checks; None keeps each scenario's own, T_s = 10 s)."""
+    output_dir = Path(output_dir)
+    results = CampaignResults(output_dir=output_dir)
+    jobs = [(case, load_scenario(case)) for case in PAPER_CASES]
+    for test in AGREEMENT_TESTS:
+        for model in models:
+            jobs.append((f"{test}_{model}",
+                         load_scenario(test).replace(model=model,
+                                                     name=f"{test}_{model}")))
+    start = time.perf_counter()
+    for k, (label, scenario) in enumerate(jobs, 1):
+        if duration is not None:
+            scenario = scenario.replace(duration=min(duration,
+                                                     scenario.duration))
+        progress(f"[{k}/{len(jobs)}] {label}: {scenario.model} model, "
+                 f"{scenario.duration:g} s ...")
+        result = simulate(scenario)
+        results.runs[label] = result
+        results.metrics[label] = run_metrics(result)
+        result.write_csv(output_dir / "timeseries" / f"{label}.csv")
+        progress(f"      done in {result.wall_time:.2f} s of simulation")
+
+    results.agreement = _agreement(results.runs, models)
+    progress("writing figures ...")
+    for number, (cases, kind) in FIGURES.items():
+        runs = [results.runs[c] for c in PAPER_CASES if c.startswith(cases)]
+        model = runs[0].scenario.model
+        figure = figures.case_figure(
+            runs, kind, f"Figure {number} ({figures.MODEL_LABELS[model]}): ")
+        figures.save_figure(
+            figure, output_dir / "figures" / f"fig{number:02d}_{kind}.png")
+    figures.save_figure(
+        figures.agreement_figure(
+            [results.runs[f"static_{m}"] for m in models],
+            [results.runs[f"dynamic_{m}"] for m in models]),
+        output_dir / "figures" / "fig13_agreement.png")
+    progress("writing diagrams ...")
+    _write_diagram_pictures(output_dir, progress)
+
+    results.wall_time = time.perf_counter() - start
+    results.tables_markdown = tables_markdown(results)
+    write_text_atomic(output_dir / "tables.md", results.tables_markdown)
+    table10 = {case: dict(zip(("k_c", "sigma_c"), feedback_gains(
+        results.runs[case].scenario.lift)),
+        actuation_time=results.runs[case].scenario.lift.control
+        .actuation_time) for case in PAPER_CASES}
+    write_text_atomic(output_dir / "metrics.json", json.dumps({
+        "runs": {label: m.as_dict() for label, m in results.metrics.items()},
+        "agreement": results.agreement, "table10": table10,
+        "campaign_wall_time": results.wall_time, "machine": _machine(),
+    }, indent=2, allow_nan=True) + "\n")
+    return results

@@ -1,0 +1,108 @@
+"""Controller performance metrics with the paper's conventions (Tables 8, 9;
+NOTES.md).
+
+For a response y(t) with final (target) value y_e:
+
+* maximum overshoot = (max y - y_e) / y_e x 100 %;
+* rise time = t(y first reaches 0.9 y_e) - t(y first reaches 0.1 y_e), both
+  levels measured from zero (here h(0) = 0.3 m is already above 0.1 h_e, so
+  the first crossing is t = 0);
+* settling time = the last time |y - y_e| > 0.05 y_e;
+* steady-state error = |y(T_s) - y_e| at the end of the run.
+
+Crossing times are interpolated linearly between samples.
+"""
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+def _first_reach(t: np.ndarray, y: np.ndarray, level: float) -> float:
+    """First time y >= level (interpolated); NaN if never."""
+    above = np.nonzero(y >= level)[0]
+    if above.size == 0:
+        return math.nan
+    k = above[0]
+    if k == 0:
+        return float(t[0])
+    t0, t1, y0, y1 = t[k - 1], t[k], y[k - 1], y[k]
+    return float(t0 + (level - y0) * (t1 - t0) / (y1 - y0))
+
+
+def rise_time(t, y, final_value) -> float:
+    """t(0.9 y_e) - t(0.1 y_e), levels from zero; NaN if 0.9 y_e is never
+    reached."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    return _first_reach(t, y, 0.9 * final_value) - \
+        _first_reach(t, y, 0.1 * final_value)
+
+
+def maximum_overshoot(y, final_value) -> float:
+    """(max y - y_e) / y_e x 100 (%); negative if y never reaches y_e."""
+    return float((np.max(y) - final_value) / final_value * 100.0)
+
+
+def settling_time(t, y, final_value, band: float = 0.05) -> float:
+    """The last time |y - y_e| > band |y_e| (interpolated into the band);
+    0 if y never leaves the band; NaN if it is outside at the end."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    tolerance = band * abs(final_value)
+    outside = np.nonzero(np.abs(y - final_value) > tolerance)[0]
+    if outside.size == 0:
+        return float(t[0])
+    k = outside[-1]
+    if k == len(t) - 1:
+        return math.nan
+    # Interpolate where |y - y_e| meets the band between samples k, k + 1.
+    e0, e1 = abs(y[k] - final_value), abs(y[k + 1] - final_value)
+    return float(t[k] + (e0 - tolerance) * (t[k + 1] - t[k]) / (e0 - e1))
+
+
+def steady_state_error(y, final_value) -> float:
+    """|y(T_s) - y_e|."""
+    return float(abs(y[-1] - final_value))
+
+
+@dataclass
+class RunMetrics:
+    """Tables 8-9 for one run, plus what a designer also wants to know."""
+
+    scenario: str
+    model: str
+    rise_time: float
+    """s."""
+    maximum_overshoot: float
+    """%."""
+    settling_time: float
+    """s (NaN: not settled by T_s)."""
+    steady_state_error: float
+    """m."""
+    computational_time: float
+    """s of wall clock in the simulation."""
+    peak_control_force: float
+    """max |F_c| (N)."""
+    max_constraint_violation: float | None = None
+    """m; plant only."""
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def run_metrics(result) -> RunMetrics:
+    """The metrics of a ``RunResult`` for the platform height h, target
+    h_e = lift.physical.final_height."""
+    h_e = result.scenario.lift.physical.final_height
+    t, h = result.time, result["h"]
+    violation = result.constraint_violation
+    return RunMetrics(
+        scenario=result.scenario.name, model=result.scenario.model,
+        rise_time=rise_time(t, h, h_e),
+        maximum_overshoot=maximum_overshoot(h, h_e),
+        settling_time=settling_time(t, h, h_e),
+        steady_state_error=steady_state_error(h, h_e),
+        computational_time=result.wall_time,
+        peak_control_force=float(np.max(np.abs(result["control_force"]))),
+        max_constraint_violation=(None if violation is None
+                                  else float(np.max(violation))))

@@ -1,0 +1,155 @@
+"""Scenarios: what one closed-loop run of the lift is made of.
+
+A ``Scenario`` names the model, the lift and controller parameters, the
+simulated time and output period (Table 7), and Drake's own configuration
+structs for the plant, the simulator and the visualization. It loads from
+YAML with ``pydrake.common.yaml``; the paper's cases A1-A3 and B1-B3
+(Table 10) and the agreement tests of Section 6.4 ship as named scenarios in
+``scenarios/``.
+"""
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import SimulatorConfig
+from pydrake.visualization import VisualizationConfig
+
+from lift_drake.io import ConfigError, load_yaml_typed
+from lift_drake.parameters import LiftParameterError, LiftParameters, \
+    check_height
+from lift_drake.paths import SCENARIO_DIR
+
+MODELS = ("minimal", "plant")
+"""The models a scenario can run on: the minimal-coordinate model of
+Section 4 and the SDF MultibodyPlant (the Simscape-like model)."""
+
+CONTROLLERS = ("feedforward_feedback", "equilibrium_force")
+"""``feedforward_feedback``: the paper's F_FF + F_FB (eq. 60).
+``equilibrium_force``: the controller switched off and set on its constant
+equilibrium force F_e (the static test of Section 6.4)."""
+
+
+def _default_simulator_config() -> SimulatorConfig:
+    """Table 7 for the minimal model: relative accuracy 1e-8 (Drake's error
+    control has one accuracy; Table 7's absolute 1e-10 has no counterpart)."""
+    return SimulatorConfig(integration_scheme="runge_kutta3",
+                           accuracy=1e-8, max_step_size=0.01)
+
+
+def _default_plant_config() -> MultibodyPlantConfig:
+    from lift_drake.plant import default_plant_config
+
+    return default_plant_config()
+
+
+@dataclass
+class Scenario:
+    """One closed-loop run (defaults: Table 7 and the reference parameters
+    of cases A1 and B1)."""
+
+    name: str = "custom"
+    """A short label, used for file names and tables."""
+    description: str = ""
+    model: str = "minimal"
+    """One of MODELS."""
+    controller: str = "feedforward_feedback"
+    """One of CONTROLLERS."""
+    lift: LiftParameters = field(default_factory=LiftParameters)
+    """Tables 1-3; ``lift.control`` holds T_a and the gains (Table 10)."""
+    initial_height: typing.Optional[float] = None
+    """Platform height at t = 0, at rest (m); None: lift.physical.
+    initial_height (h_0), or h_e for the equilibrium_force controller."""
+    duration: float = 10.0
+    """T_s (s), Table 7."""
+    output_period: float = 1e-3
+    """Delta t of the logged output (s), Table 7."""
+    plant: MultibodyPlantConfig = field(
+        default_factory=_default_plant_config)
+    """For model 'plant': discrete SAP, time step 1 ms."""
+    simulator: SimulatorConfig = field(
+        default_factory=_default_simulator_config)
+    """For model 'minimal' (the plant is discrete and steps itself)."""
+    visualization: typing.Optional[VisualizationConfig] = None
+    """Meshcat visualization of the plant; None: none."""
+
+    def validate(self) -> "Scenario":
+        """Raises LiftParameterError naming the first invalid field."""
+        prefix = f"scenario {self.name!r}: "
+        if self.model not in MODELS:
+            raise LiftParameterError(
+                f"{prefix}model = {self.model!r} is invalid: must be one of "
+                f"{', '.join(MODELS)}")
+        if self.controller not in CONTROLLERS:
+            raise LiftParameterError(
+                f"{prefix}controller = {self.controller!r} is invalid: must "
+                f"be one of {', '.join(CONTROLLERS)}")
+        try:
+            self.lift.validate()
+            for name in ("duration", "output_period"):
+                value = getattr(self, name)
+                if not (isinstance(value, (int, float)) and math.isfinite(
+                        value) and value > 0):
+                    raise LiftParameterError(
+                        f"{name} = {value!r} is invalid: must be a finite "
+                        "number > 0")
+            if self.output_period > self.duration:
+                raise LiftParameterError(
+                    f"output_period = {self.output_period!r} is invalid: "
+                    f"must be <= duration = {self.duration!r}")
+            if self.initial_height is not None:
+                check_height("initial_height", self.initial_height,
+                             self.lift.L)
+            if self.model == "plant":
+                from lift_drake.plant import check_plant_config
+
+                check_plant_config(self.plant)
+        except LiftParameterError as e:
+            raise LiftParameterError(prefix + str(e)) from None
+        except ValueError as e:
+            raise LiftParameterError(prefix + str(e)) from None
+        return self
+
+    @property
+    def start_height(self) -> float:
+        """The platform height at t = 0."""
+        if self.initial_height is not None:
+            return self.initial_height
+        if self.controller == "equilibrium_force":
+            return self.lift.physical.final_height
+        return self.lift.physical.initial_height
+
+    def replace(self, **changes) -> "Scenario":
+        """A copy with some fields changed (``dataclasses.replace``)."""
+        return dataclasses.replace(self, **changes)
+
+
+PAPER_CASES = ("A1", "A2", "A3", "B1", "B2", "B3")
+"""Table 10: A1-A3 tune T_a on the minimal model, B1-B3 tune k_c, sigma_c
+on the 3D model."""
+AGREEMENT_TESTS = ("static", "dynamic")
+"""Section 6.4's preliminary tests, run on every model."""
+
+
+def named_scenarios() -> list[str]:
+    """The names of the scenarios shipped in ``scenarios/``."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml")
+                  if p.stem != "lift_paper")
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Loads a shipped scenario by name (e.g. ``B1``) or a YAML file."""
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        path = SCENARIO_DIR / f"{name_or_path}.yaml"
+        if not path.is_file():
+            raise ConfigError(
+                f"unknown scenario {str(name_or_path)!r}: the named ones are "
+                f"{', '.join(named_scenarios())}, or give a .yaml file")
+    scenario = load_yaml_typed(Scenario, path)
+    if scenario.name == "custom":
+        scenario.name = path.stem
+    return scenario.validate()

@@ -1,0 +1,108 @@
+"""Running a scenario and holding what it produced.
+
+``simulate(scenario)`` builds the closed loop, runs it for T_s and returns a
+``RunResult``: the logged time histories, the wall time of the simulation
+(the paper's "computational time") and, for the plant, the constraint
+violation at every output sample.
+"""
+
+import io
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+from lift_drake.diagram import LiftDiagram, build_diagram
+from lift_drake.io import write_text_atomic
+from lift_drake.minimal_model import LIFT_STATE_NAMES
+from lift_drake.scenario import Scenario
+
+FORCE_NAMES = ("feedforward_force", "feedback_force", "control_force")
+
+
+@dataclass
+class RunResult:
+    """Time histories of one run, sampled every ``output_period``."""
+
+    scenario: Scenario
+    time: np.ndarray
+    lift_state: np.ndarray
+    """(N, 6): theta, theta', h, h', s, s' (LIFT_STATE_NAMES)."""
+    forces: np.ndarray
+    """(N, 3): F_FF, F_FB, F_c (N), FORCE_NAMES."""
+    wall_time: float
+    """Wall-clock seconds spent in Simulator.AdvanceTo."""
+    constraint_violation: np.ndarray | None = None
+    """(N,): the largest ball-constraint violation (m); plant only."""
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """A column by name: 't', a LIFT_STATE_NAMES or FORCE_NAMES entry,
+        or 'constraint_violation'."""
+        if name == "t":
+            return self.time
+        if name in LIFT_STATE_NAMES:
+            return self.lift_state[:, LIFT_STATE_NAMES.index(name)]
+        if name in FORCE_NAMES:
+            return self.forces[:, FORCE_NAMES.index(name)]
+        if name == "constraint_violation" and \
+                self.constraint_violation is not None:
+            return self.constraint_violation
+        raise KeyError(f"no column {name!r} in this run")
+
+    @property
+    def columns(self) -> list[str]:
+        names = ["t", *LIFT_STATE_NAMES, *FORCE_NAMES]
+        if self.constraint_violation is not None:
+            names.append("constraint_violation")
+        return names
+
+    def to_csv_text(self) -> str:
+        table = np.column_stack([self[name] for name in self.columns])
+        buffer = io.StringIO()
+        np.savetxt(buffer, table, delimiter=",", fmt="%.12g",
+                   header=",".join(self.columns), comments="")
+        return buffer.getvalue()
+
+    def write_csv(self, filename) -> None:
+        """Writes the time histories as CSV (atomically)."""
+        write_text_atomic(filename, self.to_csv_text())
+
+
+def _violations(lift_diagram: LiftDiagram, context) -> np.ndarray:
+    lift = lift_diagram.lift_plant
+    states = lift_diagram.loggers["plant_state"].FindLog(context).data()
+    plant_context = lift.plant.CreateDefaultContext()
+    violations = np.empty(states.shape[1])
+    for k in range(states.shape[1]):
+        lift.plant.SetPositionsAndVelocities(plant_context, states[:, k])
+        violations[k] = lift.constraint_violations(plant_context).max()
+    return violations
+
+
+def simulate(scenario: Scenario, meshcat=None,
+             lift_diagram: LiftDiagram | None = None) -> RunResult:
+    """Runs ``scenario`` from its start state for ``scenario.duration``.
+
+    ``meshcat`` draws the plant live (see ``build_diagram``);
+    ``lift_diagram`` reuses a diagram already built for this scenario.
+    """
+    lift_diagram = lift_diagram or build_diagram(scenario, meshcat)
+    context = lift_diagram.create_context()
+    simulator = Simulator(lift_diagram.diagram, context)
+    if scenario.model == "minimal":
+        ApplySimulatorConfig(scenario.simulator, simulator)
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(scenario.duration)
+    wall_time = time.perf_counter() - start
+
+    logs = {name: logger.FindLog(context)
+            for name, logger in lift_diagram.loggers.items()}
+    lift_log = logs["lift_state"]
+    forces = np.column_stack([logs[name].data()[0] for name in FORCE_NAMES])
+    violation = (_violations(lift_diagram, context)
+                 if lift_diagram.lift_plant is not None else None)
+    return RunResult(scenario=scenario, time=lift_log.sample_times().copy(),
+                     lift_state=lift_log.data().T.copy(), forces=forces,
+                     wall_time=wall_time, constraint_violation=violation)
