@@ -36,6 +36,9 @@ class LiftDiagram:
     lift_plant: LiftPlant | None = None
     model: object = None
     """The minimal model's subsystem (None for the plant)."""
+    lcm: object = None
+    """The in-memory DrakeLcm of the visualization: the diagram keeps a
+    raw pointer to it, so it must live as long as the diagram."""
 
     def create_context(self):
         """A context at the scenario's start: at rest at its start height,
@@ -91,10 +94,11 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
         if meshcat is not None or scenario.visualization is not None:
             from pydrake.visualization import VisualizationConfig
 
+            result.lcm = DrakeLcm("memq://lift_drake")
             ApplyVisualizationConfig(
                 scenario.visualization or VisualizationConfig(), builder,
                 plant=lift.plant, scene_graph=lift.scene_graph,
-                meshcat=meshcat, lcm=DrakeLcm("memq://lift_drake"))
+                meshcat=meshcat, lcm=result.lcm)
 
     builder.Connect(roller_state, controller.feedback.get_input_port())
     builder.Connect(controller.total.get_output_port(), control_input)

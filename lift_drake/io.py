@@ -7,6 +7,12 @@ import tempfile
 from pathlib import Path
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def write_bytes_atomic(filename: str | Path, data: bytes) -> Path:
     """Writes ``data`` to a temporary file beside ``filename``, then renames
     it into place, so readers see either the old file or the whole new one."""
@@ -17,6 +23,7 @@ def write_bytes_atomic(filename: str | Path, data: bytes) -> Path:
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
+        os.chmod(tmp, 0o666 & ~_umask())   # mkstemp makes files 0600
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

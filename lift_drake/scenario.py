@@ -8,6 +8,7 @@ YAML with ``pydrake.common.yaml``; the paper's cases A1-A3 and B1-B3
 ``scenarios/``.
 """
 
+import copy
 import dataclasses
 import math
 import typing
@@ -123,8 +124,9 @@ class Scenario:
         return self.lift.physical.initial_height
 
     def replace(self, **changes) -> "Scenario":
-        """A copy with some fields changed (``dataclasses.replace``)."""
-        return dataclasses.replace(self, **changes)
+        """A deep copy with some fields changed: editing the copy's nested
+        parameters leaves this scenario untouched."""
+        return dataclasses.replace(copy.deepcopy(self), **changes)
 
 
 PAPER_CASES = ("A1", "A2", "A3", "B1", "B2", "B3")

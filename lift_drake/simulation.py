@@ -19,6 +19,7 @@ from lift_drake.minimal_model import LIFT_STATE_NAMES
 from lift_drake.scenario import Scenario
 
 FORCE_NAMES = ("feedforward_force", "feedback_force", "control_force")
+PLANT_COLUMNS = ["constraint_violation", "platform_tilt"]
 
 
 @dataclass
@@ -35,6 +36,8 @@ class RunResult:
     """Wall-clock seconds spent in Simulator.AdvanceTo."""
     constraint_violation: np.ndarray | None = None
     """(N,): the largest ball-constraint violation (m); plant only."""
+    platform_tilt: np.ndarray | None = None
+    """(N,): the platform's largest of |roll|, |pitch| (rad); plant only."""
 
     def __getitem__(self, name: str) -> np.ndarray:
         """A column by name: 't', a LIFT_STATE_NAMES or FORCE_NAMES entry,
@@ -45,16 +48,15 @@ class RunResult:
             return self.lift_state[:, LIFT_STATE_NAMES.index(name)]
         if name in FORCE_NAMES:
             return self.forces[:, FORCE_NAMES.index(name)]
-        if name == "constraint_violation" and \
-                self.constraint_violation is not None:
-            return self.constraint_violation
+        if name in PLANT_COLUMNS and getattr(self, name) is not None:
+            return getattr(self, name)
         raise KeyError(f"no column {name!r} in this run")
 
     @property
     def columns(self) -> list[str]:
         names = ["t", *LIFT_STATE_NAMES, *FORCE_NAMES]
         if self.constraint_violation is not None:
-            names.append("constraint_violation")
+            names += PLANT_COLUMNS
         return names
 
     def to_csv_text(self) -> str:
@@ -69,15 +71,18 @@ class RunResult:
         write_text_atomic(filename, self.to_csv_text())
 
 
-def _violations(lift_diagram: LiftDiagram, context) -> np.ndarray:
+def _plant_columns(lift_diagram: LiftDiagram, context):
+    """(constraint violation, platform tilt) at every logged plant state."""
     lift = lift_diagram.lift_plant
     states = lift_diagram.loggers["plant_state"].FindLog(context).data()
     plant_context = lift.plant.CreateDefaultContext()
     violations = np.empty(states.shape[1])
+    tilts = np.empty(states.shape[1])
     for k in range(states.shape[1]):
         lift.plant.SetPositionsAndVelocities(plant_context, states[:, k])
         violations[k] = lift.constraint_violations(plant_context).max()
-    return violations
+        tilts[k] = np.abs(lift.platform_tilt(plant_context)).max()
+    return violations, tilts
 
 
 def simulate(scenario: Scenario, meshcat=None,
@@ -101,8 +106,10 @@ def simulate(scenario: Scenario, meshcat=None,
             for name, logger in lift_diagram.loggers.items()}
     lift_log = logs["lift_state"]
     forces = np.column_stack([logs[name].data()[0] for name in FORCE_NAMES])
-    violation = (_violations(lift_diagram, context)
-                 if lift_diagram.lift_plant is not None else None)
+    violation, tilt = (_plant_columns(lift_diagram, context)
+                       if lift_diagram.lift_plant is not None
+                       else (None, None))
     return RunResult(scenario=scenario, time=lift_log.sample_times().copy(),
                      lift_state=lift_log.data().T.copy(), forces=forces,
-                     wall_time=wall_time, constraint_violation=violation)
+                     wall_time=wall_time, constraint_violation=violation,
+                     platform_tilt=tilt)

@@ -1,0 +1,43 @@
+"""Wire the paper's controller to the minimal model by hand and simulate
+(case A1), the way a user composes Drake systems.
+
+    python scripts/simulate_minimal.py --duration 10
+"""
+
+import argparse
+
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from lift_drake.controllers import AddPaperController
+from lift_drake.metrics import maximum_overshoot, settling_time
+from lift_drake.minimal_model import MinimalLiftModel
+from lift_drake.parameters import LiftParameters
+
+parser = argparse.ArgumentParser(description=__doc__)
+parser.add_argument("--duration", type=float, default=10.0)
+args = parser.parse_args()
+
+params = LiftParameters()
+builder = DiagramBuilder()
+model = builder.AddSystem(MinimalLiftModel(params))
+controller = AddPaperController(builder, params)
+builder.Connect(model.GetOutputPort("roller_state"),
+                controller.feedback.get_input_port())
+builder.Connect(controller.total.get_output_port(),
+                model.GetInputPort("control_force"))
+logger = LogVectorOutput(model.GetOutputPort("lift_state"), builder, 1e-3)
+diagram = builder.Build()
+
+context = diagram.CreateDefaultContext()
+model.GetMyContextFromRoot(context).SetContinuousState([params.theta_0, 0])
+simulator = Simulator(diagram, context)
+simulator.get_mutable_integrator().set_target_accuracy(1e-8)
+simulator.AdvanceTo(args.duration)
+
+log = logger.FindLog(context)
+t, h = log.sample_times(), log.data()[2]
+h_e = params.physical.final_height
+print(f"h(T) = {h[-1]:.9f} m, overshoot {maximum_overshoot(h, h_e):.3f} %, "
+      f"settling time {settling_time(t, h, h_e):.4f} s")

@@ -1,0 +1,63 @@
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from lift_drake.campaign import run_campaign
+from lift_drake.scenario import AGREEMENT_TESTS, MODELS, PAPER_CASES
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def campaign(tmp_path_factory):
+    out = tmp_path_factory.mktemp("campaign")
+    messages = []
+    results = run_campaign(out, duration=0.4, progress=messages.append)
+    return out, results, messages
+
+
+def test_every_output_is_written_and_parses(campaign):
+    out, results, messages = campaign
+    labels = list(PAPER_CASES) + [f"{t}_{m}" for t in AGREEMENT_TESTS
+                                  for m in MODELS]
+    for label in labels:
+        path = out / "timeseries" / f"{label}.csv"
+        header = path.read_text().splitlines()[0].split(",")
+        data = np.loadtxt(path, delimiter=",", skiprows=1)
+        assert header[:4] == ["t", "theta", "theta_dot", "h"]
+        assert data.shape == (401, len(header))        # 0.4 s every 1 ms
+        assert np.all(np.isfinite(data))
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert set(metrics["runs"]) == set(labels)
+    assert metrics["runs"]["B1"]["max_constraint_violation"] > 0
+    assert set(metrics["table10"]) == set(PAPER_CASES)
+    tables = (out / "tables.md").read_text()
+    for title in ("Table 8", "Table 9", "Table 10", "agreement"):
+        assert title in tables
+    figures = sorted(p.name for p in (out / "figures").glob("*.png"))
+    assert figures == ["fig04_bar.png", "fig05_platform.png",
+                       "fig06_roller.png", "fig07_forces.png",
+                       "fig08_bar.png", "fig09_platform.png",
+                       "fig10_roller.png", "fig11_forces.png",
+                       "fig13_agreement.png"]
+    for png in (out / "figures").glob("*.png"):
+        assert png.read_bytes()[:8] == PNG_MAGIC
+    for model in MODELS:
+        assert "digraph" in (out / f"diagram_{model}.dot").read_text()
+        if shutil.which("dot"):
+            assert (out / f"diagram_{model}.png").read_bytes()[:8] == \
+                PNG_MAGIC
+    assert not list(out.rglob("*.tmp"))     # nothing half-written
+    assert any("[1/" in m for m in messages)
+
+
+def test_campaign_results_are_consistent(campaign):
+    _, results, _ = campaign
+    # A1 (minimal) and B1 (plant) share parameters: same motion to the
+    # plant's first-order time-stepping error over 0.4 s (< 5e-3 m, see
+    # test_agreement.py).
+    dh = np.abs(results.runs["A1"]["h"] - results.runs["B1"]["h"]).max()
+    assert dh < 5e-3
+    assert results.agreement["static_max_height_deviation"]["minimal"] < 1e-12

@@ -1,0 +1,54 @@
+import subprocess
+import sys
+
+import pytest
+
+from lift_drake.cli import main
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "lift_drake.cli", *args],
+                          capture_output=True, text=True)
+
+
+def test_design_summary():
+    done = run_cli("design")
+    assert done.returncode == 0
+    assert "1.30821e+06" in done.stdout and "poles" in done.stdout
+
+
+@pytest.mark.parametrize("args, match", [
+    (["run", "B7"], "unknown scenario 'B7'"),
+    (["run", "BAD_YAML"], "bad.yaml"),
+    (["run", "BAD_VALUE"], "duration = -2"),
+    (["design", "--params", "NO_FILE"], "no such file"),
+    (["run", "A1", "--html", "x.html"], "--model plant"),
+])
+def test_errors_are_one_line(tmp_path, args, match):
+    bad_yaml = tmp_path / "bad.yaml"
+    bad_yaml.write_text("model: [plant\n")
+    bad_value = tmp_path / "bad_value.yaml"
+    bad_value.write_text("duration: -2\n")
+    substitutions = {"BAD_YAML": str(bad_yaml), "BAD_VALUE": str(bad_value),
+                     "NO_FILE": str(tmp_path / "none.yaml")}
+    done = run_cli(*[substitutions.get(a, a) for a in args])
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and match in lines[0], done.stderr
+    assert "Traceback" not in done.stderr
+
+
+def test_bad_duration_argument():
+    done = run_cli("campaign", "--duration", "-1")
+    assert done.returncode == 2
+    assert "'-1' is invalid: must be a finite number > 0" in done.stderr
+
+
+def test_run_writes_csv_and_html(tmp_path, capsys):
+    html = tmp_path / "run.html"
+    assert main(["run", "B1", "--duration", "0.05", "--out",
+                 str(tmp_path), "--html", str(html)]) == 0
+    assert (tmp_path / "B1_plant.csv").is_file()
+    text = html.read_text()
+    assert text.startswith("<!DOCTYPE html>") or "<html" in text[:200]
+    assert "rise_time" in capsys.readouterr().out

@@ -1,0 +1,124 @@
+import numpy as np
+import pytest
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.symbolic import Variable
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Linearize
+
+from lift_drake.controllers import (AddPaperController, PdFeedback,
+                                    PdFeedback_, SmoothstepFeedforward,
+                                    SmoothstepFeedforward_, smoothstep)
+from lift_drake.design import design_summary, final_force, initial_force
+from lift_drake.minimal_model import MinimalLiftModel
+from lift_drake.parameters import LiftParameterError
+
+F0, FE, TA = -1.0934e5, -1.8726e4, 2.5
+
+
+def feedforward_at(system, t):
+    context = system.CreateDefaultContext()
+    context.SetTime(t)
+    return system.get_output_port().Eval(context)[0]
+
+
+def test_feedforward_eq61_values():
+    ff = SmoothstepFeedforward(F0, FE, TA)
+    for t in (0.0, 0.3, 1.25, 2.0, 2.4999):
+        tau = t / TA
+        expected = F0 + (3 * tau**2 - 2 * tau**3) * (FE - F0)
+        assert feedforward_at(ff, t) == pytest.approx(expected, rel=1e-15)
+    assert feedforward_at(ff, 0.0) == F0
+    assert feedforward_at(ff, TA / 2) == pytest.approx((F0 + FE) / 2)
+    for t in (TA, 3.0, 10.0):
+        assert feedforward_at(ff, t) == FE          # the switch at T_a
+
+
+def test_feedforward_end_slopes_are_zero():
+    """dF_a/dt = 6 tau (1 - tau) (F_e - F_0) / T_a: zero at both ends, by
+    automatic differentiation through the AutoDiffXd instantiation."""
+    ff = SmoothstepFeedforward(F0, FE, TA).ToAutoDiffXd()
+    context = ff.CreateDefaultContext()
+
+    def slope(t):
+        context.SetTime(AutoDiffXd(t, [1.0]))
+        return ff.get_output_port().Eval(context)[0].derivatives()[0]
+
+    assert slope(0.0) == 0.0
+    assert slope(TA - 1e-9) == pytest.approx(0.0, abs=1e-3)
+    assert slope(TA) == 0.0
+    tau = 0.4
+    assert slope(tau * TA) == pytest.approx(
+        6 * tau * (1 - tau) * (FE - F0) / TA, rel=1e-12)
+
+
+def test_feedforward_symbolic():
+    ff = SmoothstepFeedforward(F0, FE, TA).ToSymbolic()
+    context = ff.CreateDefaultContext()
+    t = Variable("t")
+    context.SetTime(t)
+    expression = ff.get_output_port().Eval(context)[0]
+    for value in (0.5, 2.0, 4.0):
+        assert expression.Evaluate({t: value}) == pytest.approx(
+            feedforward_at(SmoothstepFeedforward(F0, FE, TA), value))
+
+
+def test_feedback_eq63():
+    k_c, sigma_c, s_e = 1.3082e6, 1.6099e5, 0.6633
+    fb = PdFeedback(k_c, sigma_c, s_e)
+    context = fb.CreateDefaultContext()
+    for s, s_dot in ((1.162, 0.0), (0.7, -0.3), (s_e, 0.0), (0.5, 0.2)):
+        fb.get_input_port().FixValue(context, [s, s_dot])
+        expected = -k_c * (s - s_e) - sigma_c * s_dot
+        assert fb.get_output_port().Eval(context)[0] == pytest.approx(
+            expected, rel=1e-15, abs=1e-9)
+
+
+def test_scalar_types_supported():
+    for template, args in ((SmoothstepFeedforward_, (F0, FE, TA)),
+                           (PdFeedback_, (1.0, 2.0, 0.5))):
+        system = template[float](*args)
+        assert system.ToAutoDiffXd() is not None
+        assert system.ToSymbolic() is not None
+
+
+def test_bad_controller_parameters():
+    with pytest.raises(LiftParameterError, match="actuation_time = 0"):
+        SmoothstepFeedforward(F0, FE, 0.0)
+    with pytest.raises(LiftParameterError, match="proportional_gain = -1"):
+        PdFeedback(-1.0, 0.0, 0.5)
+
+
+def test_smoothstep():
+    assert smoothstep(0.0) == 0.0 and smoothstep(1.0) == 1.0
+    assert smoothstep(0.5) == 0.5 and smoothstep(7.0) == 1.0
+
+
+def test_whole_minimal_diagram_linearizes_to_designed_poles(paper):
+    from lift_drake.diagram import build_diagram
+    from lift_drake.scenario import Scenario
+
+    built = build_diagram(Scenario(model="minimal"))
+    context = built.diagram.CreateDefaultContext()
+    context.SetTime(10.0)
+    built.model.GetMyContextFromRoot(context).SetContinuousState(
+        [paper.theta_e, 0.0])
+    linear = Linearize(built.diagram, context,
+                       equilibrium_check_tolerance=1e-6)
+    poles = np.sort_complex(np.linalg.eigvals(linear.A()).astype(complex))
+    np.testing.assert_allclose(
+        poles, design_summary(paper).linearization.poles, rtol=1e-9)
+
+
+def test_controller_switched_off(paper):
+    builder = DiagramBuilder()
+    controller = AddPaperController(builder, paper, switched_off=True)
+    model = builder.AddSystem(MinimalLiftModel(paper))
+    builder.Connect(model.GetOutputPort("roller_state"),
+                    controller.feedback.get_input_port())
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    model.GetMyContextFromRoot(context).SetContinuousState([0.5, 1.0])
+    total = controller.total.get_output_port().Eval(
+        controller.total.GetMyContextFromRoot(context))[0]
+    assert total == pytest.approx(final_force(paper))
+    assert initial_force(paper) != final_force(paper)

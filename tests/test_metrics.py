@@ -1,0 +1,59 @@
+import math
+
+import numpy as np
+import pytest
+
+from lift_drake.metrics import (maximum_overshoot, rise_time, settling_time,
+                                steady_state_error)
+
+T = np.linspace(0.0, 10.0, 10001)   # 1 ms samples
+
+
+def first_order(t, y0, y_e, tau):
+    return y_e + (y0 - y_e) * np.exp(-t / tau)
+
+
+def test_first_order_from_zero():
+    # y = 1 - exp(-t/tau): t10 = tau ln(10/9), t90 = tau ln 10, settles
+    # (5 % band) at tau ln 20, no overshoot.
+    tau = 0.5
+    y = first_order(T, 0.0, 1.0, tau)
+    # Linear interpolation between 1 ms samples: error O(dt^2 y'') ~ 1e-6 s.
+    assert rise_time(T, y, 1.0) == pytest.approx(tau * math.log(9), abs=1e-5)
+    assert settling_time(T, y, 1.0) == pytest.approx(tau * math.log(20),
+                                                     abs=1e-5)
+    assert maximum_overshoot(y, 1.0) < 0
+    assert steady_state_error(y, 1.0) == pytest.approx(math.exp(-20))
+
+
+def test_start_above_ten_percent_measures_from_zero():
+    # The paper's convention: h(0) = 0.3 h_e > 0.1 h_e, so t10 = 0.
+    tau = 0.5
+    y = first_order(T, 0.3, 1.0, tau)
+    t90 = tau * math.log(0.7 / 0.1)
+    assert rise_time(T, y, 1.0) == pytest.approx(t90, abs=1e-5)
+
+
+def test_damped_oscillation_overshoot_and_settling():
+    # y = 1 - e^{-zeta w t} (cos w_d t + zeta/sqrt(1-zeta^2) sin w_d t):
+    # overshoot exp(-pi zeta / sqrt(1 - zeta^2)) x 100 %.
+    zeta, omega = 0.3, 2 * math.pi
+    omega_d = omega * math.sqrt(1 - zeta**2)
+    y = 1 - np.exp(-zeta * omega * T) * (
+        np.cos(omega_d * T) + zeta / math.sqrt(1 - zeta**2)
+        * np.sin(omega_d * T))
+    expected = math.exp(-math.pi * zeta / math.sqrt(1 - zeta**2)) * 100
+    # The peak is sampled within 1 ms: relative error O((w dt)^2) ~ 4e-5.
+    assert maximum_overshoot(y, 1.0) == pytest.approx(expected, rel=1e-4)
+    # Settling: the last exit from the band lies where the envelope-bounded
+    # error crosses 0.05; check against a brute-force scan.
+    outside = np.nonzero(np.abs(y - 1) > 0.05)[0]
+    t_last = settling_time(T, y, 1.0)
+    assert T[outside[-1]] <= t_last <= T[outside[-1] + 1]
+
+
+def test_never_settles_and_never_rises():
+    y = 0.5 * np.ones_like(T)
+    assert math.isnan(settling_time(T, y, 1.0))
+    assert math.isnan(rise_time(T, y, 1.0))
+    assert settling_time(T, np.ones_like(T), 1.0) == 0.0

@@ -1,0 +1,228 @@
+"""The SDF plant against the paper's tables and the minimal model."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.math import RotationMatrix
+from pydrake.multibody.plant import MultibodyPlantConfig
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from lift_drake.design import equilibrium_force_at_height
+from lift_drake.parameters import LiftParameterError
+from lift_drake.plant import AddLiftPlant, PlantConfigError
+
+HEIGHTS = (0.1, 0.3, 0.6, 1.0, 1.15)
+
+
+@pytest.fixture
+def lift(paper):
+    builder = DiagramBuilder()
+    lift = AddLiftPlant(builder, paper)
+    diagram = builder.Build()
+    lift.diagram = diagram
+    return lift
+
+
+def plant_context(lift):
+    context = lift.diagram.CreateDefaultContext()
+    return context, lift.plant.GetMyContextFromRoot(context)
+
+
+def test_one_degree_of_freedom(lift):
+    _, context = plant_context(lift)
+    n_q = lift.plant.num_positions()
+    assert n_q == 9
+    for h in HEIGHTS:
+        lift.set_height(context, h)
+        J = lift.constraint_jacobian(context)
+        sv = np.linalg.svd(J, compute_uv=False)
+        # A clear gap: the 8 nonzero singular values are O(0.1-1), the
+        # ninth is round-off.
+        assert sv[n_q - 2] > 1e-2 and sv[n_q - 1] < 1e-12
+        assert np.linalg.matrix_rank(J, tol=1e-9) == n_q - 1
+
+
+def _euler_xyz(a, b, c):
+    return (RotationMatrix.MakeXRotation(a) @ RotationMatrix.MakeYRotation(b)
+            @ RotationMatrix.MakeZRotation(c)).matrix()
+
+
+def table4(p):
+    """Table 4, typed in again: (centroid, Euler angles X-Y-Z)."""
+    h0, s0, th0, L, W = 0.3, p.s_0, p.theta_0, 1.2, 1.0
+    hp = math.pi / 2
+    return {
+        "front_left_bar": ((s0 / 2, 0, h0 / 2), (hp, 0, th0)),
+        "front_right_bar": ((s0 / 2, 0, h0 / 2), (hp, 0, -th0)),
+        "rear_left_bar": ((s0 / 2, W, h0 / 2), (hp, 0, th0)),
+        "rear_right_bar": ((s0 / 2, W, h0 / 2), (hp, 0, -th0)),
+        "platform": ((L / 2, W / 2, h0), (hp, 0, 0)),
+        "front_bottom_roller": ((s0, 0, 0), (hp, hp, 0)),
+        "front_top_roller": ((s0, 0, h0), (hp, hp, 0)),
+        "rear_bottom_roller": ((s0, W, 0), (hp, hp, 0)),
+        "rear_top_roller": ((s0, W, h0), (hp, hp, 0)),
+    }
+
+
+def test_masses_and_inertias_tables_1_2(lift):
+    bar = (14.148, (4.981e-3, 1.698, 1.702))
+    roller = (0.741, (1.482e-4, 4.213e-4, 4.213e-4))  # NOTES.md
+    expected = {"front_left_bar": bar, "front_right_bar": bar,
+                "rear_left_bar": bar, "rear_right_bar": bar,
+                "platform": (848.88, (71.193, 199.7, 129.4)),
+                "front_bottom_roller": roller, "front_top_roller": roller,
+                "rear_bottom_roller": roller, "rear_top_roller": roller,
+                "load": (2000.0, (0, 0, 0))}
+    for name, (mass, moments) in expected.items():
+        body = lift.plant.GetBodyByName(name)
+        inertia = body.default_spatial_inertia()
+        assert inertia.get_mass() == pytest.approx(mass, rel=1e-15)
+        assert np.allclose(inertia.get_com(), 0, atol=1e-15)  # central
+        I = inertia.CalcRotationalInertia().CopyToFullMatrix3()
+        # Drake stores I / m (unit inertia): round-off of a few eps of the
+        # largest moment.
+        np.testing.assert_allclose(I, np.diag(moments), rtol=1e-12,
+                                   atol=1e-14 * max(moments))
+
+
+def test_default_configuration_is_table4(lift, paper):
+    _, context = plant_context(lift)
+    for name, (position, euler) in table4(paper).items():
+        X = lift.plant.EvalBodyPoseInWorld(
+            context, lift.plant.GetBodyByName(name))
+        np.testing.assert_allclose(X.translation(), position, atol=1e-14)
+        np.testing.assert_allclose(X.rotation().matrix(), _euler_xyz(*euler),
+                                   atol=1e-14)
+
+
+# Table 6, typed in again: (body i, u_i, v_i, body j, u_j, v_j, type), with
+# L_b = L = 1.2, L_5 = 1.35, W_5 = W = 1.
+L, L5, W5 = 1.2, 1.35, 1.0
+TABLE6 = [
+    ("front_left_bar", (-L / 2, 0, 0), (0, 0, 1), None, (0, 0, 0), (0, 1, 0), "R"),
+    ("front_right_bar", (L / 2, 0, 0), (0, 0, 1), "front_bottom_roller", (0, 0, 0), (1, 0, 0), "R"),
+    ("front_bottom_roller", (0, 0, 0), (0, 0, 1), None, (L, 0, 0), (1, 0, 0), "P"),
+    ("front_left_bar", (L / 2, 0, 0), (0, 0, 1), "front_top_roller", (0, 0, 0), (1, 0, 0), "R"),
+    ("front_top_roller", (0, 0, 0), (0, 0, 1), "platform", (L5 / 2, 0, W5 / 2), (1, 0, 0), "P"),
+    ("front_right_bar", (-L / 2, 0, 0), (0, 0, 1), "platform", (-L / 2, 0, W5 / 2), (0, 0, 1), "R"),
+    ("front_left_bar", (0, 0, 0), (0, 0, 1), "front_right_bar", (0, 0, 0), (0, 0, 1), "R"),
+    ("rear_left_bar", (-L / 2, 0, 0), (0, 0, 1), None, (0, W5, 0), (0, 1, 0), "R"),
+    ("rear_right_bar", (L / 2, 0, 0), (0, 0, 1), "rear_bottom_roller", (0, 0, 0), (1, 0, 0), "R"),
+    ("rear_bottom_roller", (0, 0, 0), (0, 0, 1), None, (L, W5, 0), (1, 0, 0), "P"),
+    ("rear_left_bar", (L / 2, 0, 0), (0, 0, 1), "rear_top_roller", (0, 0, 0), (1, 0, 0), "R"),
+    ("rear_top_roller", (0, 0, 0), (0, 0, 1), "platform", (L5 / 2, 0, -W5 / 2), (1, 0, 0), "P"),
+    ("rear_right_bar", (-L / 2, 0, 0), (0, 0, 1), "platform", (-L / 2, 0, -W5 / 2), (0, 0, 1), "R"),
+    ("rear_left_bar", (0, 0, 0), (0, 0, 1), "rear_right_bar", (0, 0, 0), (0, 0, 1), "R"),
+]
+
+
+def _world(lift, context, body, u, v):
+    if body is None:  # ground = world
+        return np.array(u, float), np.array(v, float)
+    X = lift.plant.EvalBodyPoseInWorld(context, lift.plant.GetBodyByName(body))
+    return X.multiply(np.array(u, float)), X.rotation().multiply(
+        np.array(v, float))
+
+
+@pytest.mark.parametrize("height", HEIGHTS)
+def test_joint_placements_table6(lift, height):
+    """Every joint of Table 6, tree joint or closure, holds at any height:
+    revolute points coincide and axes are parallel; prismatic points lie on
+    the guide and the slide axis is the guide direction."""
+    _, context = plant_context(lift)
+    lift.set_height(context, height)
+    for body_i, u_i, v_i, body_j, u_j, v_j, kind in TABLE6:
+        r_i, a_i = _world(lift, context, body_i, u_i, v_i)
+        r_j, a_j = _world(lift, context, body_j, u_j, v_j)
+        if kind == "R":
+            np.testing.assert_allclose(r_i, r_j, atol=1e-13)
+            assert np.linalg.norm(np.cross(a_i, a_j)) < 1e-13
+        else:
+            d = r_i - r_j
+            assert np.linalg.norm(np.cross(d, a_j)) < 1e-13
+            # the roller's local z (Table 6 v_i) runs along the guide
+            assert np.linalg.norm(np.cross(a_i, a_j)) < 1e-13
+
+
+@pytest.mark.parametrize("height", np.linspace(0.1, 1.15, 8))
+def test_kinematics(lift, paper, height):
+    _, context = plant_context(lift)
+    lift.set_height(context, height)
+    theta, theta_dot, h, h_dot, s, s_dot = lift.lift_state(context)
+    assert theta == pytest.approx(math.asin(height / paper.L), abs=1e-14)
+    assert h == pytest.approx(paper.L * math.sin(theta), abs=1e-14)
+    assert s == pytest.approx(paper.L * math.cos(theta), abs=1e-14)
+    assert (theta_dot, h_dot, s_dot) == (0, 0, 0)
+    assert lift.constraint_violations(context).max() < 1e-14
+    assert np.abs(lift.platform_tilt(context)).max() < 1e-14
+
+
+@pytest.mark.parametrize("height", HEIGHTS)
+def test_statics_force_balance(lift, paper, height):
+    """Rigid statics: with F_c of eq. (39), gravity and the actuator force
+    are balanced by loop-closure forces alone, J^T lambda = -(tau_g + B u),
+    to round-off; a 0.1 % force error leaves a residual of newtons."""
+    _, context = plant_context(lift)
+    lift.set_height(context, height)
+    plant = lift.plant
+    tau_g = plant.CalcGravityGeneralizedForces(context)
+    B = plant.MakeActuationMatrix()
+    J = lift.constraint_jacobian(context)
+
+    def residual(force):
+        rhs = -(tau_g + B @ [force])
+        lam = np.linalg.lstsq(J.T, rhs, rcond=None)[0]
+        return np.abs(J.T @ lam - rhs).max()
+
+    F = equilibrium_force_at_height(paper, height)
+    scale = np.abs(tau_g).max()        # about 1.7e4 N m
+    assert residual(F) < 1e-12 * scale
+    assert residual(1.001 * F) > 1e-5 * scale
+
+
+@pytest.mark.parametrize("height", HEIGHTS)
+def test_statics_short_hold(lift, paper, height):
+    """SAP statics: held by the eq. (39) force for 0.2 s the plant stays put
+    up to the constraints' sag (about 1e-6 m at 1 ms), which the open-loop
+    instability (e-folding 0.1-0.2 s, NOTES.md) amplifies at most ~50x in
+    0.2 s; a 1 % force error moves it by over 1e-3 m."""
+
+    def drift(scale):
+        context, pc = plant_context(lift)
+        lift.set_height(pc, height)
+        lift.plant.get_actuation_input_port().FixValue(
+            pc, [scale * equilibrium_force_at_height(paper, height)])
+        simulator = Simulator(lift.diagram, context)
+        deviations = []
+        for t in np.arange(0.02, 0.2001, 0.02):
+            simulator.AdvanceTo(t)
+            deviations.append(lift.lift_state(pc)[2] - height)
+        return np.abs(deviations).max()
+
+    assert drift(1.0) < 1e-4
+    assert drift(1.01) > 1e-3
+
+
+def test_bad_inputs(lift, paper):
+    _, context = plant_context(lift)
+    with pytest.raises(LiftParameterError, match=r"height = 1.3 m"):
+        lift.set_height(context, 1.3)
+    with pytest.raises(LiftParameterError, match=r"height = -0.1 m"):
+        lift.set_height(context, -0.1)
+    paper.inertia.bar_mass = -1.0
+    with pytest.raises(LiftParameterError, match="inertia.bar_mass"):
+        AddLiftPlant(DiagramBuilder(), paper)
+
+
+@pytest.mark.parametrize("config, match", [
+    (MultibodyPlantConfig(time_step=0.0, discrete_contact_approximation="sap"),
+     "time_step = 0.0"),
+    (MultibodyPlantConfig(time_step=1e-3,
+                          discrete_contact_approximation="tamsi"),
+     "'tamsi'"),
+])
+def test_bad_plant_config(paper, config, match):
+    with pytest.raises(PlantConfigError, match=match):
+        AddLiftPlant(DiagramBuilder(), paper, config)

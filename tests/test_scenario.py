@@ -1,0 +1,74 @@
+import pytest
+
+from lift_drake.design import feedback_gains
+from lift_drake.io import ConfigError
+from lift_drake.parameters import LiftParameterError
+from lift_drake.scenario import (AGREEMENT_TESTS, PAPER_CASES, Scenario,
+                                 load_scenario, named_scenarios)
+
+
+def test_paper_cases_ship_with_table10_values():
+    assert set(PAPER_CASES + AGREEMENT_TESTS) <= set(named_scenarios())
+    expected = {  # Table 10: T_a, k_c, sigma_c (printed digits)
+        "A1": (2.5, 1.308e6, 1.610e5), "A2": (5.0, 1.308e6, 1.610e5),
+        "A3": (7.5, 1.308e6, 1.610e5), "B1": (2.5, 1.308e6, 1.610e5),
+        "B2": (2.5, 6.541e5, 8.049e4), "B3": (2.5, 3.924e6, 6.439e5)}
+    for case, (T_a, k_c, sigma_c) in expected.items():
+        scenario = load_scenario(case)
+        assert scenario.name == case
+        assert scenario.model == ("minimal" if case[0] == "A" else "plant")
+        assert scenario.lift.control.actuation_time == T_a
+        gains = feedback_gains(scenario.lift)
+        assert gains[0] == pytest.approx(k_c, rel=5e-4)
+        assert gains[1] == pytest.approx(sigma_c, rel=5e-4)
+        assert scenario.duration == 10.0 and scenario.output_period == 1e-3
+
+
+def test_start_heights():
+    assert load_scenario("dynamic").start_height == 0.3
+    assert load_scenario("static").start_height == 1.0
+
+
+def test_unknown_scenario_lists_the_known_ones():
+    with pytest.raises(ConfigError, match=r"unknown scenario 'B7'.*B1"):
+        load_scenario("B7")
+
+
+@pytest.mark.parametrize("text, error, match", [
+    ("model: simscape\n", LiftParameterError, "model = 'simscape'"),
+    ("controller: bang_bang\n", LiftParameterError, "controller"),
+    ("duration: -1\n", LiftParameterError, "duration = -1"),
+    ("initial_height: 1.5\n", LiftParameterError, "initial_height = 1.5"),
+    ("lift: {physical: {final_height: 0}}\n", LiftParameterError,
+     "final_height = 0"),
+    ("model: plant\nplant: {time_step: 0}\n", LiftParameterError,
+     "time_step = 0"),
+    ("durration: 3\n", ConfigError, "durration"),
+    ("duration: [3\n", ConfigError, "bad.yaml"),
+])
+def test_bad_scenario_yaml(tmp_path, text, error, match):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(error, match=match) as info:
+        load_scenario(path)
+    assert "\n" not in str(info.value)
+
+
+def test_yaml_scenario_with_drake_configs(tmp_path):
+    path = tmp_path / "mine.yaml"
+    path.write_text(
+        "model: plant\nduration: 2.0\n"
+        "plant: {time_step: 0.0005, discrete_contact_approximation: sap}\n"
+        "simulator: {integration_scheme: runge_kutta5, accuracy: 1.0e-9}\n"
+        "visualization: {publish_period: 0.05}\n"
+        "lift: {inertia: {load_mass: 500}}\n")
+    scenario = load_scenario(path)
+    assert scenario.name == "mine"
+    assert scenario.plant.time_step == 0.0005
+    assert scenario.simulator.integration_scheme == "runge_kutta5"
+    assert scenario.visualization.publish_period == 0.05
+    assert scenario.lift.inertia.load_mass == 500
+
+
+def test_default_scenario_is_valid():
+    assert Scenario().validate().model == "minimal"
