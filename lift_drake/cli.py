@@ -20,7 +20,7 @@ from lift_drake.parameters import LiftParameterError, LiftParameters, \
     load_lift_parameters
 
 USER_ERRORS = (ConfigError, LiftParameterError, ValueError, FileNotFoundError)
-MODELS_CHOICES = ("minimal", "plant")
+MODELS_CHOICES = ("minimal", "plant", "redundant")
 
 
 def _positive_float(text: str) -> float:

@@ -14,6 +14,8 @@ blocks (Figure 12).
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.symbolic import Expression, if_then_else
 from pydrake.systems.framework import LeafSystem_
@@ -26,10 +28,13 @@ from lift_drake.parameters import LiftParameters, check_nonnegative, \
 
 
 def smoothstep(tau):
-    """f_u(tau) = 3 tau^2 - 2 tau^3 on [0, 1), 1 after, eq. (8) (tau >= 0)."""
+    """f_u(tau) = 3 tau^2 - 2 tau^3 on [0, 1), 1 after, eq. (8) (tau >= 0);
+    tau a float, AutoDiffXd, Expression or numpy array."""
     if isinstance(tau, Expression):
         return if_then_else(tau < 1.0, 3 * tau**2 - 2 * tau**3,
                             Expression(1.0))
+    if isinstance(tau, np.ndarray):
+        return np.where(tau < 1.0, 3 * tau**2 - 2 * tau**3, 1.0)
     value = tau.value() if isinstance(tau, AutoDiffXd) else tau
     return 3 * tau**2 - 2 * tau**3 if value < 1.0 else 0 * tau + 1.0
 
@@ -56,7 +61,8 @@ def SmoothstepFeedforward_(T):
                             other.actuation_time, converter=converter)
 
         def force(self, t):
-            """F_a at time ``t`` (float, AutoDiffXd or Expression)."""
+            """F_a at time ``t`` (float, AutoDiffXd, Expression or numpy
+            array)."""
             tau = t / self.actuation_time
             return self.initial_force + smoothstep(tau) * (
                 self.final_force - self.initial_force)
@@ -92,11 +98,16 @@ def PdFeedback_(T):
                             other.derivative_gain, other.target_position,
                             converter=converter)
 
+        def force(self, s, s_dot):
+            """F_b for roller position ``s`` and speed ``s_dot`` (scalars of
+            any supported type, or numpy arrays)."""
+            delta = s - self.target_position                       # (64)
+            return (-self.proportional_gain * delta
+                    - self.derivative_gain * s_dot)                # (63)
+
         def _calc(self, context, output):
             s, s_dot = self.get_input_port().Eval(context)
-            delta = s - self.target_position                       # (64)
-            output.SetAtIndex(0, -self.proportional_gain * delta
-                              - self.derivative_gain * s_dot)      # (63)
+            output.SetAtIndex(0, self.force(s, s_dot))
 
     return Impl
 

@@ -1,16 +1,21 @@
-"""Assembly of the closed-loop diagram around either model (Figure 12).
+"""Assembly of the closed-loop diagram around any model (Figure 12).
 
     feedforward ──┐
-                  ├─ control_sum ── F_c ──> model (minimal or plant)
+                  ├─ control_sum ── F_c ──> model (minimal, plant, redundant)
     feedback ─────┘                           │
        ^───────────── roller_state [s, s'] ───┘
 
 ``build_diagram(scenario)`` wires the paper's controller blocks to the model
-the scenario names and logs the lift state [theta, theta', h, h', s, s'] and
-the forces F_FF, F_FB, F_c (and, for the plant, its full state).
+the scenario names. For the discrete plant it also logs, every output
+period, the lift state [theta, theta', h, h', s, s'], the forces F_FF, F_FB,
+F_c and the plant state. The continuous models are not logged: a logger's
+periodic publish would cap the integrator's step at the output period, so
+``lift_drake.simulation`` samples their dense output instead.
 """
 
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from pydrake.lcm import DrakeLcm
 from pydrake.systems.framework import DiagramBuilder
@@ -18,9 +23,11 @@ from pydrake.systems.primitives import LogVectorOutput
 from pydrake.visualization import ApplyVisualizationConfig
 
 from lift_drake.controllers import AddPaperController
-from lift_drake.minimal_model import MinimalLiftModel
+from lift_drake.mechanism import paper_mechanism
+from lift_drake.minimal_model import MinimalLiftModel, lift_states_from_states
 from lift_drake.plant import (AddLiftPlant, AddRollerStateOutput, LiftPlant,
                               LiftStateObserver)
+from lift_drake.redundant_model import RedundantLiftModel
 from lift_drake.scenario import Scenario
 
 
@@ -35,7 +42,9 @@ class LiftDiagram:
     feedback_force, control_force (and plant_state for the plant)."""
     lift_plant: LiftPlant | None = None
     model: object = None
-    """The minimal model's subsystem (None for the plant)."""
+    """The continuous model's subsystem (None for the plant)."""
+    controller: object = None
+    """The ControllerPorts of the paper's controller."""
     lcm: object = None
     """The in-memory DrakeLcm of the visualization: the diagram keeps a
     raw pointer to it, so it must live as long as the diagram."""
@@ -48,11 +57,20 @@ class LiftDiagram:
         if self.lift_plant is not None:
             plant_context = self.lift_plant.plant.GetMyContextFromRoot(context)
             self.lift_plant.set_height(plant_context, height)
-        else:
-            model_context = self.model.GetMyContextFromRoot(context)
-            model_context.SetContinuousState(
+        elif self.scenario.model == "minimal":
+            self.model.GetMyContextFromRoot(context).SetContinuousState(
                 [self.scenario.lift.theta_of_height(height), 0.0])
+        else:   # the redundant model starts from its mechanism's q_0
+            self.model.GetMyContextFromRoot(context).SetContinuousState(
+                np.concatenate([self.model.q0,
+                                np.zeros(self.model.formulation.n_q)]))
         return context
+
+    def lift_states_from_states(self, states) -> np.ndarray:
+        """The continuous model's lift_state for rows of its state."""
+        if self.scenario.model == "minimal":
+            return lift_states_from_states(self.scenario.lift, states)
+        return self.model.lift_states_from_states(states)
 
 
 def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
@@ -60,7 +78,7 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
 
     ``meshcat``: a ``pydrake.geometry.Meshcat`` to draw the plant in, used
     with ``scenario.visualization`` (a default VisualizationConfig if that is
-    None); ignored by the minimal model, which has no geometry.
+    None); ignored by the continuous models, which have no geometry.
     """
     scenario.validate()
     params = scenario.lift
@@ -72,12 +90,16 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
         switched_off=scenario.controller == "equilibrium_force")
     period = scenario.output_period
 
-    if scenario.model == "minimal":
-        model = builder.AddNamedSystem("minimal_model",
-                                       MinimalLiftModel(params))
+    result.controller = controller
+    if scenario.model in ("minimal", "redundant"):
+        if scenario.model == "minimal":
+            model = MinimalLiftModel(params)
+        else:
+            model = RedundantLiftModel(
+                paper_mechanism(params, scenario.start_height))
+        model = builder.AddNamedSystem(f"{scenario.model}_model", model)
         control_input = model.GetInputPort("control_force")
         roller_state = model.GetOutputPort("roller_state")
-        lift_state = model.GetOutputPort("lift_state")
         result.model = model
     else:
         lift = AddLiftPlant(builder, params, scenario.plant)
@@ -87,10 +109,16 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
                                           LiftStateObserver(lift))
         builder.Connect(lift.plant.get_state_output_port(),
                         observer.get_input_port())
-        lift_state = observer.get_output_port()
         result.lift_plant = lift
         result.loggers["plant_state"] = LogVectorOutput(
             lift.plant.get_state_output_port(), builder, period)
+        result.loggers["lift_state"] = LogVectorOutput(
+            observer.get_output_port(), builder, period)
+        for name, system in (("feedforward_force", controller.feedforward),
+                             ("feedback_force", controller.feedback),
+                             ("control_force", controller.total)):
+            result.loggers[name] = LogVectorOutput(
+                system.get_output_port(), builder, period)
         if meshcat is not None or scenario.visualization is not None:
             from pydrake.visualization import VisualizationConfig
 
@@ -103,12 +131,6 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
     builder.Connect(roller_state, controller.feedback.get_input_port())
     builder.Connect(controller.total.get_output_port(), control_input)
 
-    result.loggers["lift_state"] = LogVectorOutput(lift_state, builder, period)
-    for name, system in (("feedforward_force", controller.feedforward),
-                         ("feedback_force", controller.feedback),
-                         ("control_force", controller.total)):
-        result.loggers[name] = LogVectorOutput(system.get_output_port(),
-                                               builder, period)
     for name, logger in result.loggers.items():
         logger.set_name(f"log_{name}")
     result.diagram = builder.Build()

@@ -112,3 +112,13 @@ def MinimalLiftModel(params: LiftParameters):
     diagram.set_name("minimal_model")
     return diagram
 
+
+
+def lift_states_from_states(params: LiftParameters, states) -> np.ndarray:
+    """The ``lift_state`` output for many states at once: rows [theta,
+    theta'] -> rows [theta, theta', h, h', s, s'] (numpy, vectorized)."""
+    theta, theta_dot = np.asarray(states, float).T
+    L = params.L
+    return np.column_stack([theta, theta_dot, L * np.sin(theta),
+                            L * np.cos(theta) * theta_dot,
+                            L * np.cos(theta), -L * np.sin(theta) * theta_dot])

@@ -24,9 +24,10 @@ from lift_drake.parameters import LiftParameterError, LiftParameters, \
     check_height
 from lift_drake.paths import SCENARIO_DIR
 
-MODELS = ("minimal", "plant")
+MODELS = ("minimal", "plant", "redundant")
 """The models a scenario can run on: the minimal-coordinate model of
-Section 4 and the SDF MultibodyPlant (the Simscape-like model)."""
+Section 4, the SDF MultibodyPlant (the Simscape-like model) and the
+redundant-coordinate model of Section 5."""
 
 CONTROLLERS = ("feedforward_feedback", "equilibrium_force")
 """``feedforward_feedback``: the paper's F_FF + F_FB (eq. 60).
@@ -35,10 +36,12 @@ equilibrium force F_e (the static test of Section 6.4)."""
 
 
 def _default_simulator_config() -> SimulatorConfig:
-    """Table 7 for the minimal model: relative accuracy 1e-8 (Drake's error
-    control has one accuracy; Table 7's absolute 1e-10 has no counterpart)."""
-    return SimulatorConfig(integration_scheme="runge_kutta3",
-                           accuracy=1e-8, max_step_size=0.01)
+    """Table 7 for the continuous models: relative accuracy 1e-8 (Drake's
+    error control has one accuracy; Table 7's absolute 1e-10 has no
+    counterpart). Fifth order: the output is sampled from the dense output,
+    so the steps are free to grow where the motion is slow."""
+    return SimulatorConfig(integration_scheme="runge_kutta5",
+                           accuracy=1e-8, max_step_size=0.05)
 
 
 def _default_plant_config() -> MultibodyPlantConfig:
@@ -73,7 +76,8 @@ class Scenario:
     """For model 'plant': discrete SAP, time step 1 ms."""
     simulator: SimulatorConfig = field(
         default_factory=_default_simulator_config)
-    """For model 'minimal' (the plant is discrete and steps itself)."""
+    """For the continuous models, 'minimal' and 'redundant' (the plant is
+    discrete and steps itself)."""
     visualization: typing.Optional[VisualizationConfig] = None
     """Meshcat visualization of the plant; None: none."""
 

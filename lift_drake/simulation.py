@@ -85,9 +85,35 @@ def _plant_columns(lift_diagram: LiftDiagram, context):
     return violations, tilts
 
 
+def _sample_dense_output(lift_diagram: LiftDiagram, trajectory,
+                         times: np.ndarray):
+    """(lift_state, forces) of a continuous model at ``times`` from the
+    integrator's dense output of the model's state."""
+    states = trajectory.vector_values(times).T
+    lift_state = lift_diagram.lift_states_from_states(states)
+    controller = lift_diagram.controller
+    s, s_dot = lift_state[:, 4], lift_state[:, 5]
+    feedforward = controller.feedforward.force(times)
+    feedback = controller.feedback.force(s, s_dot)
+    return lift_state, np.column_stack([feedforward, feedback,
+                                        feedforward + feedback])
+
+
+def output_times(scenario: Scenario) -> np.ndarray:
+    """0, Delta t, 2 Delta t, ... up to T_s (Table 7)."""
+    n = int(np.floor(scenario.duration / scenario.output_period + 1e-9))
+    return np.arange(n + 1) * scenario.output_period
+
+
 def simulate(scenario: Scenario, meshcat=None,
              lift_diagram: LiftDiagram | None = None) -> RunResult:
     """Runs ``scenario`` from its start state for ``scenario.duration``.
+
+    The discrete plant is logged every output period as it steps. A
+    continuous model (minimal, redundant) is integrated with error control
+    and its dense output (Hermite interpolation of the steps) is sampled at
+    the output times, so the output period does not cap the step size.
+    ``wall_time`` covers the integration and the sampling.
 
     ``meshcat`` draws the plant live (see ``build_diagram``);
     ``lift_diagram`` reuses a diagram already built for this scenario.
@@ -95,20 +121,32 @@ def simulate(scenario: Scenario, meshcat=None,
     lift_diagram = lift_diagram or build_diagram(scenario, meshcat)
     context = lift_diagram.create_context()
     simulator = Simulator(lift_diagram.diagram, context)
-    if scenario.model == "minimal":
+    continuous = lift_diagram.lift_plant is None
+    if continuous:
         ApplySimulatorConfig(scenario.simulator, simulator)
     simulator.Initialize()
     start = time.perf_counter()
+    if continuous:
+        integrator = simulator.get_mutable_integrator()
+        integrator.StartDenseIntegration()
+        simulator.AdvanceTo(scenario.duration)
+        trajectory = integrator.StopDenseIntegration()
+        times = output_times(scenario)
+        # The model holds the diagram's only continuous state.
+        lift_state, forces = _sample_dense_output(lift_diagram, trajectory,
+                                                  times)
+        wall_time = time.perf_counter() - start
+        return RunResult(scenario=scenario, time=times,
+                         lift_state=lift_state, forces=forces,
+                         wall_time=wall_time)
+
     simulator.AdvanceTo(scenario.duration)
     wall_time = time.perf_counter() - start
-
     logs = {name: logger.FindLog(context)
             for name, logger in lift_diagram.loggers.items()}
     lift_log = logs["lift_state"]
     forces = np.column_stack([logs[name].data()[0] for name in FORCE_NAMES])
-    violation, tilt = (_plant_columns(lift_diagram, context)
-                       if lift_diagram.lift_plant is not None
-                       else (None, None))
+    violation, tilt = _plant_columns(lift_diagram, context)
     return RunResult(scenario=scenario, time=lift_log.sample_times().copy(),
                      lift_state=lift_log.data().T.copy(), forces=forces,
                      wall_time=wall_time, constraint_violation=violation,

@@ -1,0 +1,535 @@
+"""The paper's general-purpose redundant-coordinate formulation (Section 5).
+
+Every body has the coordinates q_i = [R_i; theta_i]: its centroid and its
+Euler parameters (eqs. 80-83), so the lift has n_q = 63 coordinates. The
+constraints are the 9 normalization conditions (eq. 140) and 5 equations for
+each revolute (eq. 149) and prismatic (eq. 150) joint, n_c = 79 (eq. 159).
+The equations of motion are the index-1 augmented system of eq. (164) on an
+independent subset of the constraints (eq. 161), made into a Drake System
+with continuous state z = [q; q'] (eq. 166) whose constraint drift is removed
+after every integration step by generalized coordinate partitioning (GCP),
+at position and velocity level, as Section 6.1 describes.
+
+Nothing here is specific to the lift except ``RedundantLiftModel``'s output
+map (which bodies give theta, h and s): the mechanism is data
+(``lift_drake.mechanism``).
+
+Derivatives are exact: the rotation matrix A(theta) = E E-bar^T (eq. 84) is a
+quadratic form in theta, so a body-fixed vector A u-bar has the Jacobian
+2 B(theta, .) u-bar and the second time derivative J theta'' + 2 A(theta') u-bar.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+
+from lift_drake.mechanism import Mechanism
+
+N_P = 7
+"""Coordinates per body: 3 translations and 4 Euler parameters (eq. 81)."""
+
+
+# --- rotations -----------------------------------------------------------
+
+def rotation_from_euler(euler_xyz) -> np.ndarray:
+    """A = A_x(alpha) A_y(beta) A_z(gamma), eqs. (88)-(91)."""
+    a, b, c = euler_xyz
+    Ax = np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)],
+                   [0, math.sin(a), math.cos(a)]])
+    Ay = np.array([[math.cos(b), 0, math.sin(b)], [0, 1, 0],
+                   [-math.sin(b), 0, math.cos(b)]])
+    Az = np.array([[math.cos(c), -math.sin(c), 0],
+                   [math.sin(c), math.cos(c), 0], [0, 0, 1]])
+    return Ax @ Ay @ Az
+
+
+def euler_parameters_from_rotation(A: np.ndarray) -> np.ndarray:
+    """Euler parameters of A, eqs. (95)-(98)."""
+    a, b, c = A[:, 0], A[:, 1], A[:, 2]
+    trace = a[0] + b[1] + c[2]                                     # (95)
+    p0 = 0.5 * math.sqrt(max(1.0 + trace, 0.0))                    # (96)
+    if p0 > 1e-8:                                                  # (97)
+        return np.array([p0, (b[2] - c[1]) / (4 * p0),
+                         (c[0] - a[2]) / (4 * p0), (a[1] - b[0]) / (4 * p0)])
+    p = [math.sqrt(max(0.25 * (1 + 2 * d - trace), 0.0))           # (98)
+         for d in (a[0], b[1], c[2])]
+    return np.array([0.0, *p])
+
+
+def skew(v) -> np.ndarray:
+    """v-tilde, eq. (86)."""
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def rotation_matrix(theta) -> np.ndarray:
+    """A = E E-bar^T, eqs. (84)-(86)."""
+    p0, p = theta[0], np.asarray(theta[1:])
+    return (p0**2 - p @ p) * np.eye(3) + 2 * np.outer(p, p) \
+        + 2 * p0 * skew(p)
+
+
+def joint_triad(v) -> np.ndarray:
+    """[v_1 v_2 v_3] of a joint axis v (local), eqs. (141)-(146)."""
+    vx, vy, vz = v
+    w = math.hypot(vx, vz)                                         # (142)
+    if w > 1e-12:                                                  # (143)
+        v2 = np.array([-vx * vy / w, w, -vy * vz / w])
+        v3 = np.array([-vz / w, 0.0, vx / w])
+    else:                                                          # (145)
+        v2 = np.array([0.0, 0.0, vy])
+        v3 = np.array([vy, 0.0, 0.0])
+    return np.column_stack([np.asarray(v, float), v2, v3])
+
+
+def _cross(a, b):
+    """Row-wise cross product of (K, 3) arrays (np.cross is slow here)."""
+    out = np.empty_like(a)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
+def _dot(a, b):
+    """Row-wise dot product of (K, 3) arrays."""
+    return np.einsum("ij,ij->i", a, b)
+
+
+def _quadratic_rotate(p0, p, u):
+    """A(theta) u for rows of (p0, p, u), A the quadratic form of eq. (84)
+    (also applied to theta' to get the second-derivative term)."""
+    return ((p0**2 - _dot(p, p))[:, None] * u + 2 * p * _dot(p, u)[:, None]
+            + 2 * p0[:, None] * _cross(p, u))
+
+
+def _skews(u):
+    """u-tilde (K, 3, 3) of the rows of u."""
+    u_skew = np.zeros((len(u), 3, 3))
+    u_skew[:, 0, 1], u_skew[:, 0, 2] = -u[:, 2], u[:, 1]
+    u_skew[:, 1, 0], u_skew[:, 1, 2] = u[:, 2], -u[:, 0]
+    u_skew[:, 2, 0], u_skew[:, 2, 1] = -u[:, 1], u[:, 0]
+    return u_skew
+
+
+def _rotate_jacobian(p0, p, u, u_skew):
+    """d(A u)/d theta (K, 3, 4): exact derivative of the quadratic form."""
+    J = np.empty((len(p0), 3, 4))
+    J[:, :, 0] = 2 * (p0[:, None] * u + _cross(p, u))
+    J[:, :, 1:] = 2 * (-u[:, :, None] * p[:, None, :]
+                       + _dot(p, u)[:, None, None] * np.eye(3)
+                       + p[:, :, None] * u[:, None, :]
+                       - p0[:, None, None] * u_skew)
+    return J
+
+
+# --- the formulation -----------------------------------------------------
+
+@dataclass
+class ConstraintAnalysis:
+    """Eq. (161) at a configuration."""
+
+    rank: int
+    independent_rows: np.ndarray
+    """The n_c-bar rows kept in eq. (163)."""
+    dependent_coordinates: np.ndarray
+    independent_coordinates: np.ndarray
+    """n_f = n_q - rank coordinates integrated freely (GCP)."""
+
+
+class RedundantFormulation:
+    """C(q), C_q, Q_d, M, Q_b of Section 5 for a ``Mechanism``."""
+
+    def __init__(self, mechanism: Mechanism):
+        mechanism.validate()
+        self.mechanism = mechanism
+        self.n_bodies = len(mechanism.bodies)
+        self.n_q = N_P * self.n_bodies
+        self._vectors = []          # (body, local vector, is point)
+        self._rows = []             # (alpha terms, beta terms, c0)
+        for joint in mechanism.joints:
+            self._add_joint(joint)
+        self._damper_points = [
+            (self._vector(d.body_i, d.u_i, True),
+             self._vector(d.body_j, d.u_j, True), d.damping)
+            for d in mechanism.dampers]
+        a = mechanism.actuation
+        self._control_point = self._vector(a.body, a.point, True)
+        self._control_direction = np.asarray(a.direction, float)
+        self._prepare_arrays()
+        self.n_c = self.n_bodies + len(self._rows)
+
+    # Registry of body-fixed vectors and of the dot-product rows.
+    def _vector(self, body: int, local, is_point: bool) -> int:
+        self._vectors.append((body, np.asarray(local, float), is_point))
+        return len(self._vectors) - 1
+
+    def _point_difference(self, joint):
+        return [(self._vector(joint.body_i, joint.u_i, True), 1.0),
+                (self._vector(joint.body_j, joint.u_j, True), -1.0)]
+
+    def _triad_vectors(self, body, v):
+        triad = joint_triad(np.asarray(v, float))
+        return [self._vector(body, triad[:, k], False) for k in range(3)]
+
+    def _add_joint(self, joint):
+        d = self._point_difference(joint)
+        t_i = self._triad_vectors(joint.body_i, joint.v_i)
+        t_j = self._triad_vectors(joint.body_j, joint.v_j)
+        if joint.type == "revolute":                                # (149)
+            for axis in np.eye(3):
+                self._rows.append(([(self._vector(0, axis, False), 1.0)],
+                                   d, 0.0))
+            for k in (1, 2):
+                self._rows.append(([(t_i[k], 1.0)], [(t_j[0], 1.0)], 0.0))
+        else:                                                       # (150)
+            a_i, b_i, a_j, b_j = joint.w_coefficients
+            for k in (1, 2):
+                self._rows.append(([(t_i[k], 1.0)], d, 0.0))
+            for k in (1, 2):
+                self._rows.append(([(t_i[0], 1.0)], [(t_j[k], 1.0)], 0.0))
+            w_i = [(t_i[1], a_i), (t_i[2], b_i)]
+            w_j = [(t_j[1], a_j), (t_j[2], b_j)]
+            self._rows.append((w_i, w_j, None))   # c0 from q0, eq. (150)
+
+    def _prepare_arrays(self):
+        K = len(self._vectors)
+        self._v_body = np.array([b for b, _, _ in self._vectors])
+        self._v_local = np.array([u for _, u, _ in self._vectors])
+        self._v_point = np.array([pt for _, _, pt in self._vectors])
+        self._v_moving = self._v_body > 0
+        base = N_P * (np.maximum(self._v_body, 1) - 1)
+        self._v_cols = base[:, None] + np.arange(N_P)[None, :]
+        self._moving_index = np.nonzero(self._v_moving)[0]
+        self._moving_body = self._v_body[self._moving_index] - 1
+        self._moving_skew = _skews(self._v_local[self._moving_index])
+        self._point_index = np.nonzero(self._v_point & self._v_moving)[0]
+        self._point_body = self._v_body[self._point_index] - 1
+        self._ground_value = np.where(self._v_moving[:, None], 0.0,
+                                      self._v_local)
+        self._zeros_k3 = np.zeros((K, 3))
+        self._zeros_J = np.zeros((K, 3, N_P))
+        self._theta_block = (N_P * np.arange(self.n_bodies)[:, None, None]
+                             + 3 + np.arange(4)[None, :, None],
+                             N_P * np.arange(self.n_bodies)[:, None, None]
+                             + 3 + np.arange(4)[None, None, :])
+        # Row terms as (index, coefficient) pairs padded to 2 terms with a
+        # zero coefficient on vector 0.
+        def pad(terms):
+            terms = list(terms) + [(0, 0.0)] * (2 - len(terms))
+            return [t[0] for t in terms], [t[1] for t in terms]
+        alpha = [pad(r[0]) for r in self._rows]
+        beta = [pad(r[1]) for r in self._rows]
+        self._ai = np.array([a[0] for a in alpha])
+        self._ac = np.array([a[1] for a in alpha])
+        self._bi = np.array([b[0] for b in beta])
+        self._bc = np.array([b[1] for b in beta])
+        R = len(self._rows)
+        rows = np.arange(R)[:, None]
+        self._row_flat_index = np.concatenate(
+            [rows * self.n_q + self._v_cols[index[:, t]]
+             for index in (self._bi, self._ai) for t in (0, 1)],
+            axis=0).ravel()
+        self._phi_rows = np.arange(self.n_bodies)[:, None]
+        self._phi_cols = N_P * self._phi_rows + 3 + np.arange(4)[None, :]
+        self._masses = np.array([b.mass for b in self.mechanism.bodies])
+        self._moments = np.array([b.moments for b in self.mechanism.bodies])
+        gravity = np.zeros(self.n_q)
+        for k, mass in enumerate(self._masses):
+            gravity[N_P * k + 2] = -mass * self.mechanism.gravity   # (114)
+        self._gravity_force = gravity
+        self._c0 = np.zeros(len(self._rows))
+        self._c0_unset = np.array([r[2] is None for r in self._rows])
+        self._c0[self._c0_unset] = self._dot_rows(self.initial_positions(),
+                                                  np.zeros(self.n_q))[0][
+            self._c0_unset]
+
+    # --- kinematics ------------------------------------------------------
+
+    def initial_positions(self) -> np.ndarray:
+        """q_0 from the bodies' Table 4 data, eqs. (87)-(98)."""
+        q = np.zeros(self.n_q)
+        for k, body in enumerate(self.mechanism.bodies):
+            q[N_P * k:N_P * k + 3] = body.position
+            q[N_P * k + 3:N_P * k + 7] = euler_parameters_from_rotation(
+                rotation_from_euler(body.euler_xyz))
+        return q
+
+    def _vector_kinematics(self, q, v):
+        """World value, velocity, compact Jacobian (K, 3, 7) over the
+        vector's body columns ``_v_cols`` and second-derivative term of
+        every registered body-fixed vector (ground vectors are constant)."""
+        Q = q.reshape(-1, N_P)
+        V = v.reshape(-1, N_P)
+        m, body = self._moving_index, self._moving_body
+        theta, theta_dot = Q[body, 3:], V[body, 3:]
+        u = self._v_local[m]
+        value, velocity = self._ground_value.copy(), self._zeros_k3.copy()
+        kappa, J = self._zeros_k3.copy(), self._zeros_J.copy()
+        J_theta = _rotate_jacobian(theta[:, 0], theta[:, 1:], u,
+                                   self._moving_skew)
+        value[m] = _quadratic_rotate(theta[:, 0], theta[:, 1:], u)
+        kappa[m] = 2 * _quadratic_rotate(theta_dot[:, 0], theta_dot[:, 1:], u)
+        velocity[m] = np.einsum("kxj,kj->kx", J_theta, theta_dot)
+        J[m, :, 3:] = J_theta
+        points, point_body = self._point_index, self._point_body
+        value[points] += Q[point_body, :3]
+        velocity[points] += V[point_body, :3]
+        J[points, :, :3] = np.eye(3)
+        return value, velocity, J, kappa
+
+    def _dot_rows(self, q, v, with_jacobian=False):
+        """The rows alpha . beta - c0 of the joints, their second-derivative
+        terms and (optionally) their Jacobian."""
+        value, velocity, J, kappa = self._vector_kinematics(q, v)
+        ai, ac, bi, bc = self._ai, self._ac, self._bi, self._bc
+
+        def combo(x, index, coef):
+            return (coef[:, 0, None] * x[index[:, 0]]
+                    + coef[:, 1, None] * x[index[:, 1]])
+
+        a, b = combo(value, ai, ac), combo(value, bi, bc)
+        a_dot, b_dot = combo(velocity, ai, ac), combo(velocity, bi, bc)
+        C = _dot(a, b) - self._c0
+        kappa_rows = (_dot(a, combo(kappa, bi, bc))
+                      + _dot(b, combo(kappa, ai, ac)) + 2 * _dot(a_dot, b_dot))
+        vectors = (value, velocity, J)
+        if not with_jacobian:
+            return C, kappa_rows, None, vectors
+        # d(a.b)/dq = a^T J_b + b^T J_a, scattered from the compact blocks.
+        parts = []
+        for other, index, coef in ((a, bi, bc), (b, ai, ac)):
+            for t in (0, 1):
+                parts.append(coef[:, t, None] * np.einsum(
+                    "rx,rxj->rj", other, J[index[:, t]]))
+        weights = np.concatenate(parts, axis=0).ravel()
+        R = len(C)
+        Cq = np.bincount(self._row_flat_index, weights,
+                         minlength=R * self.n_q).reshape(R, self.n_q)
+        return C, kappa_rows, Cq, vectors
+
+    def constraint_terms(self, q, v=None, return_vectors=False):
+        """(C, C_q, kappa) with C'' = C_q q'' + kappa, so Q_d = -kappa
+        (eq. 160); rows: the n_bodies normalizations (eq. 140), then the
+        joints' equations in Table 6 order."""
+        v = np.zeros(self.n_q) if v is None else v
+        C_psi, kappa_psi, Cq_psi, vectors = self._dot_rows(q, v, True)
+        theta = q.reshape(-1, N_P)[:, 3:]
+        theta_dot = v.reshape(-1, N_P)[:, 3:]
+        C_phi = np.einsum("ij,ij->i", theta, theta) - 1.0
+        Cq_phi = np.zeros((self.n_bodies, self.n_q))
+        Cq_phi[self._phi_rows, self._phi_cols] = 2 * theta
+        kappa_phi = 2 * np.einsum("ij,ij->i", theta_dot, theta_dot)
+        terms = (np.concatenate([C_phi, C_psi]), np.vstack([Cq_phi, Cq_psi]),
+                 np.concatenate([kappa_phi, kappa_psi]))
+        return (*terms, vectors) if return_vectors else terms
+
+    def constraints(self, q) -> np.ndarray:
+        """C(q), eq. (158)."""
+        theta = q.reshape(-1, N_P)[:, 3:]
+        C_psi = self._dot_rows(q, np.zeros(self.n_q))[0]
+        return np.concatenate([np.einsum("ij,ij->i", theta, theta) - 1.0,
+                               C_psi])
+
+    def analyse(self, q, tolerance: float = 1e-9) -> ConstraintAnalysis:
+        """Rank, independent constraints and the dependent/independent
+        partition of the coordinates (eq. 161), by Gaussian elimination with
+        full pivoting on C_q. The normalization rows are eliminated first,
+        so all of them are always kept (each involves only its own body)."""
+        A = self.constraint_terms(q)[1].copy()
+        rows = list(range(A.shape[0]))
+        cols = list(range(A.shape[1]))
+        pivot_rows, pivot_cols = [], []
+        scale = np.abs(A).max()
+        while rows and cols:
+            candidates = [r for r in rows if r < self.n_bodies] or rows
+            sub = np.abs(A[np.ix_(candidates, cols)])
+            r, c = np.unravel_index(np.argmax(sub), sub.shape)
+            if sub[r, c] <= tolerance * scale:
+                break
+            row, col = candidates[r], cols[c]
+            pivot_rows.append(row)
+            pivot_cols.append(col)
+            rows.remove(row)
+            cols.remove(col)
+            factors = A[rows, col] / A[row, col]
+            A[rows] -= np.outer(factors, A[row])
+        return ConstraintAnalysis(
+            rank=len(pivot_rows),
+            independent_rows=np.array(sorted(pivot_rows)),
+            dependent_coordinates=np.array(sorted(pivot_cols)),
+            independent_coordinates=np.array(sorted(cols)))
+
+    # --- dynamics --------------------------------------------------------
+
+    def mass_matrix(self, q, G=None) -> np.ndarray:
+        """M, eqs. (130)-(131): m I and G-bar^T I-bar G-bar per body."""
+        G = self._G_bars(q) if G is None else G
+        M = np.zeros((self.n_q, self.n_q))
+        translation = N_P * np.arange(self.n_bodies)[:, None] + np.arange(3)
+        M[translation, translation] = self._masses[:, None]
+        M[self._theta_block] = np.einsum("bxi,bx,bxj->bij", G,
+                                         self._moments, G)
+        return M
+
+    def _G_bars(self, q) -> np.ndarray:
+        """G-bar (n_bodies, 3, 4) of every body, eq. (103)."""
+        theta = q.reshape(-1, N_P)[:, 3:]
+        p0, p = theta[:, 0], theta[:, 1:]
+        G = np.empty((len(theta), 3, 4))
+        G[:, :, 0] = -p
+        G[:, :, 1:] = p0[:, None, None] * np.eye(3) - _skews(p)
+        return 2 * G
+
+    @staticmethod
+    def _G_bar(theta) -> np.ndarray:
+        """G-bar = 2 E-bar = 2 [-p, p0 I - p-tilde], eq. (103) with the
+        erratum of NOTES.md."""
+        p0, p = theta[0], theta[1:]
+        return 2 * np.column_stack([-p, p0 * np.eye(3) - skew(p)])
+
+    def generalized_forces(self, q, v, control_force: float,
+                           vectors=None, G=None) -> np.ndarray:
+        """Q_b + Q_c: quadratic velocity (eq. 133), gravity (eq. 113),
+        dampers (eqs. 122-123) and the control force (eq. 136)."""
+        value, velocity, J = vectors or self._dot_rows(q, v)[3]
+        G = self._G_bars(q) if G is None else G
+        Q = self._gravity_force.copy()
+        omega = np.einsum("bxi,bi->bx", G, v.reshape(-1, N_P)[:, 3:])
+        gyroscopic = _cross(omega, self._moments * omega)           # (133)
+        Q.reshape(-1, N_P)[:, 3:] -= np.einsum("bxi,bx->bi", G, gyroscopic)
+        for i, j, sigma in self._damper_points:                     # (123)
+            l_vec = value[i] - value[j]
+            l_dot = velocity[i] - velocity[j]
+            F = -sigma * (l_vec @ l_dot) / (l_vec @ l_vec) * l_vec
+            Q[self._v_cols[i]] += J[i].T @ F
+            Q[self._v_cols[j]] -= J[j].T @ F
+        k = self._control_point
+        Q[self._v_cols[k]] += J[k].T @ (control_force
+                                        * self._control_direction)
+        return Q
+
+    def accelerations(self, q, v, control_force: float,
+                      independent_rows) -> np.ndarray:
+        """q'' from the augmented system of eq. (164),
+        [M C^T; C 0] [q''; lambda] = [Q_b + Q_c; Q_d]."""
+        C, Cq, kappa, vectors = self.constraint_terms(q, v, True)
+        Cq, Qd = Cq[independent_rows], -kappa[independent_rows]
+        G = self._G_bars(q)
+        n, m = self.n_q, len(independent_rows)
+        Ma = np.zeros((n + m, n + m))
+        Ma[:n, :n] = self.mass_matrix(q, G)
+        Ma[:n, n:], Ma[n:, :n] = Cq.T, Cq
+        Qa = np.concatenate([
+            self.generalized_forces(q, v, control_force, vectors, G), Qd])
+        return np.linalg.solve(Ma, Qa)[:n]
+
+    # --- constraint stabilization (GCP) -----------------------------------
+
+    def project(self, q, v, analysis: ConstraintAnalysis,
+                tolerance: float = 1e-13, max_iterations: int = 20):
+        """Generalized coordinate partitioning: keep the independent
+        coordinates and velocities, solve the independent constraints for
+        the dependent ones: Newton at position level (the Jacobian of the
+        first iterate reused, a chord method: after an integration step the
+        drift is tiny), then the linear velocity-level equations.
+        Returns (q, v, position residual)."""
+        q, v = q.copy(), v.copy()
+        rows, dep = analysis.independent_rows, analysis.dependent_coordinates
+        ind = analysis.independent_coordinates
+        C, Cq, _ = self.constraint_terms(q)
+        C, Cq = C[rows], Cq[rows]
+        lu = np.linalg.inv(Cq[:, dep])
+        for _ in range(max_iterations):
+            residual = np.abs(C).max()
+            if residual < tolerance:
+                break
+            q[dep] -= lu @ C
+            C = self.constraints(q)[rows]
+        else:
+            raise RuntimeError(
+                f"GCP did not converge: constraint residual {residual:.3e}")
+        v[dep] = -lu @ (Cq[:, ind] @ v[ind])
+        return q, v, residual
+
+
+# --- the Drake System -----------------------------------------------------
+
+class RedundantLiftModel(LeafSystem):
+    """The redundant-coordinate model of Section 5 as a Drake System.
+
+    Input ``control_force`` (F_c, N). Continuous state z = [q; q'] (126 for
+    the lift, eq. 166). Outputs ``lift_state`` [theta, theta', h, h', s, s']
+    (from bodies 1, 5 and 6), ``roller_state`` [s, s'] and ``state`` z.
+    After every integration step the state is projected onto the
+    constraints by GCP (a per-step unrestricted update).
+    """
+
+    def __init__(self, mechanism: Mechanism, bar="front_left_bar",
+                 platform="platform", roller="front_bottom_roller"):
+        super().__init__()
+        self.formulation = f = RedundantFormulation(mechanism)
+        names = [b.name for b in mechanism.bodies]
+        self._bar, self._platform, self._roller = (
+            names.index(bar), names.index(platform), names.index(roller))
+        self.q0 = f.initial_positions()
+        self.analysis = f.analyse(self.q0)
+        self.DeclareVectorInputPort("control_force", 1)
+        self.DeclareContinuousState(f.n_q, f.n_q, 0)
+        self.DeclareVectorOutputPort("lift_state", 6, self._calc_lift_state,
+                                     {self.all_state_ticket()})
+        self.DeclareVectorOutputPort("roller_state", 2,
+                                     self._calc_roller_state,
+                                     {self.all_state_ticket()})
+        self.DeclareVectorOutputPort(
+            "state", 2 * f.n_q,
+            lambda context, out: out.SetFromVector(self._state(context)),
+            {self.all_state_ticket()})
+        self.DeclarePerStepUnrestrictedUpdateEvent(self._project)
+
+    def lift_state_of(self, z) -> np.ndarray:
+        """[theta, theta', h, h', s, s'] of a state z: theta from bar 1's
+        local x axis, theta' from its angular velocity about -Y."""
+        n = self.formulation.n_q
+        q, v = z[:n], z[n:]
+        b, p, r = N_P * self._bar, N_P * self._platform, N_P * self._roller
+        theta_bar = q[b + 3:b + 7]
+        A = rotation_matrix(theta_bar)
+        omega_world = A @ (RedundantFormulation._G_bar(theta_bar)
+                           @ v[b + 3:b + 7])
+        return np.array([math.atan2(A[2, 0], A[0, 0]), -omega_world[1],
+                         q[p + 2], v[p + 2], q[r], v[r]])
+
+    def lift_states_from_states(self, states) -> np.ndarray:
+        """``lift_state_of`` for each row of ``states``."""
+        return np.array([self.lift_state_of(z) for z in states])
+
+    def _state(self, context):
+        return context.get_continuous_state_vector().CopyToVector()
+
+    def _calc_lift_state(self, context, output: BasicVector):
+        output.SetFromVector(self.lift_state_of(self._state(context)))
+
+    def _calc_roller_state(self, context, output: BasicVector):
+        z = context.get_continuous_state_vector()
+        r = N_P * self._roller
+        output.SetFromVector([z.GetAtIndex(r),
+                              z.GetAtIndex(self.formulation.n_q + r)])
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        z = self._state(context)
+        n = self.formulation.n_q
+        force = self.get_input_port().Eval(context)[0]
+        qdd = self.formulation.accelerations(
+            z[:n], z[n:], force, self.analysis.independent_rows)
+        derivatives.get_mutable_vector().SetFromVector(
+            np.concatenate([z[n:], qdd]))
+
+    def _project(self, context, state):
+        z = self._state(context)
+        n = self.formulation.n_q
+        q, v, _ = self.formulation.project(z[:n], z[n:], self.analysis)
+        state.get_mutable_continuous_state().SetFromVector(
+            np.concatenate([q, v]))
+        return EventStatus.Succeeded()
