@@ -33,7 +33,7 @@ from lift_drake.io import write_bytes_atomic, write_text_atomic
 from lift_drake.metrics import run_metrics
 from lift_drake.scenario import (AGREEMENT_TESTS, MODELS, PAPER_CASES,
                                  load_scenario)
-from lift_drake.simulation import RunResult, simulate
+from lift_drake.simulation import simulate_many
 
 FIGURES = {  # number: (cases, kind)
     4: ("A", "bar"), 5: ("A", "platform"), 6: ("A", "roller"),
@@ -160,32 +160,49 @@ def _machine() -> dict:
             "processor": platform.processor() or platform.machine()}
 
 
-def run_campaign(output_dir: str | Path = "output/campaign",
-                 duration: float | None = None,
-                 models=MODELS, progress=print) -> CampaignResults:
-    """Runs the campaign; ``duration`` shortens every run (for quick
-    checks; None keeps each scenario's own, T_s = 10 s)."""
-    output_dir = Path(output_dir)
-    results = CampaignResults(output_dir=output_dir)
+def campaign_scenarios(models=MODELS, duration: float | None = None):
+    """(label, Scenario) of every run of the campaign: the six cases of
+    Table 10, then the two agreement tests on each model. ``duration``
+    shortens every run (None keeps each scenario's own, T_s = 10 s)."""
     jobs = [(case, load_scenario(case)) for case in PAPER_CASES]
     for test in AGREEMENT_TESTS:
         for model in models:
             jobs.append((f"{test}_{model}",
                          load_scenario(test).replace(model=model,
                                                      name=f"{test}_{model}")))
+    if duration is not None:
+        jobs = [(label, s.replace(duration=min(duration, s.duration)))
+                for label, s in jobs]
+    return jobs
+
+
+def run_campaign(output_dir: str | Path = "output/campaign",
+                 duration: float | None = None, models=MODELS,
+                 jobs: int | None = None, progress=print) -> CampaignResults:
+    """Runs the campaign with ``jobs`` worker processes (None: one per
+    core) and writes its outputs (module docstring) into ``output_dir``."""
+    output_dir = Path(output_dir)
+    results = CampaignResults(output_dir=output_dir)
+    labelled = campaign_scenarios(models, duration)
     start = time.perf_counter()
-    for k, (label, scenario) in enumerate(jobs, 1):
-        if duration is not None:
-            scenario = scenario.replace(duration=min(duration,
-                                                     scenario.duration))
-        progress(f"[{k}/{len(jobs)}] {label}: {scenario.model} model, "
-                 f"{scenario.duration:g} s ...")
-        result = simulate(scenario)
+    done = []
+
+    def report(k, result):
+        done.append(k)
+        label = labelled[k][0]
+        progress(f"[{len(done)}/{len(labelled)}] {label}: "
+                 f"{result.scenario.model} model, "
+                 f"{result.scenario.duration:g} s simulated in "
+                 f"{result.wall_time:.2f} s")
+
+    progress(f"running {len(labelled)} simulations ...")
+    runs = simulate_many([s for _, s in labelled], jobs, on_done=report)
+    for (label, _), result in zip(labelled, runs):
         results.runs[label] = result
         results.metrics[label] = run_metrics(result)
         result.write_csv(output_dir / "timeseries" / f"{label}.csv")
-        progress(f"      done in {result.wall_time:.2f} s of simulation")
 
+    progress(f"simulations done in {time.perf_counter() - start:.1f} s")
     results.agreement = _agreement(results.runs, models)
     progress("writing figures ...")
     for number, (cases, kind) in FIGURES.items():

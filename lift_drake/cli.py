@@ -1,6 +1,6 @@
 """The ``lift-drake`` command line.
 
-    lift-drake campaign [--out DIR] [--duration T]   the paper's Section 6
+    lift-drake campaign [--out DIR] [--duration T] [--jobs N]   Section 6
     lift-drake run SCENARIO [--model M] [--out DIR] [--meshcat] [--html FILE]
     lift-drake scenarios                   list the named scenarios
     lift-drake design [--params FILE]      Section 4 design summary
@@ -21,6 +21,17 @@ from lift_drake.parameters import LiftParameterError, LiftParameters, \
 
 USER_ERRORS = (ConfigError, LiftParameterError, ValueError, FileNotFoundError)
 MODELS_CHOICES = ("minimal", "plant", "redundant")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is invalid: must be a whole number >= 1")
+    return value
 
 
 def _positive_float(text: str) -> float:
@@ -56,7 +67,7 @@ def _cmd_write_sdf(args) -> None:
 def _cmd_campaign(args) -> None:
     from lift_drake.campaign import run_campaign
 
-    results = run_campaign(args.out, duration=args.duration)
+    results = run_campaign(args.out, duration=args.duration, jobs=args.jobs)
     print()
     print(results.tables_markdown)
     print(f"campaign finished in {results.wall_time:.1f} s; outputs in "
@@ -127,6 +138,8 @@ def build_parser() -> argparse.ArgumentParser:
     campaign.add_argument("--duration", type=_positive_float,
                           help="shorten every run to this many seconds "
                           "(default: each scenario's own, T_s = 10 s)")
+    campaign.add_argument("--jobs", type=_positive_int,
+                          help="worker processes (default: one per core)")
     campaign.set_defaults(func=_cmd_campaign)
 
     run = sub.add_parser("run", help="run one scenario")

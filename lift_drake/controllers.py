@@ -9,7 +9,9 @@ Both are scalar-type templates (float, AutoDiffXd, Expression), so a closed
 loop that contains them can be linearized with ``Linearize`` or analysed
 symbolically. ``AddPaperController`` adds both and their sum F_c (eq. 60) to
 a DiagramBuilder, the way the paper's Simscape model wires its controller
-blocks (Figure 12).
+blocks (Figure 12). It can also build the same two laws from Drake's C++
+primitives (``implementation='primitives'``: a TrajectorySource of the
+cubic and an AffineSystem), which removes the Python call per evaluation.
 """
 
 from dataclasses import dataclass
@@ -18,8 +20,9 @@ import numpy as np
 
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.symbolic import Expression, if_then_else
-from pydrake.systems.framework import LeafSystem_
-from pydrake.systems.primitives import Adder
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
+from pydrake.systems.primitives import Adder, AffineSystem, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.design import feedback_gains, final_force, initial_force
@@ -115,6 +118,51 @@ def PdFeedback_(T):
 SmoothstepFeedforward = SmoothstepFeedforward_[None]
 PdFeedback = PdFeedback_[None]
 
+IMPLEMENTATIONS = ("leaf_systems", "primitives")
+"""How AddPaperController builds the blocks: the Python LeafSystems above,
+or the same laws from Drake's C++ primitives (faster: no Python call per
+evaluation)."""
+
+
+class _PrimitiveBlock(Diagram):
+    """A Drake primitive wrapped with the port names of the LeafSystem it
+    stands for, and that LeafSystem's ``force`` method for sampling."""
+
+    def __init__(self, name, system, reference, input_name, output_name):
+        super().__init__()
+        builder = DiagramBuilder()
+        builder.AddNamedSystem(name, system)
+        if input_name is not None:
+            builder.ExportInput(system.get_input_port(), input_name)
+        builder.ExportOutput(system.get_output_port(), output_name)
+        builder.BuildInto(self)
+        self.force = reference.force
+
+
+def PrimitiveFeedforward(initial_force, final_force, actuation_time):
+    """Eq. (61) as a TrajectorySource: the cubic Hermite segment from F_0 to
+    F_e with zero end slopes is exactly F_0 + (3 tau^2 - 2 tau^3) (F_e - F_0),
+    and a PiecewisePolynomial holds its end value after T_a."""
+    reference = SmoothstepFeedforward(initial_force, final_force,
+                                      actuation_time)
+    law = PiecewisePolynomial.CubicHermite(
+        [0.0, actuation_time], [[initial_force, final_force]], [[0.0, 0.0]])
+    return _PrimitiveBlock("smoothstep", TrajectorySource(law), reference,
+                           None, "feedforward_force")
+
+
+def PrimitiveFeedback(proportional_gain, derivative_gain, target_position):
+    """Eq. (63) as an AffineSystem: F_b = [-k_c, -sigma_c] [s, s'] + k_c s_e."""
+    reference = PdFeedback(proportional_gain, derivative_gain,
+                           target_position)
+    law = AffineSystem(
+        A=np.zeros((0, 0)), B=np.zeros((0, 2)), f0=np.zeros(0),
+        C=np.zeros((1, 0)),
+        D=[[-proportional_gain, -derivative_gain]],
+        y0=[proportional_gain * target_position])
+    return _PrimitiveBlock("pd_law", law, reference, "roller_state",
+                           "feedback_force")
+
 
 @dataclass
 class ControllerPorts:
@@ -127,7 +175,9 @@ class ControllerPorts:
 
 
 def AddPaperController(builder, params: LiftParameters,
-                       switched_off: bool = False) -> ControllerPorts:
+                       switched_off: bool = False,
+                       implementation: str = "leaf_systems"
+                       ) -> ControllerPorts:
     """Adds the feedforward, the PD feedback and their sum (eq. 60) to
     ``builder``, with F_0, F_e, T_a, k_c, sigma_c and s_e from ``params``.
     The caller connects ``feedback.get_input_port()`` to the model's roller
@@ -136,15 +186,25 @@ def AddPaperController(builder, params: LiftParameters,
     ``switched_off``: the static test of Section 6.4, the controller "set on
     its constant equilibrium force value": F_FF = F_e throughout and the
     feedback gains zero.
+
+    ``implementation``: one of IMPLEMENTATIONS; both give the same forces
+    (to round-off) and ports.
     """
+    if implementation not in IMPLEMENTATIONS:
+        raise ValueError(f"implementation = {implementation!r} is invalid: "
+                         f"must be one of {', '.join(IMPLEMENTATIONS)}")
+    feedforward_block, feedback_block = (
+        (SmoothstepFeedforward, PdFeedback)
+        if implementation == "leaf_systems"
+        else (PrimitiveFeedforward, PrimitiveFeedback))
     if switched_off:
         F_start, (k_c, sigma_c) = final_force(params), (0.0, 0.0)
     else:
         F_start, (k_c, sigma_c) = initial_force(params), feedback_gains(params)
-    feedforward = builder.AddNamedSystem("feedforward", SmoothstepFeedforward(
+    feedforward = builder.AddNamedSystem("feedforward", feedforward_block(
         F_start, final_force(params), params.control.actuation_time))
     feedback = builder.AddNamedSystem(
-        "feedback", PdFeedback(k_c, sigma_c, params.s_e))
+        "feedback", feedback_block(k_c, sigma_c, params.s_e))
     total = builder.AddNamedSystem("control_sum", Adder(2, 1))
     builder.Connect(feedforward.get_output_port(), total.get_input_port(0))
     builder.Connect(feedback.get_output_port(), total.get_input_port(1))

@@ -7,8 +7,10 @@
 
 ``build_diagram(scenario)`` wires the paper's controller blocks to the model
 the scenario names. For the discrete plant it also logs, every output
-period, the lift state [theta, theta', h, h', s, s'], the forces F_FF, F_FB,
-F_c and the plant state. The continuous models are not logged: a logger's
+period, the plant state and the forces F_FF, F_FB, F_c (the lift state
+[theta, theta', h, h', s, s'] is computed from the logged plant states
+afterwards; the plant's ``lift_state`` system gives it as a port). The
+continuous models are not logged: a logger's
 periodic publish would cap the integrator's step at the output period, so
 ``lift_drake.simulation`` samples their dense output instead.
 """
@@ -38,8 +40,8 @@ class LiftDiagram:
     diagram: object
     scenario: Scenario
     loggers: dict = field(default_factory=dict)
-    """VectorLogSinks by signal: lift_state, feedforward_force,
-    feedback_force, control_force (and plant_state for the plant)."""
+    """VectorLogSinks of the plant by signal: plant_state,
+    feedforward_force, feedback_force, control_force."""
     lift_plant: LiftPlant | None = None
     model: object = None
     """The continuous model's subsystem (None for the plant)."""
@@ -87,7 +89,8 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
 
     controller = AddPaperController(
         builder, params,
-        switched_off=scenario.controller == "equilibrium_force")
+        switched_off=scenario.controller == "equilibrium_force",
+        implementation=scenario.controller_blocks)
     period = scenario.output_period
 
     result.controller = controller
@@ -112,8 +115,6 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
         result.lift_plant = lift
         result.loggers["plant_state"] = LogVectorOutput(
             lift.plant.get_state_output_port(), builder, period)
-        result.loggers["lift_state"] = LogVectorOutput(
-            observer.get_output_port(), builder, period)
         for name, system in (("feedforward_force", controller.feedforward),
                              ("feedback_force", controller.feedback),
                              ("control_force", controller.total)):

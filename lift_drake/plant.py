@@ -62,6 +62,23 @@ class LiftPlant:
     scene_graph: object
     params: LiftParameters
 
+    def __post_init__(self):
+        # Handles looked up once: the measurements run at every sample.
+        plant = self.plant
+        self._platform = plant.GetBodyByName("platform")
+        self._pivot = plant.GetJointByName("pivot_O")
+        self._slider = plant.GetJointByName(ACTUATED_JOINT)
+        self._balls = [
+            (plant.GetBodyByName(name_A), np.array(p_AP, float),
+             plant.GetBodyByName(name_B), np.array(p_BQ, float))
+            for name_A, p_AP, name_B, p_BQ in ball_constraints(self.params)]
+        # The same closures as index arrays for the vectorized measure().
+        self._ball_A = np.array([int(b.index()) for b, *_ in self._balls])
+        self._ball_B = np.array([int(b.index()) for _, _, b, _ in
+                                 self._balls])
+        self._ball_p_AP = np.array([p for _, p, _, _ in self._balls])
+        self._ball_p_BQ = np.array([p for *_, p in self._balls])
+
     def joint(self, name: str):
         return self.plant.GetJointByName(name)
 
@@ -109,11 +126,10 @@ class LiftPlant:
         plant, params = self.plant, self.params
         q = plant.GetPositions(plant_context)
         v = plant.GetVelocities(plant_context)
-        pivot, slider = self.joint("pivot_O"), self.actuated_joint
-        platform = plant.GetBodyByName("platform")
-        pose = plant.EvalBodyPoseInWorld(plant_context, platform)
+        pivot, slider = self._pivot, self._slider
+        pose = plant.EvalBodyPoseInWorld(plant_context, self._platform)
         velocity = plant.EvalBodySpatialVelocityInWorld(plant_context,
-                                                        platform)
+                                                        self._platform)
         return np.array([
             params.theta_0 + q[pivot.position_start()],
             v[pivot.velocity_start()],
@@ -124,23 +140,38 @@ class LiftPlant:
     def platform_tilt(self, plant_context) -> np.ndarray:
         """(roll, pitch) of the platform relative to level (rad): the
         platform should stay level, up to the constraints' compliance."""
-        platform = self.plant.GetBodyByName("platform")
-        R = self.plant.EvalBodyPoseInWorld(plant_context,
-                                           platform).rotation().matrix()
+        R = self.plant.EvalBodyPoseInWorld(
+            plant_context, self._platform).rotation().matrix()
         # Table 4: the platform's local x is global X, local y global Z.
         x_axis, y_axis = R[:, 0], R[:, 1]
         pitch = math.atan2(x_axis[2], x_axis[0])
         roll = math.atan2(-y_axis[1], y_axis[2])
         return np.array([roll, pitch])
 
+    def measure(self, plant_context) -> tuple[np.ndarray, float, float]:
+        """(lift_state, largest constraint violation, largest platform
+        tilt) in one pass over the body poses: what a run records at every
+        sample (the same quantities as ``lift_state``,
+        ``constraint_violations`` and ``platform_tilt``)."""
+        poses = self.plant.get_body_poses_output_port().Eval(plant_context)
+        X = np.array([pose.GetAsMatrix34() for pose in poses])
+        A, B = X[self._ball_A], X[self._ball_B]
+        p_WP = np.einsum("bij,bj->bi", A[:, :, :3], self._ball_p_AP) \
+            + A[:, :, 3]
+        p_WQ = np.einsum("bij,bj->bi", B[:, :, :3], self._ball_p_BQ) \
+            + B[:, :, 3]
+        violation = np.sqrt(np.max(np.sum((p_WP - p_WQ) ** 2, axis=1)))
+        R = X[int(self._platform.index()), :, :3]
+        x_axis, y_axis = R[:, 0], R[:, 1]
+        tilt = max(abs(math.atan2(x_axis[2], x_axis[0])),
+                   abs(math.atan2(-y_axis[1], y_axis[2])))
+        return self.lift_state(plant_context), violation, tilt
+
     def _ball_points(self, plant_context):
         """(body A, p_AP, body B, p_BQ, p_WP, p_WQ) of each loop closure,
         in the order of ``sdf_model.ball_constraints``."""
         plant = self.plant
-        for name_A, p_AP, name_B, p_BQ in ball_constraints(self.params):
-            body_A = plant.GetBodyByName(name_A)
-            body_B = plant.GetBodyByName(name_B)
-            p_AP, p_BQ = np.array(p_AP, float), np.array(p_BQ, float)
+        for body_A, p_AP, body_B, p_BQ in self._balls:
             p_WP = plant.EvalBodyPoseInWorld(plant_context,
                                              body_A).multiply(p_AP)
             p_WQ = plant.EvalBodyPoseInWorld(plant_context,

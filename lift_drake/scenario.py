@@ -19,6 +19,7 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 from pydrake.visualization import VisualizationConfig
 
+from lift_drake.controllers import IMPLEMENTATIONS
 from lift_drake.io import ConfigError, load_yaml_typed
 from lift_drake.parameters import LiftParameterError, LiftParameters, \
     check_height
@@ -62,6 +63,10 @@ class Scenario:
     """One of MODELS."""
     controller: str = "feedforward_feedback"
     """One of CONTROLLERS."""
+    controller_blocks: str = "leaf_systems"
+    """How the controller is built: 'leaf_systems' (the Python LeafSystems
+    SmoothstepFeedforward and PdFeedback) or 'primitives' (the same laws
+    from Drake's C++ TrajectorySource and AffineSystem; faster)."""
     lift: LiftParameters = field(default_factory=LiftParameters)
     """Tables 1-3; ``lift.control`` holds T_a and the gains (Table 10)."""
     initial_height: typing.Optional[float] = None
@@ -88,6 +93,10 @@ class Scenario:
             raise LiftParameterError(
                 f"{prefix}model = {self.model!r} is invalid: must be one of "
                 f"{', '.join(MODELS)}")
+        if self.controller_blocks not in IMPLEMENTATIONS:
+            raise LiftParameterError(
+                f"{prefix}controller_blocks = {self.controller_blocks!r} is "
+                f"invalid: must be one of {', '.join(IMPLEMENTATIONS)}")
         if self.controller not in CONTROLLERS:
             raise LiftParameterError(
                 f"{prefix}controller = {self.controller!r} is invalid: must "

@@ -7,7 +7,10 @@ violation at every output sample.
 """
 
 import io
+import multiprocessing
+import os
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 
 import numpy as np
@@ -19,6 +22,7 @@ from lift_drake.minimal_model import LIFT_STATE_NAMES
 from lift_drake.scenario import Scenario
 
 FORCE_NAMES = ("feedforward_force", "feedback_force", "control_force")
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
 PLANT_COLUMNS = ["constraint_violation", "platform_tilt"]
 
 
@@ -71,18 +75,18 @@ class RunResult:
         write_text_atomic(filename, self.to_csv_text())
 
 
-def _plant_columns(lift_diagram: LiftDiagram, context):
-    """(constraint violation, platform tilt) at every logged plant state."""
+def _plant_columns(lift_diagram: LiftDiagram, states: np.ndarray):
+    """(lift state, constraint violation, platform tilt) at every logged
+    plant state (columns of ``states``)."""
     lift = lift_diagram.lift_plant
-    states = lift_diagram.loggers["plant_state"].FindLog(context).data()
     plant_context = lift.plant.CreateDefaultContext()
-    violations = np.empty(states.shape[1])
-    tilts = np.empty(states.shape[1])
-    for k in range(states.shape[1]):
+    n = states.shape[1]
+    lift_states, violations, tilts = np.empty((n, 6)), np.empty(n), \
+        np.empty(n)
+    for k in range(n):
         lift.plant.SetPositionsAndVelocities(plant_context, states[:, k])
-        violations[k] = lift.constraint_violations(plant_context).max()
-        tilts[k] = np.abs(lift.platform_tilt(plant_context)).max()
-    return violations, tilts
+        lift_states[k], violations[k], tilts[k] = lift.measure(plant_context)
+    return lift_states, violations, tilts
 
 
 def _sample_dense_output(lift_diagram: LiftDiagram, trajectory,
@@ -109,7 +113,9 @@ def simulate(scenario: Scenario, meshcat=None,
              lift_diagram: LiftDiagram | None = None) -> RunResult:
     """Runs ``scenario`` from its start state for ``scenario.duration``.
 
-    The discrete plant is logged every output period as it steps. A
+    The discrete plant is logged every output period as it steps
+    (``wall_time`` covers the stepping; the lift state, constraint
+    violation and tilt are computed from the logged states afterwards). A
     continuous model (minimal, redundant) is integrated with error control
     and its dense output (Hermite interpolation of the steps) is sampled at
     the output times, so the output period does not cap the step size.
@@ -144,10 +150,80 @@ def simulate(scenario: Scenario, meshcat=None,
     wall_time = time.perf_counter() - start
     logs = {name: logger.FindLog(context)
             for name, logger in lift_diagram.loggers.items()}
-    lift_log = logs["lift_state"]
     forces = np.column_stack([logs[name].data()[0] for name in FORCE_NAMES])
-    violation, tilt = _plant_columns(lift_diagram, context)
-    return RunResult(scenario=scenario, time=lift_log.sample_times().copy(),
-                     lift_state=lift_log.data().T.copy(), forces=forces,
+    lift_state, violation, tilt = _plant_columns(
+        lift_diagram, logs["plant_state"].data())
+    return RunResult(scenario=scenario,
+                     time=logs["plant_state"].sample_times().copy(),
+                     lift_state=lift_state, forces=forces,
                      wall_time=wall_time, constraint_violation=violation,
                      platform_tilt=tilt)
+
+
+def _simulate_from_yaml(text: str) -> dict:
+    """Worker of simulate_many: a scenario as YAML in, arrays out (plain
+    data crosses the process boundary)."""
+    from pydrake.common.yaml import yaml_load_typed
+
+    result = simulate(yaml_load_typed(schema=Scenario, data=text))
+    return {name: getattr(result, name) for name in (
+        "time", "lift_state", "forces", "wall_time",
+        "constraint_violation", "platform_tilt")}
+
+
+def _expected_cost(scenario: Scenario) -> float:
+    """Rough wall seconds per simulated second, for scheduling only."""
+    per_second = {"minimal": 0.01, "plant": 0.15, "redundant": 0.6}
+    return per_second[scenario.model] * scenario.duration
+
+
+def default_jobs() -> int:
+    """Worker processes for simulate_many: one per core."""
+    return max(1, os.cpu_count() or 1)
+
+
+def simulate_many(scenarios, jobs: int | None = None, on_done=None):
+    """Simulates ``scenarios`` (a list) with ``jobs`` worker processes
+    (None: one per core; 1: in this process) and returns their RunResults
+    in the same order. ``on_done(index, result)`` is called as each one
+    finishes."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    scenarios = [s.validate() for s in scenarios]
+    jobs = default_jobs() if jobs is None else jobs
+    if jobs < 1:
+        raise ValueError(f"jobs = {jobs!r} is invalid: must be >= 1")
+    results = [None] * len(scenarios)
+    if jobs == 1 or len(scenarios) == 1:
+        for k, scenario in enumerate(scenarios):
+            results[k] = simulate(scenario)
+            if on_done:
+                on_done(k, results[k])
+        return results
+    context = multiprocessing.get_context("spawn")
+    # One BLAS thread per worker: the workers already fill the cores, and
+    # the redundant model's small solves only lose from threading.
+    saved = {v: os.environ.get(v) for v in BLAS_THREAD_VARIABLES}
+    os.environ.update({v: "1" for v in BLAS_THREAD_VARIABLES})
+    # Longest first, so that no long run starts last.
+    order = sorted(range(len(scenarios)),
+                   key=lambda k: -_expected_cost(scenarios[k]))
+    try:
+        with ProcessPoolExecutor(max_workers=jobs,
+                                 mp_context=context) as pool:
+            futures = {pool.submit(_simulate_from_yaml,
+                                   yaml_dump_typed(scenarios[k])): k
+                       for k in order}
+            for future in as_completed(futures):
+                k = futures[future]
+                results[k] = RunResult(scenario=scenarios[k],
+                                       **future.result())
+                if on_done:
+                    on_done(k, results[k])
+    finally:
+        for variable, value in saved.items():
+            if value is None:
+                os.environ.pop(variable, None)
+            else:
+                os.environ[variable] = value
+    return results

@@ -70,3 +70,27 @@ def test_steady_state(b1_runs, paper):
         # the constraints' sag at rest (same order as their violation)
         assert error < 2 * b1_runs[dt].constraint_violation[-1]
     assert abs(b1_runs["minimal"]["h"][-1] - 1.0) < 1e-9
+
+
+def test_parallel_runs_equal_serial_runs():
+    from lift_drake.simulation import simulate_many
+
+    scenarios = [load_scenario(name).replace(duration=0.5)
+                 for name in ("A1", "B2")]
+    serial = simulate_many(scenarios, jobs=1)
+    parallel = simulate_many(scenarios, jobs=2)
+    for a, b in zip(serial, parallel):
+        # Same program, same inputs, another process: identical numbers.
+        np.testing.assert_array_equal(a.lift_state, b.lift_state)
+        np.testing.assert_array_equal(a.forces, b.forces)
+
+
+def test_primitive_controller_blocks_give_the_same_run():
+    b1 = load_scenario("B1").replace(duration=2.0)
+    for model in ("minimal", "plant"):
+        leaf = simulate(b1.replace(model=model))
+        primitive = simulate(b1.replace(model=model,
+                                        controller_blocks="primitives"))
+        # The forces agree to round-off (~1e-8 relative); the motion with
+        # them to well below the models' own errors.
+        assert np.abs(leaf["h"] - primitive["h"]).max() < 1e-8

@@ -122,3 +122,29 @@ def test_controller_switched_off(paper):
         controller.total.GetMyContextFromRoot(context))[0]
     assert total == pytest.approx(final_force(paper))
     assert initial_force(paper) != final_force(paper)
+
+
+def test_primitive_blocks_match_leaf_systems():
+    from lift_drake.controllers import PrimitiveFeedback, PrimitiveFeedforward
+
+    leaf, prim = SmoothstepFeedforward(F0, FE, TA), \
+        PrimitiveFeedforward(F0, FE, TA)
+    for t in np.linspace(0.0, 4.0, 41):
+        context = prim.CreateDefaultContext()
+        context.SetTime(t)
+        # The cubic Hermite segment is the smoothstep: round-off only.
+        assert prim.GetOutputPort("feedforward_force").Eval(context)[0] == \
+            pytest.approx(feedforward_at(leaf, t), rel=1e-12, abs=1e-9)
+    fb, pfb = PdFeedback(1.3e6, 1.6e5, 0.66), PrimitiveFeedback(1.3e6, 1.6e5,
+                                                                0.66)
+    for s, s_dot in ((1.16, 0.0), (0.7, -0.3)):
+        c1, c2 = fb.CreateDefaultContext(), pfb.CreateDefaultContext()
+        fb.get_input_port().FixValue(c1, [s, s_dot])
+        pfb.GetInputPort("roller_state").FixValue(c2, [s, s_dot])
+        assert pfb.GetOutputPort("feedback_force").Eval(c2)[0] == \
+            pytest.approx(fb.get_output_port().Eval(c1)[0], rel=1e-12)
+
+
+def test_unknown_implementation(paper):
+    with pytest.raises(ValueError, match="implementation = 'cpp'"):
+        AddPaperController(DiagramBuilder(), paper, implementation="cpp")

@@ -226,3 +226,18 @@ def test_bad_inputs(lift, paper):
 def test_bad_plant_config(paper, config, match):
     with pytest.raises(PlantConfigError, match=match):
         AddLiftPlant(DiagramBuilder(), paper, config)
+
+
+def test_measure_matches_the_separate_measurements(lift):
+    _, context = plant_context(lift)
+    rng = np.random.default_rng(3)
+    for _ in range(5):   # arbitrary (inconsistent) states
+        lift.plant.SetPositions(context, rng.normal(size=9) * 0.1)
+        lift.plant.SetVelocities(context, rng.normal(size=9))
+        state, violation, tilt = lift.measure(context)
+        np.testing.assert_allclose(state, lift.lift_state(context),
+                                   rtol=1e-14)
+        assert violation == pytest.approx(
+            lift.constraint_violations(context).max(), rel=1e-12)
+        assert tilt == pytest.approx(
+            np.abs(lift.platform_tilt(context)).max(), rel=1e-12)
