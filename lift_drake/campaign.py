@@ -16,7 +16,9 @@ and writes into ``output_dir``::
     diagram_<model>.dot/.png   the closed-loop diagrams (our Figure 12)
 """
 
+import importlib.metadata
 import json
+import os
 import platform
 import shutil
 import subprocess
@@ -151,11 +153,8 @@ def _write_diagram_pictures(output_dir: Path, progress) -> None:
 
 
 def _machine() -> dict:
-    import pydrake
-
-    import os
     return {"python": platform.python_version(),
-            "drake": getattr(pydrake, "__version__", "unknown"),
+            "drake": importlib.metadata.version("drake"),
             "machine": platform.machine(), "cpus": os.cpu_count(),
             "processor": platform.processor() or platform.machine()}
 

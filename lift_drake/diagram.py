@@ -99,7 +99,8 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
             model = MinimalLiftModel(params)
         else:
             model = RedundantLiftModel(
-                paper_mechanism(params, scenario.start_height))
+                paper_mechanism(params, scenario.start_height),
+                method=scenario.redundant_method)
         model = builder.AddNamedSystem(f"{scenario.model}_model", model)
         control_input = model.GetInputPort("control_force")
         roller_state = model.GetOutputPort("roller_state")

@@ -162,7 +162,13 @@ class RedundantFormulation:
 
     # Registry of body-fixed vectors and of the dot-product rows.
     def _vector(self, body: int, local, is_point: bool) -> int:
-        self._vectors.append((body, np.asarray(local, float), is_point))
+        """Index of the body-fixed vector (registered once: joints share
+        points and axes)."""
+        local = np.asarray(local, float)
+        for k, (b, u, point) in enumerate(self._vectors):
+            if b == body and point == is_point and np.array_equal(u, local):
+                return k
+        self._vectors.append((body, local, is_point))
         return len(self._vectors) - 1
 
     def _point_difference(self, joint):
@@ -411,19 +417,47 @@ class RedundantFormulation:
         return Q
 
     def accelerations(self, q, v, control_force: float,
-                      independent_rows) -> np.ndarray:
-        """q'' from the augmented system of eq. (164),
-        [M C^T; C 0] [q''; lambda] = [Q_b + Q_c; Q_d]."""
+                      analysis: ConstraintAnalysis,
+                      method: str = "augmented") -> np.ndarray:
+        """q'' of the index-1 equations (163) on the independent rows.
+
+        ``method='augmented'``: the augmented system of eq. (164),
+        [M C^T; C 0] [q''; lambda] = [Q_b + Q_c; Q_d], factored whole
+        (n_a = 125 for the lift).
+
+        ``method='partitioned'``: the same equations solved in the GCP
+        partition q = (q_d, q_i) (the embedding technique Section 5.5 names
+        beside it): with C = [C_d C_i], q' = B q_i', B = [-C_d^-1 C_i; I],
+        and q'' = B q_i'' + g, g_d = C_d^-1 Q_d; premultiplying eq. (163) by
+        B^T (B^T C^T = 0) leaves (B^T M B) q_i'' = B^T (Q - M g): one LU of
+        C_d (62 x 62) and an n_f x n_f system instead of the 125 x 125 one.
+        Both give the same q'' (a test checks it).
+        """
+        rows = analysis.independent_rows
         C, Cq, kappa, vectors = self.constraint_terms(q, v, True)
-        Cq, Qd = Cq[independent_rows], -kappa[independent_rows]
+        Cq, Qd = Cq[rows], -kappa[rows]
         G = self._G_bars(q)
-        n, m = self.n_q, len(independent_rows)
-        Ma = np.zeros((n + m, n + m))
-        Ma[:n, :n] = self.mass_matrix(q, G)
-        Ma[:n, n:], Ma[n:, :n] = Cq.T, Cq
-        Qa = np.concatenate([
-            self.generalized_forces(q, v, control_force, vectors, G), Qd])
-        return np.linalg.solve(Ma, Qa)[:n]
+        M = self.mass_matrix(q, G)
+        Q = self.generalized_forces(q, v, control_force, vectors, G)
+        if method == "augmented":
+            n, m = self.n_q, len(rows)
+            Ma = np.zeros((n + m, n + m))
+            Ma[:n, :n] = M
+            Ma[:n, n:], Ma[n:, :n] = Cq.T, Cq
+            return np.linalg.solve(Ma, np.concatenate([Q, Qd]))[:n]
+        if method != "partitioned":
+            raise ValueError(f"method = {method!r} is invalid: must be "
+                             "'augmented' or 'partitioned'")
+        dep, ind = analysis.dependent_coordinates, \
+            analysis.independent_coordinates
+        solved = np.linalg.solve(Cq[:, dep],
+                                 np.column_stack([Cq[:, ind], Qd]))
+        B = np.zeros((self.n_q, len(ind)))
+        B[dep], B[ind] = -solved[:, :len(ind)], np.eye(len(ind))
+        g = np.zeros(self.n_q)
+        g[dep] = solved[:, len(ind)]
+        qdd_ind = np.linalg.solve(B.T @ M @ B, B.T @ (Q - M @ g))
+        return B @ qdd_ind + g
 
     # --- constraint stabilization (GCP) -----------------------------------
 
@@ -463,12 +497,15 @@ class RedundantLiftModel(LeafSystem):
     the lift, eq. 166). Outputs ``lift_state`` [theta, theta', h, h', s, s']
     (from bodies 1, 5 and 6), ``roller_state`` [s, s'] and ``state`` z.
     After every integration step the state is projected onto the
-    constraints by GCP (a per-step unrestricted update).
+    constraints by GCP (a per-step unrestricted update). ``method`` picks
+    how q'' is solved (``RedundantFormulation.accelerations``).
     """
 
     def __init__(self, mechanism: Mechanism, bar="front_left_bar",
-                 platform="platform", roller="front_bottom_roller"):
+                 platform="platform", roller="front_bottom_roller",
+                 method: str = "augmented"):
         super().__init__()
+        self.method = method
         self.formulation = f = RedundantFormulation(mechanism)
         names = [b.name for b in mechanism.bodies]
         self._bar, self._platform, self._roller = (
@@ -521,8 +558,8 @@ class RedundantLiftModel(LeafSystem):
         z = self._state(context)
         n = self.formulation.n_q
         force = self.get_input_port().Eval(context)[0]
-        qdd = self.formulation.accelerations(
-            z[:n], z[n:], force, self.analysis.independent_rows)
+        qdd = self.formulation.accelerations(z[:n], z[n:], force,
+                                             self.analysis, self.method)
         derivatives.get_mutable_vector().SetFromVector(
             np.concatenate([z[n:], qdd]))
 

@@ -30,6 +30,8 @@ MODELS = ("minimal", "plant", "redundant")
 Section 4, the SDF MultibodyPlant (the Simscape-like model) and the
 redundant-coordinate model of Section 5."""
 
+REDUNDANT_METHODS = ("augmented", "partitioned")
+
 CONTROLLERS = ("feedforward_feedback", "equilibrium_force")
 """``feedforward_feedback``: the paper's F_FF + F_FB (eq. 60).
 ``equilibrium_force``: the controller switched off and set on its constant
@@ -67,6 +69,10 @@ class Scenario:
     """How the controller is built: 'leaf_systems' (the Python LeafSystems
     SmoothstepFeedforward and PdFeedback) or 'primitives' (the same laws
     from Drake's C++ TrajectorySource and AffineSystem; faster)."""
+    redundant_method: str = "augmented"
+    """For model 'redundant', how q'' is solved: 'augmented' (eq. 164 as
+    it stands) or 'partitioned' (the same equations in the GCP partition,
+    faster; see RedundantFormulation.accelerations)."""
     lift: LiftParameters = field(default_factory=LiftParameters)
     """Tables 1-3; ``lift.control`` holds T_a and the gains (Table 10)."""
     initial_height: typing.Optional[float] = None
@@ -97,6 +103,10 @@ class Scenario:
             raise LiftParameterError(
                 f"{prefix}controller_blocks = {self.controller_blocks!r} is "
                 f"invalid: must be one of {', '.join(IMPLEMENTATIONS)}")
+        if self.redundant_method not in REDUNDANT_METHODS:
+            raise LiftParameterError(
+                f"{prefix}redundant_method = {self.redundant_method!r} is "
+                f"invalid: must be one of {', '.join(REDUNDANT_METHODS)}")
         if self.controller not in CONTROLLERS:
             raise LiftParameterError(
                 f"{prefix}controller = {self.controller!r} is invalid: must "

@@ -87,13 +87,29 @@ def test_jacobian_and_quadratic_term(formulation):
 def test_statics_residual_accelerations(paper, height):
     f = RedundantFormulation(paper_mechanism(paper, height))
     q = f.initial_positions()
-    rows = f.analyse(q).independent_rows
+    analysis = f.analyse(q)
     F = equilibrium_force_at_height(paper, height)
-    at_rest = f.accelerations(q, np.zeros(63), F, rows)
-    # Exact statics: round-off of the 125 x 125 solve (forces ~3e4 N).
-    assert np.abs(at_rest).max() < 1e-9
-    off = f.accelerations(q, np.zeros(63), 1.001 * F, rows)
-    assert np.abs(off).max() > 1e-4
+    for method in ("augmented", "partitioned"):
+        at_rest = f.accelerations(q, np.zeros(63), F, analysis, method)
+        # Exact statics: round-off of the solves (forces ~3e4 N).
+        assert np.abs(at_rest).max() < 1e-9
+        off = f.accelerations(q, np.zeros(63), 1.001 * F, analysis, method)
+        assert np.abs(off).max() > 1e-4
+
+
+def test_partitioned_solve_equals_augmented(formulation):
+    q = formulation.initial_positions()
+    analysis = formulation.analyse(q)
+    rng = np.random.default_rng(164)
+    # A consistent velocity: project a random one by GCP.
+    q, v, _ = formulation.project(q, rng.normal(size=63), analysis)
+    a = formulation.accelerations(q, v, -5e4, analysis, "augmented")
+    b = formulation.accelerations(q, v, -5e4, analysis, "partitioned")
+    # Two factorizations of the same equations: round-off relative to
+    # |q''| times the conditioning of C_d (~1e3).
+    np.testing.assert_allclose(a, b, atol=1e-9 * np.abs(a).max())
+    with pytest.raises(ValueError, match="method = 'lu'"):
+        formulation.accelerations(q, v, 0.0, analysis, "lu")
 
 
 def test_mechanism_yaml(paper, tmp_path):

@@ -1,0 +1,304 @@
+"""Speed and accuracy of every lift_drake model, side by side.
+
+    python benchmarks/run_benchmarks.py [--repeats 3] [--out benchmarks/results]
+
+1. Case B1 (10 s, output every 1 ms) on each model configuration: median
+   wall time over ``--repeats`` runs after a warm-up (each configuration in
+   a fresh process, which also gives its peak memory), real-time factor,
+   and accuracy against a tight-tolerance minimal-model reference.
+2. Work-precision: the SDF plant over its time step, the minimal model over
+   its accuracy setting (table and PNG).
+3. The whole campaign command, and a 3 x 3 sweep over k_c and sigma_c
+   multipliers on the plant run serially and on every core.
+
+Writes results.json and results.md (and work_precision.png) into --out.
+"""
+
+import argparse
+import importlib.metadata
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+
+# (label, model, changes of the B1 scenario)
+CONFIGURATIONS = [
+    ("minimal, LeafSystem controller", "minimal", {}),
+    ("minimal, primitive controller", "minimal",
+     {"controller_blocks": "primitives"}),
+    ("plant 1 ms, LeafSystem controller", "plant", {}),
+    ("plant 1 ms, primitive controller", "plant",
+     {"controller_blocks": "primitives"}),
+    ("plant 1.8 ms, primitive controller", "plant",
+     {"controller_blocks": "primitives", "time_step": 1.8e-3}),
+    ("redundant augmented, LeafSystem controller", "redundant", {}),
+    ("redundant partitioned, primitive controller", "redundant",
+     {"controller_blocks": "primitives", "redundant_method": "partitioned"}),
+    ("redundant partitioned, primitive controller, accuracy 1e-7",
+     "redundant", {"controller_blocks": "primitives",
+                   "redundant_method": "partitioned", "accuracy": 1e-7}),
+]
+
+
+def b1_scenario(model: str, changes: dict):
+    from pydrake.multibody.plant import MultibodyPlantConfig
+
+    from lift_drake.scenario import load_scenario
+
+    changes = dict(changes)
+    scenario = load_scenario("B1").replace(model=model)
+    if "time_step" in changes:
+        scenario.plant = MultibodyPlantConfig(
+            time_step=changes.pop("time_step"),
+            discrete_contact_approximation="sap")
+    if "accuracy" in changes:
+        scenario.simulator.accuracy = changes.pop("accuracy")
+    if "max_step_size" in changes:
+        scenario.simulator.max_step_size = changes.pop("max_step_size")
+    return scenario.replace(**changes)
+
+
+def _timed_runs(model: str, changes: dict, repeats: int) -> dict:
+    """Worker (a fresh process): warm-up, then ``repeats`` timed runs."""
+    from lift_drake.simulation import simulate
+
+    scenario = b1_scenario(model, changes)
+    simulate(scenario)                                     # warm-up
+    walls, result = [], None
+    for _ in range(repeats):
+        result = simulate(scenario)
+        walls.append(result.wall_time)
+    peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return {"walls": walls, "h": result["h"], "time": result.time,
+            "violation": (None if result.constraint_violation is None
+                          else float(result.constraint_violation.max())),
+            "duration": scenario.duration, "peak_rss_mib": peak_kib / 1024}
+
+
+def in_fresh_process(function, *args):
+    with ProcessPoolExecutor(max_workers=1,
+                             mp_context=get_context("spawn")) as pool:
+        return pool.submit(function, *args).result()
+
+
+def reference_height():
+    """B1 on the minimal model at accuracy 1e-12, steps <= 2 ms."""
+    from lift_drake.simulation import simulate
+
+    result = simulate(b1_scenario("minimal", {"accuracy": 1e-12,
+                                              "max_step_size": 2e-3}))
+    return result.time, result["h"]
+
+
+def accuracy_figures(h, t, ref_t, ref_h, h_e=1.0) -> dict:
+    from lift_drake.metrics import maximum_overshoot
+
+    assert np.array_equal(t, ref_t)
+    return {"max_abs_dh": float(np.max(np.abs(h - ref_h))),
+            "steady_state_error": float(abs(h[-1] - h_e)),
+            "overshoot_difference_pct": float(
+                maximum_overshoot(h, h_e) - maximum_overshoot(ref_h, h_e))}
+
+
+def model_speed(repeats: int, ref, progress) -> list:
+    rows = []
+    for label, model, changes in CONFIGURATIONS:
+        progress(f"  {label} ...")
+        run = in_fresh_process(_timed_runs, model, changes, repeats)
+        median = statistics.median(run["walls"])
+        rows.append({"configuration": label, "model": model,
+                     "median_wall_s": median,
+                     "walls_s": run["walls"],
+                     "real_time_factor": run["duration"] / median,
+                     "peak_rss_mib": run["peak_rss_mib"],
+                     "max_constraint_violation": run["violation"],
+                     **accuracy_figures(run["h"], run["time"], *ref)})
+    return rows
+
+
+def work_precision(ref, progress) -> dict:
+    from lift_drake.simulation import simulate
+
+    plant, minimal = [], []
+    for dt in (5e-3, 2e-3, 1e-3, 5e-4):
+        progress(f"  plant dt = {dt * 1e3:g} ms ...")
+        r = simulate(b1_scenario("plant", {"time_step": dt,
+                                           "controller_blocks": "primitives"}))
+        plant.append({"time_step": dt, "wall_s": r.wall_time,
+                      **accuracy_figures(r["h"], r.time, *ref)})
+    for accuracy in (1e-4, 1e-6, 1e-8, 1e-10):
+        progress(f"  minimal accuracy = {accuracy:g} ...")
+        scenario = b1_scenario("minimal", {"accuracy": accuracy,
+                                           "controller_blocks": "primitives"})
+        walls = [simulate(scenario).wall_time for _ in range(3)]
+        r = simulate(scenario)
+        minimal.append({"accuracy": accuracy,
+                        "wall_s": statistics.median(walls),
+                        **accuracy_figures(r["h"], r.time, *ref)})
+    return {"plant": plant, "minimal": minimal}
+
+
+def campaign_time(progress) -> dict:
+    progress("  lift-drake campaign ...")
+    with tempfile.TemporaryDirectory() as out:
+        start = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "lift_drake.cli", "campaign",
+                        "--out", out], check=True, capture_output=True)
+        wall = time.perf_counter() - start
+        inner = json.loads((Path(out) / "metrics.json").read_text())
+    return {"command_wall_s": wall,
+            "campaign_wall_s": inner["campaign_wall_time"]}
+
+
+def sweep(progress) -> dict:
+    from lift_drake.design import feedback_gains
+    from lift_drake.simulation import default_jobs, simulate_many
+
+    base = b1_scenario("plant", {"controller_blocks": "primitives"})
+    k_c, sigma_c = feedback_gains(base.lift)
+    scenarios = []
+    for k_scale in (0.5, 1.0, 2.0):
+        for sigma_scale in (0.5, 1.0, 2.0):
+            s = base.replace(name=f"k{k_scale}_s{sigma_scale}")
+            s.lift.control.proportional_gain = k_scale * k_c
+            s.lift.control.derivative_gain = sigma_scale * sigma_c
+            scenarios.append(s)
+    walls = {}
+    for jobs in (1, default_jobs()):
+        progress(f"  sweep of {len(scenarios)} plant runs, jobs = {jobs} ...")
+        start = time.perf_counter()
+        simulate_many(scenarios, jobs=jobs)
+        walls[jobs] = time.perf_counter() - start
+    serial, parallel = walls[1], walls[default_jobs()]
+    return {"runs": len(scenarios), "jobs": default_jobs(),
+            "serial_wall_s": serial, "parallel_wall_s": parallel,
+            "speed_up": serial / parallel}
+
+
+def machine() -> dict:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(),
+            "python": platform.python_version(),
+            "drake": importlib.metadata.version("drake"),
+            "date": time.strftime("%Y-%m-%d")}
+
+
+def markdown(results: dict) -> str:
+    m = results["machine"]
+    lines = [f"Machine: {m['cpu']}, {m['cores']} cores, Python {m['python']},"
+             f" Drake {m['drake']}, {m['date']}.", "",
+             "**Case B1, 10 s, output every 1 ms** (median of "
+             f"{results['repeats']} runs after a warm-up; reference: minimal "
+             "model at accuracy 1e-12)", "",
+             "| configuration | wall (s) | real-time factor | peak RSS (MiB) |"
+             " max abs(dh) (m) | steady-state error (m) | overshoot diff (%) |"
+             " max constraint violation (m) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in results["models"]:
+        violation = r["max_constraint_violation"]
+        lines.append(
+            f"| {r['configuration']} | {r['median_wall_s']:.3f} | "
+            f"{r['real_time_factor']:.1f} | {r['peak_rss_mib']:.0f} | "
+            f"{r['max_abs_dh']:.2e} | {r['steady_state_error']:.2e} | "
+            f"{r['overshoot_difference_pct']:+.2e} | "
+            f"{'-' if violation is None else f'{violation:.2e}'} |")
+    wp = results["work_precision"]
+    lines += ["", "**Work-precision**", "",
+              "| model | setting | wall (s) | max abs(dh) (m) |"
+              " steady-state error (m) |", "|---|---|---|---|---|"]
+    for r in wp["plant"]:
+        lines.append(f"| plant | time step {r['time_step'] * 1e3:g} ms | "
+                     f"{r['wall_s']:.3f} | {r['max_abs_dh']:.2e} | "
+                     f"{r['steady_state_error']:.2e} |")
+    for r in wp["minimal"]:
+        lines.append(f"| minimal | accuracy {r['accuracy']:g} | "
+                     f"{r['wall_s']:.4f} | {r['max_abs_dh']:.2e} | "
+                     f"{r['steady_state_error']:.2e} |")
+    c, s = results["campaign"], results["sweep"]
+    lines += ["", f"**Campaign**: `lift-drake campaign` {c['command_wall_s']:.1f}"
+              f" s wall ({c['campaign_wall_s']:.1f} s inside the command).",
+              "", f"**Sweep** of {s['runs']} plant runs (3 x 3 k_c, sigma_c "
+              f"multipliers): {s['serial_wall_s']:.1f} s serial, "
+              f"{s['parallel_wall_s']:.1f} s on {s['jobs']} processes, "
+              f"speed-up {s['speed_up']:.2f}."]
+    return "\n".join(lines) + "\n"
+
+
+def work_precision_png(results: dict, filename: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from lift_drake.figures import save_figure
+
+    figure, axis = plt.subplots(figsize=(6, 4))
+    wp = results["work_precision"]
+    for key, marker, label in (("plant", "o-", "3D plant (time step)"),
+                               ("minimal", "^-", "minimal (accuracy)")):
+        axis.loglog([r["wall_s"] for r in wp[key]],
+                    [max(r["max_abs_dh"], 1e-16) for r in wp[key]],
+                    marker, label=label)
+    for r in results["models"]:
+        if r["model"] == "redundant":
+            axis.loglog(r["median_wall_s"], max(r["max_abs_dh"], 1e-16), "s",
+                        label=r["configuration"])
+    axis.set_xlabel("wall time of 10 s of case B1 (s)")
+    axis.set_ylabel("max |h - h_ref| (m)")
+    axis.grid(True, which="both", alpha=0.3)
+    axis.legend(fontsize=7)
+    figure.tight_layout()
+    save_figure(figure, filename)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--out", default=str(HERE / "results"))
+    args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats {args.repeats} is invalid: must be >= 1")
+    from lift_drake.io import write_text_atomic
+
+    progress = lambda text: print(text, flush=True)  # noqa: E731
+    progress("reference ...")
+    ref = reference_height()
+    results = {"machine": machine(), "repeats": args.repeats}
+    progress("models on case B1:")
+    results["models"] = model_speed(args.repeats, ref, progress)
+    progress("work-precision:")
+    results["work_precision"] = work_precision(ref, progress)
+    progress("campaign and sweep:")
+    results["campaign"] = campaign_time(progress)
+    results["sweep"] = sweep(progress)
+    out = Path(args.out)
+    write_text_atomic(out / "results.json", json.dumps(results, indent=2)
+                      + "\n")
+    write_text_atomic(out / "results.md", markdown(results))
+    work_precision_png(results, out / "work_precision.png")
+    print()
+    print(markdown(results))
+    print(f"wrote {out}/results.json, results.md, work_precision.png")
+
+
+if __name__ == "__main__":
+    main()
