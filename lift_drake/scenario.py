@@ -10,7 +10,6 @@ YAML with ``pydrake.common.yaml``; the paper's cases A1-A3 and B1-B3
 
 import copy
 import dataclasses
-import math
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,7 +21,7 @@ from pydrake.visualization import VisualizationConfig
 from lift_drake.controllers import IMPLEMENTATIONS
 from lift_drake.io import ConfigError, load_yaml_typed
 from lift_drake.parameters import LiftParameterError, LiftParameters, \
-    check_height
+    check_height, check_positive
 from lift_drake.paths import SCENARIO_DIR
 
 MODELS = ("minimal", "plant", "redundant")
@@ -95,31 +94,19 @@ class Scenario:
     def validate(self) -> "Scenario":
         """Raises LiftParameterError naming the first invalid field."""
         prefix = f"scenario {self.name!r}: "
-        if self.model not in MODELS:
-            raise LiftParameterError(
-                f"{prefix}model = {self.model!r} is invalid: must be one of "
-                f"{', '.join(MODELS)}")
-        if self.controller_blocks not in IMPLEMENTATIONS:
-            raise LiftParameterError(
-                f"{prefix}controller_blocks = {self.controller_blocks!r} is "
-                f"invalid: must be one of {', '.join(IMPLEMENTATIONS)}")
-        if self.redundant_method not in REDUNDANT_METHODS:
-            raise LiftParameterError(
-                f"{prefix}redundant_method = {self.redundant_method!r} is "
-                f"invalid: must be one of {', '.join(REDUNDANT_METHODS)}")
-        if self.controller not in CONTROLLERS:
-            raise LiftParameterError(
-                f"{prefix}controller = {self.controller!r} is invalid: must "
-                f"be one of {', '.join(CONTROLLERS)}")
+        for name, choices in (("model", MODELS),
+                              ("controller", CONTROLLERS),
+                              ("controller_blocks", IMPLEMENTATIONS),
+                              ("redundant_method", REDUNDANT_METHODS)):
+            value = getattr(self, name)
+            if value not in choices:
+                raise LiftParameterError(
+                    f"{prefix}{name} = {value!r} is invalid: must be one of "
+                    f"{', '.join(choices)}")
         try:
             self.lift.validate()
             for name in ("duration", "output_period"):
-                value = getattr(self, name)
-                if not (isinstance(value, (int, float)) and math.isfinite(
-                        value) and value > 0):
-                    raise LiftParameterError(
-                        f"{name} = {value!r} is invalid: must be a finite "
-                        "number > 0")
+                check_positive(name, getattr(self, name))
             if self.output_period > self.duration:
                 raise LiftParameterError(
                     f"output_period = {self.output_period!r} is invalid: "

@@ -7,13 +7,12 @@
 import argparse
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Linearize
 
-from lift_drake.controllers import AddPaperController
 from lift_drake.design import design_summary
-from lift_drake.minimal_model import MinimalLiftModel
+from lift_drake.diagram import build_diagram
 from lift_drake.parameters import LiftParameters
+from lift_drake.scenario import Scenario
 
 parser = argparse.ArgumentParser(description=__doc__)
 parser.add_argument("--f-n", type=float, default=5.0, help="Hz")
@@ -26,17 +25,11 @@ params.control.damping_ratio = args.xi
 params.validate()
 print(design_summary(params).to_text())
 
-# The same closed loop as a Drake diagram, linearized at theta_e.
-builder = DiagramBuilder()
-model = builder.AddSystem(MinimalLiftModel(params))
-controller = AddPaperController(builder, params)
-builder.Connect(model.GetOutputPort("roller_state"),
-                controller.feedback.get_input_port())
-builder.Connect(controller.total.get_output_port(),
-                model.GetInputPort("control_force"))
-diagram = builder.Build()
-context = diagram.CreateDefaultContext()
-context.SetTime(params.control.actuation_time)   # feedforward = F_e
+# The scenario's closed-loop diagram (minimal model + the paper's blocks),
+# linearized by Drake at rest at theta_e after T_a (feedforward = F_e).
+closed_loop = build_diagram(Scenario(model="minimal", lift=params))
+context = closed_loop.diagram.CreateDefaultContext()
+context.SetTime(params.control.actuation_time)
 context.SetContinuousState([params.theta_e, 0.0])
-poles = np.linalg.eigvals(Linearize(diagram, context).A())
+poles = np.linalg.eigvals(Linearize(closed_loop.diagram, context).A())
 print("Linearize poles:", np.sort_complex(poles.astype(complex)))

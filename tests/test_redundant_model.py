@@ -125,14 +125,14 @@ def test_mechanism_yaml(paper, tmp_path):
 def test_constraints_hold_along_b1(paper):
     """GCP after every step: the state the integrator holds never violates
     the 79 constraints by more than one step's drift."""
-    scenario = load_scenario("B1").replace(model="redundant", duration=3.0)
+    scenario = load_scenario("B1").replace(model="redundant")
     built = build_diagram(scenario)
     context = built.create_context()
     simulator = Simulator(built.diagram, context)
     ApplySimulatorConfig(scenario.simulator, simulator)
     model_context = built.model.GetMyContextFromRoot(context)
     worst = 0.0
-    for t in np.linspace(0.01, scenario.duration, 150):
+    for t in np.linspace(0.01, scenario.duration, 200):
         simulator.AdvanceTo(t)
         z = model_context.get_continuous_state_vector().CopyToVector()
         worst = max(worst, np.abs(built.model.formulation.constraints(
