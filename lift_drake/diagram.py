@@ -22,7 +22,7 @@ import numpy as np
 from pydrake.lcm import DrakeLcm
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
-from pydrake.visualization import ApplyVisualizationConfig
+from pydrake.visualization import ApplyVisualizationConfig, VisualizationConfig
 
 from lift_drake.controllers import AddPaperController
 from lift_drake.mechanism import paper_mechanism
@@ -87,13 +87,12 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
     builder = DiagramBuilder()
     result = LiftDiagram(diagram=None, scenario=scenario)
 
-    controller = AddPaperController(
+    controller = result.controller = AddPaperController(
         builder, params,
         switched_off=scenario.controller == "equilibrium_force",
         implementation=scenario.controller_blocks)
     period = scenario.output_period
 
-    result.controller = controller
     if scenario.model in ("minimal", "redundant"):
         if scenario.model == "minimal":
             model = MinimalLiftModel(params)
@@ -122,8 +121,6 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
             result.loggers[name] = LogVectorOutput(
                 system.get_output_port(), builder, period)
         if meshcat is not None or scenario.visualization is not None:
-            from pydrake.visualization import VisualizationConfig
-
             result.lcm = DrakeLcm("memq://lift_drake")
             ApplyVisualizationConfig(
                 scenario.visualization or VisualizationConfig(), builder,

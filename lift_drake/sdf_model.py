@@ -16,7 +16,6 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
-import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 
 from lift_drake.parameters import LiftParameters

@@ -1,9 +1,10 @@
 """Running a scenario and holding what it produced.
 
 ``simulate(scenario)`` builds the closed loop, runs it for T_s and returns a
-``RunResult``: the logged time histories, the wall time of the simulation
-(the paper's "computational time") and, for the plant, the constraint
-violation at every output sample.
+``RunResult``: the time histories at every output sample, the wall time of
+the simulation (the paper's "computational time") and, for the plant, the
+constraint violation and platform tilt. ``simulate_many`` runs a list of
+scenarios on several processes.
 """
 
 import io
@@ -37,7 +38,7 @@ class RunResult:
     forces: np.ndarray
     """(N, 3): F_FF, F_FB, F_c (N), FORCE_NAMES."""
     wall_time: float
-    """Wall-clock seconds spent in Simulator.AdvanceTo."""
+    """Wall-clock seconds of the simulation (see ``simulate``)."""
     constraint_violation: np.ndarray | None = None
     """(N,): the largest ball-constraint violation (m); plant only."""
     platform_tilt: np.ndarray | None = None
@@ -45,7 +46,7 @@ class RunResult:
 
     def __getitem__(self, name: str) -> np.ndarray:
         """A column by name: 't', a LIFT_STATE_NAMES or FORCE_NAMES entry,
-        or 'constraint_violation'."""
+        or (plant only) a PLANT_COLUMNS entry."""
         if name == "t":
             return self.time
         if name in LIFT_STATE_NAMES:

@@ -2,7 +2,7 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.symbolic import Evaluate, Variable, cos, sin
+from pydrake.symbolic import Variable, sin
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (Linearize, LogVectorOutput,

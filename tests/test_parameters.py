@@ -3,7 +3,7 @@ import math
 import pytest
 
 from lift_drake.io import ConfigError
-from lift_drake.parameters import (LiftParameterError, LiftParameters,
+from lift_drake.parameters import (LiftParameterError,
                                    dump_lift_parameters, load_lift_parameters)
 from lift_drake.paths import PAPER_LIFT_YAML
 
