@@ -97,11 +97,31 @@ def _dot(a, b):
     return np.einsum("ij,ij->i", a, b)
 
 
-def _quadratic_rotate(p0, p, u):
-    """A(theta) u for rows of (p0, p, u), A the quadratic form of eq. (84)
-    (also applied to theta' to get the second-derivative term)."""
-    return ((p0**2 - _dot(p, p))[:, None] * u + 2 * p * _dot(p, u)[:, None]
-            + 2 * p0[:, None] * _cross(p, u))
+_EYE = np.eye(3)
+_SKEW_BASIS = np.array([skew(e) for e in _EYE])
+
+
+def _rotations(theta):
+    """A(theta) (B, 3, 3) for rows of theta: the quadratic form of eq. (84),
+    also evaluated at theta' for the second-derivative term."""
+    p0, p = theta[:, 0], theta[:, 1:]
+    return ((p0**2 - np.einsum("bi,bi->b", p, p))[:, None, None] * _EYE
+            + 2 * p[:, :, None] * p[:, None, :]
+            + 2 * p0[:, None, None] * np.einsum("iac,bi->bac", _SKEW_BASIS,
+                                                p))
+
+
+def _rotation_derivatives(theta):
+    """dA/d theta (B, 4, 3, 3) of the quadratic form (exact)."""
+    p0, p = theta[:, 0], theta[:, 1:]
+    dA = np.empty((len(theta), 4, 3, 3))
+    dA[:, 0] = 2 * p0[:, None, None] * _EYE \
+        + 2 * np.einsum("iac,bi->bac", _SKEW_BASIS, p)
+    e_p = _EYE[None, :, :, None] * p[:, None, None, :]    # e_i p^T
+    dA[:, 1:] = (-2 * p[:, :, None, None] * _EYE
+                 + 2 * (e_p + e_p.transpose(0, 1, 3, 2))
+                 + 2 * p0[:, None, None, None] * _SKEW_BASIS)
+    return dA
 
 
 def _skews(u):
@@ -111,17 +131,6 @@ def _skews(u):
     u_skew[:, 1, 0], u_skew[:, 1, 2] = u[:, 2], -u[:, 0]
     u_skew[:, 2, 0], u_skew[:, 2, 1] = -u[:, 1], u[:, 0]
     return u_skew
-
-
-def _rotate_jacobian(p0, p, u, u_skew):
-    """d(A u)/d theta (K, 3, 4): exact derivative of the quadratic form."""
-    J = np.empty((len(p0), 3, 4))
-    J[:, :, 0] = 2 * (p0[:, None] * u + _cross(p, u))
-    J[:, :, 1:] = 2 * (-u[:, :, None] * p[:, None, :]
-                       + _dot(p, u)[:, None, None] * np.eye(3)
-                       + p[:, :, None] * u[:, None, :]
-                       - p0[:, None, None] * u_skew)
-    return J
 
 
 # --- the formulation -----------------------------------------------------
@@ -209,7 +218,6 @@ class RedundantFormulation:
         self._v_cols = base[:, None] + np.arange(N_P)[None, :]
         self._moving_index = np.nonzero(self._v_moving)[0]
         self._moving_body = self._v_body[self._moving_index] - 1
-        self._moving_skew = _skews(self._v_local[self._moving_index])
         self._point_index = np.nonzero(self._v_point & self._v_moving)[0]
         self._point_body = self._v_body[self._point_index] - 1
         self._ground_value = np.where(self._v_moving[:, None], 0.0,
@@ -269,15 +277,17 @@ class RedundantFormulation:
         Q = q.reshape(-1, N_P)
         V = v.reshape(-1, N_P)
         m, body = self._moving_index, self._moving_body
-        theta, theta_dot = Q[body, 3:], V[body, 3:]
         u = self._v_local[m]
         value, velocity = self._ground_value.copy(), self._zeros_k3.copy()
         kappa, J = self._zeros_k3.copy(), self._zeros_J.copy()
-        J_theta = _rotate_jacobian(theta[:, 0], theta[:, 1:], u,
-                                   self._moving_skew)
-        value[m] = _quadratic_rotate(theta[:, 0], theta[:, 1:], u)
-        kappa[m] = 2 * _quadratic_rotate(theta_dot[:, 0], theta_dot[:, 1:], u)
-        velocity[m] = np.einsum("kxj,kj->kx", J_theta, theta_dot)
+        # Per body once, then for each of its vectors.
+        A = _rotations(Q[:, 3:])[body]
+        dA = _rotation_derivatives(Q[:, 3:])[body]
+        A_dot = _rotations(V[:, 3:])[body]
+        J_theta = np.einsum("kmij,kj->kim", dA, u)
+        value[m] = np.einsum("kij,kj->ki", A, u)
+        kappa[m] = 2 * np.einsum("kij,kj->ki", A_dot, u)
+        velocity[m] = np.einsum("kim,km->ki", J_theta, V[body, 3:])
         J[m, :, 3:] = J_theta
         points, point_body = self._point_index, self._point_body
         value[points] += Q[point_body, :3]
