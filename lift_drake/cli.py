@@ -4,6 +4,7 @@
     lift-drake run SCENARIO [--model M] [--out DIR] [--meshcat] [--html FILE]
     lift-drake scenarios                   list the named scenarios
     lift-drake design [--params FILE]      Section 4 design summary
+    lift-drake statics [--params FILE] [--heights H ...]   eq. 39 over the range
     lift-drake write-sdf [--params FILE] [--out FILE]
 
 Every error a user can cause (a bad file, an invalid value) is printed as one
@@ -53,6 +54,18 @@ def _cmd_design(args) -> None:
     from lift_drake.design import design_summary
 
     print(design_summary(_load_params(args.params)).to_text())
+
+
+def _cmd_statics(args) -> None:
+    from lift_drake.design import statics_table, statics_text
+
+    params = _load_params(args.params)
+    L = params.L
+    if args.heights:
+        heights = args.heights
+    else:
+        heights = [L * k / (args.points + 1) for k in range(1, args.points + 1)]
+    print(statics_text(statics_table(params, heights)))
 
 
 def _cmd_write_sdf(args) -> None:
@@ -166,6 +179,17 @@ def build_parser() -> argparse.ArgumentParser:
     design.add_argument("--params", help="lift parameters YAML "
                         "(default: the paper's, scenarios/lift_paper.yaml)")
     design.set_defaults(func=_cmd_design)
+
+    statics = sub.add_parser("statics", help="holding force (eq. 39) and "
+                             "open-loop stiffness over the platform's range")
+    statics.add_argument("--params", help="lift parameters YAML "
+                         "(default: the paper's)")
+    statics.add_argument("--heights", type=float, nargs="+",
+                         help="platform heights (m), each in (0, L)")
+    statics.add_argument("--points", type=_positive_int, default=11,
+                         help="evenly spaced heights in (0, L) when "
+                         "--heights is not given (default 11)")
+    statics.set_defaults(func=_cmd_statics)
 
     sdf = sub.add_parser("write-sdf", help="write the lift's SDF for a set "
                          "of parameters")

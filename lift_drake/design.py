@@ -169,3 +169,32 @@ def design_summary(params: LiftParameters) -> DesignSummary:
         F_0=initial_force(params), F_e=final_force(params),
         linearization=linearize_at(params, params.theta_e, k_c, sigma_c),
         k_c=k_c, sigma_c=sigma_c)
+
+
+def statics_table(params: LiftParameters, heights) -> list[dict]:
+    """For each platform height: bar angle, roller position, the holding
+    force of eq. (39) and the open-loop stiffness of eq. (71) (k_c = 0):
+    what an actuator must deliver over the stroke, and how unstable each
+    equilibrium is without feedback."""
+    rows = []
+    for h in heights:
+        theta = params.theta_of_height(h)
+        open_loop = linearize_at(params, theta, 0.0, 0.0)
+        rows.append({
+            "height": h, "theta": theta, "roller_position": params.L
+            * math.cos(theta), "holding_force": equilibrium_force(params,
+                                                                  theta),
+            "open_loop_stiffness": open_loop.stiffness,
+            "e_folding_time": math.sqrt(open_loop.inertia
+                                        / -open_loop.stiffness)})
+    return rows
+
+
+def statics_text(rows) -> str:
+    lines = ["   h (m)   theta (rad)    s (m)   F_c eq.39 (N)   k_e open loop"
+             " (N m/rad)   e-folding (s)"]
+    for r in rows:
+        lines.append(f"{r['height']:8.3f} {r['theta']:12.4f} {r['roller_position']:9.4f}"
+                     f" {r['holding_force']:15.6g} {r['open_loop_stiffness']:24.6g}"
+                     f" {r['e_folding_time']:15.4f}")
+    return "\n".join(lines)

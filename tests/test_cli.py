@@ -52,3 +52,11 @@ def test_run_writes_csv_and_html(tmp_path, capsys):
     text = html.read_text()
     assert text.startswith("<!DOCTYPE html>") or "<html" in text[:200]
     assert "rise_time" in capsys.readouterr().out
+
+
+def test_statics_command():
+    done = run_cli("statics", "--heights", "0.3", "1.0")
+    assert done.returncode == 0
+    assert "-18726.3" in done.stdout and "-109338" in done.stdout
+    done = run_cli("statics", "--heights", "1.3")
+    assert done.returncode == 2 and "(0, L) = (0, 1.2)" in done.stderr

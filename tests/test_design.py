@@ -70,3 +70,21 @@ def test_summary_text(paper):
                   "I_e", "k_e", "sigma_e", "k_c", "sigma_c", "poles"):
         assert label in text
     assert "1.30821e+06" in text
+
+
+def test_statics_table(paper):
+    from lift_drake.design import statics_table, statics_text
+
+    rows = statics_table(paper, [0.3, 0.6, 1.0])
+    for row in rows:
+        theta = math.asin(row["height"] / paper.L)
+        assert row["theta"] == pytest.approx(theta, rel=1e-15)
+        assert row["roller_position"] == pytest.approx(
+            paper.L * math.cos(theta), rel=1e-15)
+        assert row["holding_force"] == pytest.approx(
+            -paper.m_e * paper.g / math.tan(theta), rel=1e-14)
+        assert row["open_loop_stiffness"] == pytest.approx(
+            -paper.m_e * paper.g * paper.L / math.sin(theta), rel=1e-12)
+    # NOTES.md: e-folding time about 0.18 s at theta_e.
+    assert rows[-1]["e_folding_time"] == pytest.approx(0.18, abs=0.005)
+    assert len(statics_text(rows).splitlines()) == 4
