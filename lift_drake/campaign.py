@@ -3,7 +3,8 @@
 ``run_campaign(output_dir)`` runs
 
 * cases A1-A3 (Table 10) on the minimal model: Table 8, Figures 4-7;
-* cases B1-B3 on the 3D plant: Table 9, Figures 8-11;
+* cases B1-B3 on the 3D plant (or, ``b_model='redundant'``, on the
+  redundant model, as the paper's Table 9 did): Table 9, Figures 8-11;
 * the static and dynamic agreement tests of Section 6.4 on every model:
   Figure 13;
 
@@ -94,10 +95,12 @@ def tables_markdown(results: CampaignResults) -> str:
     header = ("| Case | Rise time (s) | Maximum overshoot (%) | Settling time"
               " (s) | Steady-state error (m) | Computational time (s) |"
               " Peak force (N) |")
-    for table, cases, model in (
-            ("Table 8. Metrics of h, minimal model", "A", "minimal"),
-            ("Table 9. Metrics of h, 3D plant (SDF, SAP)", "B", "plant")):
-        lines += [f"**{table}**", "", header + (
+    for table, cases in (("Table 8", "A"), ("Table 9", "B")):
+        first = results.runs[f"{cases}1"].scenario
+        model = first.model
+        title = (f"{table}. Metrics of h, "
+                 f"{figures.MODEL_LABELS[model]}")
+        lines += [f"**{title}**", "", header + (
             " Max constraint violation (m) |" if model == "plant" else ""),
             "|---" * (7 + (model == "plant")) + "|"]
         for case in PAPER_CASES:
@@ -159,11 +162,16 @@ def _machine() -> dict:
             "processor": platform.processor() or platform.machine()}
 
 
-def campaign_scenarios(models=MODELS, duration: float | None = None):
+def campaign_scenarios(models=MODELS, duration: float | None = None,
+                       b_model: str = "plant"):
     """(label, Scenario) of every run of the campaign: the six cases of
-    Table 10, then the two agreement tests on each model. ``duration``
-    shortens every run (None keeps each scenario's own, T_s = 10 s)."""
+    Table 10 (B1-B3 on ``b_model``; the paper's own Table 9 used its
+    redundant model), then the two agreement tests on each model.
+    ``duration`` shortens every run (None keeps each scenario's own,
+    T_s = 10 s)."""
     jobs = [(case, load_scenario(case)) for case in PAPER_CASES]
+    jobs = [(case, s.replace(model=b_model) if case.startswith("B") else s)
+            for case, s in jobs]
     for test in AGREEMENT_TESTS:
         for model in models:
             jobs.append((f"{test}_{model}",
@@ -177,12 +185,14 @@ def campaign_scenarios(models=MODELS, duration: float | None = None):
 
 def run_campaign(output_dir: str | Path = "output/campaign",
                  duration: float | None = None, models=MODELS,
-                 jobs: int | None = None, progress=print) -> CampaignResults:
+                 jobs: int | None = None, b_model: str = "plant",
+                 progress=print) -> CampaignResults:
     """Runs the campaign with ``jobs`` worker processes (None: one per
-    core) and writes its outputs (module docstring) into ``output_dir``."""
+    core) and writes its outputs (module docstring) into ``output_dir``;
+    ``b_model`` is the model of cases B1-B3 (Table 9)."""
     output_dir = Path(output_dir)
     results = CampaignResults(output_dir=output_dir)
-    labelled = campaign_scenarios(models, duration)
+    labelled = campaign_scenarios(models, duration, b_model)
     start = time.perf_counter()
     done = []
 

@@ -1,6 +1,6 @@
 """The ``lift-drake`` command line.
 
-    lift-drake campaign [--out DIR] [--duration T] [--jobs N]   Section 6
+    lift-drake campaign [--out DIR] [--duration T] [--jobs N] [--b-model M]
     lift-drake run SCENARIO [--model M] [--out DIR] [--meshcat] [--html FILE]
     lift-drake scenarios                   list the named scenarios
     lift-drake design [--params FILE]      Section 4 design summary
@@ -80,7 +80,8 @@ def _cmd_write_sdf(args) -> None:
 def _cmd_campaign(args) -> None:
     from lift_drake.campaign import run_campaign
 
-    results = run_campaign(args.out, duration=args.duration, jobs=args.jobs)
+    results = run_campaign(args.out, duration=args.duration, jobs=args.jobs,
+                           b_model=args.b_model)
     print()
     print(results.tables_markdown)
     print(f"campaign finished in {results.wall_time:.1f} s; outputs in "
@@ -151,6 +152,10 @@ def build_parser() -> argparse.ArgumentParser:
     campaign.add_argument("--duration", type=_positive_float,
                           help="shorten every run to this many seconds "
                           "(default: each scenario's own, T_s = 10 s)")
+    campaign.add_argument("--b-model", choices=MODELS_CHOICES,
+                          default="plant",
+                          help="model of cases B1-B3, Table 9 (default: "
+                          "plant; the paper used its redundant model)")
     campaign.add_argument("--jobs", type=_positive_int,
                           help="worker processes (default: one per core)")
     campaign.set_defaults(func=_cmd_campaign)

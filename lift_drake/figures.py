@@ -19,6 +19,7 @@ LINE_STYLES = ("-", "--", ":")
 MODEL_MARKERS = {"minimal": "^", "redundant": "s", "plant": "o"}
 MODEL_LABELS = {"minimal": "minimal model", "redundant": "redundant model",
                 "plant": "3D plant (SDF, SAP)"}
+"""How tables and figures name each model."""
 
 # (figure kind, panels of (column, y label))
 PANELS = {

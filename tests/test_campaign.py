@@ -61,3 +61,14 @@ def test_campaign_results_are_consistent(campaign):
     dh = np.abs(results.runs["A1"]["h"] - results.runs["B1"]["h"]).max()
     assert dh < 5e-3
     assert results.agreement["static_max_height_deviation"]["minimal"] < 1e-12
+
+
+def test_b_cases_on_another_model():
+    from lift_drake.campaign import campaign_scenarios
+
+    jobs = dict(campaign_scenarios(b_model="redundant", duration=2.0))
+    assert [jobs[c].model for c in PAPER_CASES] == ["minimal"] * 3 + \
+        ["redundant"] * 3
+    assert jobs["static_plant"].duration == 1.0     # its own, shorter
+    assert jobs["B2"].duration == 2.0
+    assert len(jobs) == len(PAPER_CASES) + len(AGREEMENT_TESTS) * len(MODELS)
