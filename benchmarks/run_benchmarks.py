@@ -53,16 +53,12 @@ CONFIGURATIONS = [
 
 
 def b1_scenario(model: str, changes: dict):
-    from pydrake.multibody.plant import MultibodyPlantConfig
-
     from lift_drake.scenario import load_scenario
 
     changes = dict(changes)
     scenario = load_scenario("B1").replace(model=model)
     if "time_step" in changes:
-        scenario.plant = MultibodyPlantConfig(
-            time_step=changes.pop("time_step"),
-            discrete_contact_approximation="sap")
+        scenario.plant.time_step = changes.pop("time_step")
     if "accuracy" in changes:
         scenario.simulator.accuracy = changes.pop("accuracy")
     if "max_step_size" in changes:

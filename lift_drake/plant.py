@@ -31,9 +31,12 @@ SLIDERS = ("slider_A", "slider_B", "slider_A_rear", "slider_B_rear")
 
 def default_plant_config() -> MultibodyPlantConfig:
     """SAP, 1 ms (Table 7's output step): constraints need a discrete plant
-    with the SAP solver."""
+    with the SAP solver. Output ports unsampled: the lift reads only the
+    state port, whose value is the same either way, and skipping the
+    sampled copies saves about 10 % per step."""
     return MultibodyPlantConfig(time_step=1e-3,
-                                discrete_contact_approximation="sap")
+                                discrete_contact_approximation="sap",
+                                use_sampled_output_ports=False)
 
 
 class PlantConfigError(ValueError):

@@ -4,8 +4,8 @@ plant's time step."""
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import MultibodyPlantConfig
 
+from lift_drake.plant import default_plant_config
 from lift_drake.scenario import load_scenario
 from lift_drake.simulation import simulate
 
@@ -15,8 +15,8 @@ def b1_runs():
     b1 = load_scenario("B1")
     runs = {"minimal": simulate(b1.replace(model="minimal"))}
     for dt in (1e-3, 5e-4):
-        config = MultibodyPlantConfig(time_step=dt,
-                                      discrete_contact_approximation="sap")
+        config = default_plant_config()
+        config.time_step = dt
         runs[dt] = simulate(b1.replace(plant=config))
     return runs
 
