@@ -141,3 +141,17 @@ def test_energy_balance_unforced(paper):
     # energy scale (about 3e4 J), with a factor 10 of margin.
     scale = abs(energy[0])
     assert np.max(np.abs(energy - energy[0])) < 1e-9 * scale
+
+
+def test_vectorized_outputs_match_the_port(paper):
+    from lift_drake.minimal_model import lift_states_from_states
+
+    model = MinimalLiftModel(paper)
+    context = model.CreateDefaultContext()
+    states = np.random.default_rng(7).uniform([0.05, -4], [1.5, 4], (20, 2))
+    batch = lift_states_from_states(paper, states)
+    for state, row in zip(states, batch):
+        context.SetContinuousState(state)
+        np.testing.assert_allclose(
+            model.GetOutputPort("lift_state").Eval(context), row,
+            rtol=1e-14, atol=1e-15)
