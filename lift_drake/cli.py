@@ -110,22 +110,25 @@ def _cmd_run(args) -> None:
     scenario.validate()
     meshcat = None
     if args.meshcat or args.html:
-        if scenario.model != "plant":
-            raise ValueError(f"--meshcat/--html draw the 3D plant: use "
-                             f"--model plant (the scenario runs "
-                             f"{scenario.model!r})")
         from pydrake.geometry import Meshcat
 
         meshcat = Meshcat()
         print(f"meshcat: {meshcat.web_url()}")
-        if args.html:
-            meshcat.StartRecording()
-    result = simulate(scenario, meshcat=meshcat)
+    live = meshcat is not None and scenario.model == "plant"
+    if live and args.html:
+        meshcat.StartRecording()
+    result = simulate(scenario, meshcat=meshcat if live else None)
+    if live and args.html:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+    elif meshcat is not None:
+        # The continuous models are replayed on the plant's geometry.
+        from lift_drake.visualization import animate
+
+        animate(result, meshcat)
     if args.html:
         from lift_drake.io import write_text_atomic
 
-        meshcat.StopRecording()
-        meshcat.PublishRecording()
         write_text_atomic(args.html, meshcat.StaticHtml())
         print(f"wrote {args.html}")
     out = Path(args.out)
@@ -171,7 +174,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="folder of the CSV time history "
                      "(default: output/runs)")
     run.add_argument("--meshcat", action="store_true",
-                     help="show the plant live in meshcat")
+                     help="show the run in meshcat (the plant live; the "
+                     "continuous models replayed on its geometry)")
     run.add_argument("--html", help="save a self-contained meshcat "
                      "recording of the run to this HTML file")
     run.set_defaults(func=_cmd_run)

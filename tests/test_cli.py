@@ -22,7 +22,6 @@ def test_design_summary():
     (["run", "BAD_YAML"], "bad.yaml"),
     (["run", "BAD_VALUE"], "duration = -2"),
     (["design", "--params", "NO_FILE"], "no such file"),
-    (["run", "A1", "--html", "x.html"], "--model plant"),
 ])
 def test_errors_are_one_line(tmp_path, args, match):
     bad_yaml = tmp_path / "bad.yaml"
@@ -60,3 +59,10 @@ def test_statics_command():
     assert "-18726.3" in done.stdout and "-109338" in done.stdout
     done = run_cli("statics", "--heights", "1.3")
     assert done.returncode == 2 and "(0, L) = (0, 1.2)" in done.stderr
+
+
+def test_html_recording_of_a_continuous_model(tmp_path):
+    html = tmp_path / "a1.html"
+    assert main(["run", "A1", "--duration", "0.3", "--out", str(tmp_path),
+                 "--html", str(html)]) == 0
+    assert len(html.read_text()) > 100_000     # the geometry is embedded

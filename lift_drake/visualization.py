@@ -1,0 +1,43 @@
+"""Meshcat pictures of any model's run.
+
+The SDF plant draws itself live (``build_diagram(scenario, meshcat)``). The
+continuous models have no geometry; ``animate(result, meshcat)`` replays
+their motion on the plant's geometry: at each frame the plant is put in the
+consistent configuration of the run's platform height h(t) and published,
+so a meshcat recording (``Meshcat.StaticHtml()``) can be saved for every
+model.
+"""
+
+import numpy as np
+from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
+from pydrake.systems.framework import DiagramBuilder
+
+from lift_drake.plant import AddLiftPlant
+
+
+def animate(result, meshcat, frame_rate: float = 30.0) -> int:
+    """Records ``result`` (a RunResult) into ``meshcat`` at ``frame_rate``
+    frames per second of simulated time; returns the number of frames."""
+    if not frame_rate > 0:
+        raise ValueError(f"frame_rate = {frame_rate!r} is invalid: must be "
+                         "> 0")
+    builder = DiagramBuilder()
+    lift = AddLiftPlant(builder, result.scenario.lift)
+    MeshcatVisualizer.AddToBuilder(
+        builder, lift.scene_graph, meshcat,
+        MeshcatVisualizerParams(publish_period=1.0 / frame_rate))
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = lift.plant.GetMyContextFromRoot(context)
+    times = np.arange(result.time[0], result.time[-1] + 1e-12,
+                      1.0 / frame_rate)
+    heights = np.interp(times, result.time, result["h"])
+    meshcat.StartRecording(frames_per_second=frame_rate,
+                           set_visualizations_while_recording=False)
+    for t, h in zip(times, heights):
+        context.SetTime(t)
+        lift.plant.SetPositions(plant_context, lift.consistent_positions(h))
+        diagram.ForcedPublish(context)
+    meshcat.StopRecording()
+    meshcat.PublishRecording()
+    return len(times)
