@@ -140,6 +140,11 @@ def _cmd_run(args) -> None:
     print(f"wrote {out / (label + '.csv')}")
 
 
+def _add_params_argument(parser) -> None:
+    parser.add_argument("--params", help="lift parameters YAML (default: "
+                        "the paper's, scenarios/lift_paper.yaml)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lift-drake",
@@ -185,14 +190,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     design = sub.add_parser("design", help="print the Section 4 design "
                             "summary (statics, linearization, gains)")
-    design.add_argument("--params", help="lift parameters YAML "
-                        "(default: the paper's, scenarios/lift_paper.yaml)")
+    _add_params_argument(design)
     design.set_defaults(func=_cmd_design)
 
     statics = sub.add_parser("statics", help="holding force (eq. 39) and "
                              "open-loop stiffness over the platform's range")
-    statics.add_argument("--params", help="lift parameters YAML "
-                         "(default: the paper's)")
+    _add_params_argument(statics)
     statics.add_argument("--heights", type=float, nargs="+",
                          help="platform heights (m), each in (0, L)")
     statics.add_argument("--points", type=_positive_int, default=11,
@@ -202,8 +205,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sdf = sub.add_parser("write-sdf", help="write the lift's SDF for a set "
                          "of parameters")
-    sdf.add_argument("--params", help="lift parameters YAML "
-                     "(default: the paper's)")
+    _add_params_argument(sdf)
     sdf.add_argument("--out", help="output file (default: "
                      "sdf/scissor_lift.sdf)")
     sdf.set_defaults(func=_cmd_write_sdf)
