@@ -56,6 +56,14 @@ def check_plant_config(config: MultibodyPlantConfig) -> None:
             "ball-constraint loop closures need 'sap'")
 
 
+def _roll_pitch(R) -> np.ndarray:
+    """(roll, pitch) of the platform's rotation matrix R relative to level;
+    Table 4: the platform's local x is global X, its local y global Z."""
+    x_axis, y_axis = R[:, 0], R[:, 1]
+    return np.array([math.atan2(-y_axis[1], y_axis[2]),
+                     math.atan2(x_axis[2], x_axis[0])])
+
+
 @dataclass
 class LiftPlant:
     """A lift MultibodyPlant and the helpers that read the paper's
@@ -143,13 +151,8 @@ class LiftPlant:
     def platform_tilt(self, plant_context) -> np.ndarray:
         """(roll, pitch) of the platform relative to level (rad): the
         platform should stay level, up to the constraints' compliance."""
-        R = self.plant.EvalBodyPoseInWorld(
-            plant_context, self._platform).rotation().matrix()
-        # Table 4: the platform's local x is global X, local y global Z.
-        x_axis, y_axis = R[:, 0], R[:, 1]
-        pitch = math.atan2(x_axis[2], x_axis[0])
-        roll = math.atan2(-y_axis[1], y_axis[2])
-        return np.array([roll, pitch])
+        return _roll_pitch(self.plant.EvalBodyPoseInWorld(
+            plant_context, self._platform).rotation().matrix())
 
     def measure(self, plant_context) -> tuple[np.ndarray, float, float]:
         """(lift_state, largest constraint violation, largest platform
@@ -164,11 +167,8 @@ class LiftPlant:
         p_WQ = np.einsum("bij,bj->bi", B[:, :, :3], self._ball_p_BQ) \
             + B[:, :, 3]
         violation = np.sqrt(np.max(np.sum((p_WP - p_WQ) ** 2, axis=1)))
-        R = X[int(self._platform.index()), :, :3]
-        x_axis, y_axis = R[:, 0], R[:, 1]
-        tilt = max(abs(math.atan2(x_axis[2], x_axis[0])),
-                   abs(math.atan2(-y_axis[1], y_axis[2])))
-        return self.lift_state(plant_context), violation, tilt
+        tilt = np.abs(_roll_pitch(X[int(self._platform.index()), :, :3]))
+        return self.lift_state(plant_context), violation, tilt.max()
 
     def _ball_points(self, plant_context):
         """(body A, p_AP, body B, p_BQ, p_WP, p_WQ) of each loop closure,
