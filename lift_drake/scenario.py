@@ -87,7 +87,8 @@ class Scenario:
     simulator: SimulatorConfig = field(
         default_factory=_default_simulator_config)
     """For the continuous models, 'minimal' and 'redundant' (the plant is
-    discrete and steps itself)."""
+    discrete and steps itself). With an explicit scheme the step is also
+    capped at the loop's stability limit (``simulation.stable_step``)."""
     visualization: typing.Optional[VisualizationConfig] = None
     """Meshcat visualization of the plant; None: none."""
 

@@ -8,6 +8,7 @@ scenarios on several processes.
 """
 
 import io
+import math
 import multiprocessing
 import os
 import time
@@ -17,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
+from lift_drake.design import feedback_gains, linearize_at
 from lift_drake.diagram import LiftDiagram, build_diagram
 from lift_drake.io import write_text_atomic
 from lift_drake.minimal_model import LIFT_STATE_NAMES
@@ -104,6 +106,32 @@ def _sample_dense_output(lift_diagram: LiftDiagram, trajectory,
                                         feedforward + feedback])
 
 
+STABILITY_FRACTION = 0.85
+"""Fraction of an explicit Runge-Kutta method's stability limit that
+``stable_step`` allows."""
+STABILITY_INTERVALS = {"runge_kutta2": 2.0, "runge_kutta3": 2.5,
+                       "runge_kutta5": 3.3, "bogacki_shampine3": 2.5}
+"""Length of the real stability interval of Drake's explicit schemes."""
+
+
+def stable_step(scenario: Scenario) -> float:
+    """The largest step an explicit integrator can take stably on the
+    closed loop: ``STABILITY_FRACTION`` of its stability interval over the
+    fastest pole of the loop linearized at theta_e (eqs. 68-71). Error
+    control alone would find this limit too, by rejecting the steps that
+    cross it; capping the step there avoids those rejections (a fifth of
+    the derivative evaluations of case B1 on the redundant model). Implicit
+    schemes and unknown ones: no cap (inf)."""
+    interval = STABILITY_INTERVALS.get(scenario.simulator.integration_scheme)
+    if interval is None:
+        return math.inf
+    lift = scenario.lift
+    k_c, sigma_c = (0.0, 0.0) if scenario.controller == "equilibrium_force" \
+        else feedback_gains(lift)
+    poles = linearize_at(lift, lift.theta_e, k_c, sigma_c).poles
+    return STABILITY_FRACTION * interval / np.max(np.abs(poles))
+
+
 def output_times(scenario: Scenario) -> np.ndarray:
     """0, Delta t, 2 Delta t, ... up to T_s (Table 7)."""
     n = int(np.floor(scenario.duration / scenario.output_period + 1e-9))
@@ -131,6 +159,8 @@ def simulate(scenario: Scenario, meshcat=None,
     continuous = lift_diagram.lift_plant is None
     if continuous:
         ApplySimulatorConfig(scenario.simulator, simulator)
+        simulator.get_mutable_integrator().set_maximum_step_size(
+            min(scenario.simulator.max_step_size, stable_step(scenario)))
     simulator.Initialize()
     start = time.perf_counter()
     if continuous:

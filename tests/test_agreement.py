@@ -94,3 +94,24 @@ def test_primitive_controller_blocks_give_the_same_run():
         # The forces agree to round-off (~1e-8 relative); the motion with
         # them to well below the models' own errors.
         assert np.abs(leaf["h"] - primitive["h"]).max() < 1e-8
+
+
+def test_stable_step_cap():
+    import math
+
+    from lift_drake.simulation import stable_step
+
+    b1 = load_scenario("B1")
+    # Fastest pole of B1 at theta_e: -117.25 rad/s (Table 3's design).
+    assert stable_step(b1) == pytest.approx(0.85 * 3.3 / 117.2458, rel=1e-5)
+    implicit = b1.replace()
+    implicit.simulator.integration_scheme = "radau3"
+    assert stable_step(implicit) == math.inf
+    # The cap changes where the steps fall, not the accuracy: the capped
+    # run stays within 1e-6 m (measured 1.1e-7 m, dense-output
+    # interpolation) of a reference at accuracy 1e-12 and 2 ms steps.
+    capped = simulate(b1.replace(model="minimal", duration=3.0))
+    reference = b1.replace(model="minimal", duration=3.0)
+    reference.simulator.accuracy = 1e-12
+    reference.simulator.max_step_size = 2e-3
+    assert np.abs(capped["h"] - simulate(reference)["h"]).max() < 1e-6
