@@ -83,7 +83,7 @@ class LiftPlant:
             (plant.GetBodyByName(name_A), np.array(p_AP, float),
              plant.GetBodyByName(name_B), np.array(p_BQ, float))
             for name_A, p_AP, name_B, p_BQ in ball_constraints(self.params)]
-        # The same closures as index arrays for the vectorized measure().
+        # The same closures as index arrays for _closure_points().
         self._ball_A = np.array([int(b.index()) for b, *_ in self._balls])
         self._ball_B = np.array([int(b.index()) for _, _, b, _ in
                                  self._balls])
@@ -156,35 +156,27 @@ class LiftPlant:
 
     def measure(self, plant_context) -> tuple[np.ndarray, float, float]:
         """(lift_state, largest constraint violation, largest platform
-        tilt) in one pass over the body poses: what a run records at every
-        sample (the same quantities as ``lift_state``,
-        ``constraint_violations`` and ``platform_tilt``)."""
+        tilt): what a run records at every sample."""
+        return (self.lift_state(plant_context),
+                self.constraint_violations(plant_context).max(),
+                np.abs(self.platform_tilt(plant_context)).max())
+
+    def _closure_points(self, plant_context):
+        """(p_WP, p_WQ), each (5, 3): the two points of every ball
+        constraint in world, in the order of ``sdf_model.ball_constraints``
+        (one evaluation of all body poses)."""
         poses = self.plant.get_body_poses_output_port().Eval(plant_context)
         X = np.array([pose.GetAsMatrix34() for pose in poses])
         A, B = X[self._ball_A], X[self._ball_B]
-        p_WP = np.einsum("bij,bj->bi", A[:, :, :3], self._ball_p_AP) \
-            + A[:, :, 3]
-        p_WQ = np.einsum("bij,bj->bi", B[:, :, :3], self._ball_p_BQ) \
-            + B[:, :, 3]
-        violation = np.sqrt(np.max(np.sum((p_WP - p_WQ) ** 2, axis=1)))
-        tilt = np.abs(_roll_pitch(X[int(self._platform.index()), :, :3]))
-        return self.lift_state(plant_context), violation, tilt.max()
-
-    def _ball_points(self, plant_context):
-        """(body A, p_AP, body B, p_BQ, p_WP, p_WQ) of each loop closure,
-        in the order of ``sdf_model.ball_constraints``."""
-        plant = self.plant
-        for body_A, p_AP, body_B, p_BQ in self._balls:
-            p_WP = plant.EvalBodyPoseInWorld(plant_context,
-                                             body_A).multiply(p_AP)
-            p_WQ = plant.EvalBodyPoseInWorld(plant_context,
-                                             body_B).multiply(p_BQ)
-            yield body_A, p_AP, body_B, p_BQ, p_WP, p_WQ
+        return (np.einsum("bij,bj->bi", A[:, :, :3], self._ball_p_AP)
+                + A[:, :, 3],
+                np.einsum("bij,bj->bi", B[:, :, :3], self._ball_p_BQ)
+                + B[:, :, 3])
 
     def constraint_violations(self, plant_context) -> np.ndarray:
         """|p_WP - p_WQ| (m) for each ball constraint (E, B, E', B', D')."""
-        return np.array([np.linalg.norm(p_WP - p_WQ) for *_, p_WP, p_WQ
-                         in self._ball_points(plant_context)])
+        p_WP, p_WQ = self._closure_points(plant_context)
+        return np.linalg.norm(p_WP - p_WQ, axis=1)
 
     def constraint_jacobian(self, plant_context) -> np.ndarray:
         """d(p_WP - p_WQ)/dq of all ball constraints, stacked (3 rows each).
@@ -193,8 +185,7 @@ class LiftPlant:
         plant = self.plant
         world = plant.world_frame()
         rows = []
-        for body_A, p_AP, body_B, p_BQ, _, _ in self._ball_points(
-                plant_context):
+        for body_A, p_AP, body_B, p_BQ in self._balls:
             J_P = plant.CalcJacobianTranslationalVelocity(
                 plant_context, JacobianWrtVariable.kQDot,
                 body_A.body_frame(), p_AP, world, world)

@@ -29,6 +29,8 @@ from lift_drake.mechanism import Mechanism
 
 N_P = 7
 """Coordinates per body: 3 translations and 4 Euler parameters (eq. 81)."""
+ACCELERATION_METHODS = ("augmented", "partitioned")
+"""How ``RedundantFormulation.accelerations`` solves eq. (163)."""
 
 
 # --- rotations -----------------------------------------------------------
@@ -64,10 +66,8 @@ def skew(v) -> np.ndarray:
 
 
 def rotation_matrix(theta) -> np.ndarray:
-    """A = E E-bar^T, eqs. (84)-(86)."""
-    p0, p = theta[0], np.asarray(theta[1:])
-    return (p0**2 - p @ p) * np.eye(3) + 2 * np.outer(p, p) \
-        + 2 * p0 * skew(p)
+    """A = E E-bar^T, eqs. (84)-(86), of one set of Euler parameters."""
+    return _rotations(np.asarray(theta, float)[None])[0]
 
 
 def joint_triad(v) -> np.ndarray:
@@ -122,6 +122,16 @@ def _rotation_derivatives(theta):
                  + 2 * (e_p + e_p.transpose(0, 1, 3, 2))
                  + 2 * p0[:, None, None, None] * _SKEW_BASIS)
     return dA
+
+
+def g_bar_matrices(theta) -> np.ndarray:
+    """G-bar = 2 E-bar = 2 [-p, p0 I - p-tilde] (B, 3, 4) for rows of Euler
+    parameters theta, eq. (103) with the erratum of NOTES.md."""
+    p0, p = theta[:, 0], theta[:, 1:]
+    G = np.empty((len(theta), 3, 4))
+    G[:, :, 0] = -p
+    G[:, :, 1:] = p0[:, None, None] * _EYE - _skews(p)
+    return 2 * G
 
 
 def _skews(u):
@@ -391,19 +401,7 @@ class RedundantFormulation:
 
     def _G_bars(self, q) -> np.ndarray:
         """G-bar (n_bodies, 3, 4) of every body, eq. (103)."""
-        theta = q.reshape(-1, N_P)[:, 3:]
-        p0, p = theta[:, 0], theta[:, 1:]
-        G = np.empty((len(theta), 3, 4))
-        G[:, :, 0] = -p
-        G[:, :, 1:] = p0[:, None, None] * np.eye(3) - _skews(p)
-        return 2 * G
-
-    @staticmethod
-    def _G_bar(theta) -> np.ndarray:
-        """G-bar = 2 E-bar = 2 [-p, p0 I - p-tilde], eq. (103) with the
-        erratum of NOTES.md."""
-        p0, p = theta[0], theta[1:]
-        return 2 * np.column_stack([-p, p0 * np.eye(3) - skew(p)])
+        return g_bar_matrices(q.reshape(-1, N_P)[:, 3:])
 
     def generalized_forces(self, q, v, control_force: float,
                            vectors=None, G=None) -> np.ndarray:
@@ -456,8 +454,8 @@ class RedundantFormulation:
             Ma[:n, n:], Ma[n:, :n] = Cq.T, Cq
             return np.linalg.solve(Ma, np.concatenate([Q, Qd]))[:n]
         if method != "partitioned":
-            raise ValueError(f"method = {method!r} is invalid: must be "
-                             "'augmented' or 'partitioned'")
+            raise ValueError(f"method = {method!r} is invalid: must be one "
+                             f"of {', '.join(ACCELERATION_METHODS)}")
         dep, ind = analysis.dependent_coordinates, \
             analysis.independent_coordinates
         solved = np.linalg.solve(Cq[:, dep],
@@ -484,17 +482,17 @@ class RedundantFormulation:
         ind = analysis.independent_coordinates
         C, Cq, _ = self.constraint_terms(q)
         C, Cq = C[rows], Cq[rows]
-        lu = np.linalg.inv(Cq[:, dep])
+        Cd_inverse = np.linalg.inv(Cq[:, dep])
         for _ in range(max_iterations):
             residual = np.abs(C).max()
             if residual < tolerance:
                 break
-            q[dep] -= lu @ C
+            q[dep] -= Cd_inverse @ C
             C = self.constraints(q)[rows]
         else:
             raise RuntimeError(
                 f"GCP did not converge: constraint residual {residual:.3e}")
-        v[dep] = -lu @ (Cq[:, ind] @ v[ind])
+        v[dep] = -Cd_inverse @ (Cq[:, ind] @ v[ind])
         return q, v, residual
 
 
@@ -515,6 +513,9 @@ class RedundantLiftModel(LeafSystem):
                  platform="platform", roller="front_bottom_roller",
                  method: str = "augmented"):
         super().__init__()
+        if method not in ACCELERATION_METHODS:
+            raise ValueError(f"method = {method!r} is invalid: must be one "
+                             f"of {', '.join(ACCELERATION_METHODS)}")
         self.method = method
         self.formulation = f = RedundantFormulation(mechanism)
         names = [b.name for b in mechanism.bodies]
@@ -543,7 +544,7 @@ class RedundantLiftModel(LeafSystem):
         b, p, r = N_P * self._bar, N_P * self._platform, N_P * self._roller
         theta_bar = q[b + 3:b + 7]
         A = rotation_matrix(theta_bar)
-        omega_world = A @ (RedundantFormulation._G_bar(theta_bar)
+        omega_world = A @ (g_bar_matrices(theta_bar[None])[0]
                            @ v[b + 3:b + 7])
         return np.array([math.atan2(A[2, 0], A[0, 0]), -omega_world[1],
                          q[p + 2], v[p + 2], q[r], v[r]])

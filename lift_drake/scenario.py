@@ -23,13 +23,12 @@ from lift_drake.io import ConfigError, load_yaml_typed
 from lift_drake.parameters import LiftParameterError, LiftParameters, \
     check_height, check_positive
 from lift_drake.paths import SCENARIO_DIR
+from lift_drake.redundant_model import ACCELERATION_METHODS
 
 MODELS = ("minimal", "plant", "redundant")
 """The models a scenario can run on: the minimal-coordinate model of
 Section 4, the SDF MultibodyPlant (the Simscape-like model) and the
 redundant-coordinate model of Section 5."""
-
-REDUNDANT_METHODS = ("augmented", "partitioned")
 
 CONTROLLERS = ("feedforward_feedback", "equilibrium_force")
 """``feedforward_feedback``: the paper's F_FF + F_FB (eq. 60).
@@ -98,7 +97,7 @@ class Scenario:
         for name, choices in (("model", MODELS),
                               ("controller", CONTROLLERS),
                               ("controller_blocks", IMPLEMENTATIONS),
-                              ("redundant_method", REDUNDANT_METHODS)):
+                              ("redundant_method", ACCELERATION_METHODS)):
             value = getattr(self, name)
             if value not in choices:
                 raise LiftParameterError(

@@ -228,16 +228,30 @@ def test_bad_plant_config(paper, config, match):
         AddLiftPlant(DiagramBuilder(), paper, config)
 
 
-def test_measure_matches_the_separate_measurements(lift):
+def test_constraint_violations_at_arbitrary_states(lift, paper):
+    """The vectorized closure points against the points transformed one by
+    one from Drake's body poses and sdf_model.ball_constraints."""
+    from lift_drake.sdf_model import ball_constraints
+
     _, context = plant_context(lift)
     rng = np.random.default_rng(3)
     for _ in range(5):   # arbitrary (inconsistent) states
         lift.plant.SetPositions(context, rng.normal(size=9) * 0.1)
         lift.plant.SetVelocities(context, rng.normal(size=9))
+        expected = []
+        for name_A, p_AP, name_B, p_BQ in ball_constraints(paper):
+            X_A = lift.plant.EvalBodyPoseInWorld(
+                context, lift.plant.GetBodyByName(name_A))
+            X_B = lift.plant.EvalBodyPoseInWorld(
+                context, lift.plant.GetBodyByName(name_B))
+            expected.append(np.linalg.norm(
+                X_A.multiply(np.array(p_AP, float))
+                - X_B.multiply(np.array(p_BQ, float))))
+        assert max(expected) > 1e-3      # the state really is inconsistent
+        np.testing.assert_allclose(lift.constraint_violations(context),
+                                   expected, rtol=1e-12, atol=1e-15)
         state, violation, tilt = lift.measure(context)
         np.testing.assert_allclose(state, lift.lift_state(context),
                                    rtol=1e-14)
-        assert violation == pytest.approx(
-            lift.constraint_violations(context).max(), rel=1e-12)
-        assert tilt == pytest.approx(
-            np.abs(lift.platform_tilt(context)).max(), rel=1e-12)
+        assert violation == max(lift.constraint_violations(context))
+        assert tilt == np.abs(lift.platform_tilt(context)).max()

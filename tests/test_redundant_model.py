@@ -158,3 +158,10 @@ def test_b1_agrees_with_minimal_model(paper):
                                paper.L * np.sin(redundant["theta"]),
                                atol=1e-9)
     assert abs(redundant["h"][-1] - 1.0) < 1e-8
+
+
+def test_model_rejects_an_unknown_method(paper):
+    from lift_drake.redundant_model import RedundantLiftModel
+
+    with pytest.raises(ValueError, match="method = 'lu' is invalid"):
+        RedundantLiftModel(paper_mechanism(paper), method="lu")
