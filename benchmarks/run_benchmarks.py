@@ -15,10 +15,7 @@ Writes results.json and results.md (and work_precision.png) into --out.
 """
 
 import argparse
-import importlib.metadata
 import json
-import os
-import platform
 import resource
 import statistics
 import subprocess
@@ -183,21 +180,6 @@ def sweep(progress) -> dict:
             "speed_up": serial / parallel}
 
 
-def machine() -> dict:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return {"cpu": cpu, "cores": os.cpu_count(),
-            "python": platform.python_version(),
-            "drake": importlib.metadata.version("drake"),
-            "date": time.strftime("%Y-%m-%d")}
-
-
 def markdown(results: dict) -> str:
     m = results["machine"]
     lines = [f"Machine: {m['cpu']}, {m['cores']} cores, Python {m['python']},"
@@ -278,7 +260,9 @@ def main() -> None:
     progress = lambda text: print(text, flush=True)  # noqa: E731
     progress("reference ...")
     ref = reference_height()
-    results = {"machine": machine(), "repeats": args.repeats}
+    from lift_drake.campaign import machine_info
+
+    results = {"machine": machine_info(), "repeats": args.repeats}
     progress("models on case B1:")
     results["models"] = model_speed(args.repeats, ref, progress)
     progress("work-precision:")

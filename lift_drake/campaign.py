@@ -155,11 +155,21 @@ def _write_diagram_pictures(output_dir: Path, progress) -> None:
         write_bytes_atomic(output_dir / f"diagram_{model}.png", png)
 
 
-def _machine() -> dict:
-    return {"python": platform.python_version(),
+def machine_info() -> dict:
+    """What a timing was measured on: CPU model, cores, Python, Drake,
+    date (recorded with the campaign's and the benchmarks' figures)."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(),
+            "python": platform.python_version(),
             "drake": importlib.metadata.version("drake"),
-            "machine": platform.machine(), "cpus": os.cpu_count(),
-            "processor": platform.processor() or platform.machine()}
+            "date": time.strftime("%Y-%m-%d")}
 
 
 def campaign_scenarios(models=MODELS, duration: float | None = None,
@@ -239,6 +249,6 @@ def run_campaign(output_dir: str | Path = "output/campaign",
     write_text_atomic(output_dir / "metrics.json", json.dumps({
         "runs": {label: m.as_dict() for label, m in results.metrics.items()},
         "agreement": results.agreement, "table10": table10,
-        "campaign_wall_time": results.wall_time, "machine": _machine(),
+        "campaign_wall_time": results.wall_time, "machine": machine_info(),
     }, indent=2, allow_nan=True) + "\n")
     return results
