@@ -159,12 +159,12 @@ def simulate(scenario: Scenario, meshcat=None,
     continuous = lift_diagram.lift_plant is None
     if continuous:
         ApplySimulatorConfig(scenario.simulator, simulator)
-        simulator.get_mutable_integrator().set_maximum_step_size(
+        integrator = simulator.get_mutable_integrator()
+        integrator.set_maximum_step_size(
             min(scenario.simulator.max_step_size, stable_step(scenario)))
     simulator.Initialize()
     start = time.perf_counter()
     if continuous:
-        integrator = simulator.get_mutable_integrator()
         integrator.StartDenseIntegration()
         simulator.AdvanceTo(scenario.duration)
         trajectory = integrator.StopDenseIntegration()
