@@ -34,10 +34,12 @@ from lift_drake.design import feedback_gains
 from lift_drake.diagram import build_diagram, diagram_graphviz
 from lift_drake.io import write_bytes_atomic, write_text_atomic
 from lift_drake.metrics import run_metrics
-from lift_drake.scenario import (AGREEMENT_TESTS, MODELS, PAPER_CASES,
-                                 load_scenario)
+from lift_drake.models import MODELS, model_class
+from lift_drake.scenario import AGREEMENT_TESTS, PAPER_CASES, load_scenario
 from lift_drake.simulation import simulate_many
 
+REFERENCE_MODEL = "minimal"
+"""Section 6.4's dynamic test compares every model with this one."""
 FIGURES = {  # number: (cases, kind)
     4: ("A", "bar"), 5: ("A", "platform"), 6: ("A", "roller"),
     7: ("A", "forces"), 8: ("B", "bar"), 9: ("B", "platform"),
@@ -70,9 +72,10 @@ def _agreement(runs: dict, models) -> dict:
         h_e = static.scenario.lift.physical.final_height
         summary["static_max_height_deviation"][model] = float(
             np.max(np.abs(static["h"] - h_e)))
-    reference = runs["dynamic_minimal"]["h"] if "minimal" in models else None
+    reference = (runs[f"dynamic_{REFERENCE_MODEL}"]["h"]
+                 if REFERENCE_MODEL in models else None)
     for model in models:
-        if model == "minimal" or reference is None:
+        if model == REFERENCE_MODEL or reference is None:
             continue
         h = runs[f"dynamic_{model}"]["h"]
         n = min(len(h), len(reference))
@@ -96,13 +99,13 @@ def tables_markdown(results: CampaignResults) -> str:
               " (s) | Steady-state error (m) | Computational time (s) |"
               " Peak force (N) |")
     for table, cases in (("Table 8", "A"), ("Table 9", "B")):
-        first = results.runs[f"{cases}1"].scenario
-        model = first.model
+        first = results.runs[f"{cases}1"]
+        closures = first.constraint_violation is not None
         title = (f"{table}. Metrics of h, "
-                 f"{figures.MODEL_LABELS[model]}")
+                 f"{model_class(first.scenario.model).label}")
         lines += [f"**{title}**", "", header + (
-            " Max constraint violation (m) |" if model == "plant" else ""),
-            "|---" * (7 + (model == "plant")) + "|"]
+            " Max constraint violation (m) |" if closures else ""),
+            "|---" * (7 + closures) + "|"]
         for case in PAPER_CASES:
             if not case.startswith(cases) or case not in results.metrics:
                 continue
@@ -113,7 +116,7 @@ def tables_markdown(results: CampaignResults) -> str:
                    f"{_fmt(m.steady_state_error, '.3e')} | "
                    f"{_fmt(m.computational_time, '.3f')} | "
                    f"{_fmt(m.peak_control_force, '.4e')} |")
-            if model == "plant":
+            if closures:
                 row += f" {_fmt(m.max_constraint_violation, '.2e')} |"
             lines.append(row)
         lines.append("")
@@ -140,7 +143,7 @@ def tables_markdown(results: CampaignResults) -> str:
 
 
 def _write_diagram_pictures(output_dir: Path, progress) -> None:
-    for model in MODELS:
+    for model in MODELS.names():
         scenario = load_scenario("B1").replace(model=model)
         dot_source = diagram_graphviz(build_diagram(scenario))
         dot_file = output_dir / f"diagram_{model}.dot"
@@ -172,13 +175,15 @@ def machine_info() -> dict:
             "date": time.strftime("%Y-%m-%d")}
 
 
-def campaign_scenarios(models=MODELS, duration: float | None = None,
+def campaign_scenarios(models=None, duration: float | None = None,
                        b_model: str = "plant"):
     """(label, Scenario) of every run of the campaign: the six cases of
     Table 10 (B1-B3 on ``b_model``; the paper's own Table 9 used its
     redundant model), then the two agreement tests on each model.
     ``duration`` shortens every run (None keeps each scenario's own,
-    T_s = 10 s)."""
+    T_s = 10 s); ``models``: the agreement tests' models (None: every
+    registered one)."""
+    models = MODELS.names() if models is None else models
     jobs = [(case, load_scenario(case)) for case in PAPER_CASES]
     jobs = [(case, s.replace(model=b_model) if case.startswith("B") else s)
             for case, s in jobs]
@@ -194,13 +199,14 @@ def campaign_scenarios(models=MODELS, duration: float | None = None,
 
 
 def run_campaign(output_dir: str | Path = "output/campaign",
-                 duration: float | None = None, models=MODELS,
+                 duration: float | None = None, models=None,
                  jobs: int | None = None, b_model: str = "plant",
                  progress=print) -> CampaignResults:
     """Runs the campaign with ``jobs`` worker processes (None: one per
     core) and writes its outputs (module docstring) into ``output_dir``;
     ``b_model`` is the model of cases B1-B3 (Table 9)."""
     output_dir = Path(output_dir)
+    models = MODELS.names() if models is None else models
     results = CampaignResults(output_dir=output_dir)
     labelled = campaign_scenarios(models, duration, b_model)
     start = time.perf_counter()
@@ -226,9 +232,9 @@ def run_campaign(output_dir: str | Path = "output/campaign",
     progress("writing figures ...")
     for number, (cases, kind) in FIGURES.items():
         runs = [results.runs[c] for c in PAPER_CASES if c.startswith(cases)]
-        model = runs[0].scenario.model
+        label = model_class(runs[0].scenario.model).label
         figure = figures.case_figure(
-            runs, kind, f"Figure {number} ({figures.MODEL_LABELS[model]}): ")
+            runs, kind, f"Figure {number} ({label}): ")
         figures.save_figure(
             figure, output_dir / "figures" / f"fig{number:02d}_{kind}.png")
     figures.save_figure(

@@ -16,12 +16,14 @@ import math
 import sys
 from pathlib import Path
 
-from lift_drake.io import ConfigError
-from lift_drake.parameters import LiftParameterError, LiftParameters, \
-    load_lift_parameters
+from lift_drake.errors import UserError
+from lift_drake.models import MODELS
+from lift_drake.parameters import LiftParameters, load_lift_parameters
 
-USER_ERRORS = (ConfigError, LiftParameterError, ValueError, FileNotFoundError)
-MODELS_CHOICES = ("minimal", "plant", "redundant")
+USER_ERRORS = (UserError, FileNotFoundError)
+"""What a user's input can cause: one line, exit status 2. Anything else
+is a bug and keeps its traceback."""
+MODELS_CHOICES = MODELS.names()
 
 
 def _positive_int(text: str) -> int:
@@ -114,7 +116,9 @@ def _cmd_run(args) -> None:
 
         meshcat = Meshcat()
         print(f"meshcat: {meshcat.web_url()}")
-    live = meshcat is not None and scenario.model == "plant"
+    from lift_drake.models import model_class
+
+    live = meshcat is not None and model_class(scenario.model).draws_itself
     if live and args.html:
         meshcat.StartRecording()
     result = simulate(scenario, meshcat=meshcat if live else None)

@@ -1,7 +1,7 @@
 """Statics, linearization and feedback-gain design (Sections 4.2 and 4.4).
 
 All functions take the paper's parameters (``LiftParameters``) and work in
-closed form; ``lift_drake.minimal_model`` gives the same answers through
+closed form; ``lift_drake.models.minimal`` gives the same answers through
 Drake's ``Linearize``, which the tests compare against these formulas.
 """
 
@@ -36,11 +36,10 @@ def final_force(params: LiftParameters) -> float:
 
 
 def equivalent_inertia(params: LiftParameters, theta: float) -> float:
-    """I_e(theta), eq. (48) (eq. 54 misprints 2 m_v L^2 for 2 m_r L^2)."""
-    L, m_r = params.L, params.inertia.roller_mass
-    return (params.m_w * L**2 * math.cos(theta) ** 2
-            + params.inertia.bar_mass * L**2 + 4 * params.bar_Izz
-            + 2 * m_r * L**2 * math.sin(theta) ** 2 + 2 * m_r * L**2)
+    """I_e(theta), eq. (48) (``models.minimal.equivalent_inertia``)."""
+    from lift_drake.models.minimal import equivalent_inertia as inertia
+
+    return inertia(params, math.cos(theta), math.sin(theta))
 
 
 @dataclass

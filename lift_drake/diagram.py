@@ -1,36 +1,45 @@
 """Assembly of the closed-loop diagram around any model (Figure 12).
 
-    feedforward ──┐
-                  ├─ control_sum ── F_c ──> model (minimal, plant, redundant)
-    feedback ─────┘                           │
-       ^───────────── roller_state [s, s'] ───┘
+    controller (feedforward + feedback) ── control_force ──> model
+       ^──────────────── actuator_state ─────────────────────┘
 
-``build_diagram(scenario)`` wires the paper's controller blocks to the model
-the scenario names. For the discrete plant it also logs, every output
-period, the plant state and the forces F_FF, F_FB, F_c (the lift state
-[theta, theta', h, h', s, s'] is computed from the logged plant states
-afterwards; the plant's ``lift_state`` system gives it as a port). The
-continuous models are not logged: a logger's
-periodic publish would cap the integrator's step at the output period, so
-``lift_drake.simulation`` samples their dense output instead.
+``build_diagram(scenario)`` takes the model and the controller that the
+scenario names from their registries (``lift_drake.models.MODELS``,
+``lift_drake.controllers.CONTROLLERS``) and wires them by their port names;
+it has no branch on either name. The signals recorded with every run are
+the model's ``lift_state``, ``actuator_state`` and ``extra_outputs``, and the
+controller's ``control_force`` and ``logged_outputs``:
+
+* a discrete model (the SAP plant) is recorded by loggers every output
+  period as it steps; outputs that the model computes from its own state
+  (``LiftModel.batch_outputs``) are evaluated from its logged state after
+  the run, all samples at once;
+* a continuous model (minimal, redundant) is not logged while it runs (a
+  logger's periodic publish would cap the integrator's step at the output
+  period): the diagram's ``recorded`` output port, all the signals side by
+  side, is evaluated afterwards on a context set from the integrator's dense
+  output at each output time (``lift_drake.simulation``).
 """
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from pydrake.lcm import DrakeLcm
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
-from pydrake.visualization import ApplyVisualizationConfig, VisualizationConfig
+from pydrake.systems.primitives import LogVectorOutput, Multiplexer
 
-from lift_drake.controllers import AddPaperController
-from lift_drake.mechanism import paper_mechanism
-from lift_drake.minimal_model import MinimalLiftModel, lift_states_from_states
-from lift_drake.plant import (AddLiftPlant, AddRollerStateOutput, LiftPlant,
-                              LiftStateObserver)
-from lift_drake.redundant_model import RedundantLiftModel
+from lift_drake.controllers import LiftController, make_controller
+from lift_drake.errors import UserError
+from lift_drake.models import (ACTUATOR_STATE_NAMES, LIFT_STATE_NAMES,
+                               LiftModel, make_model)
 from lift_drake.scenario import Scenario
+
+
+@dataclass
+class Signal:
+    """One recorded signal: an output port and the names of its entries."""
+
+    name: str
+    port: object
+    columns: tuple
 
 
 @dataclass
@@ -39,105 +48,93 @@ class LiftDiagram:
 
     diagram: object
     scenario: Scenario
+    model: LiftModel
+    controller: LiftController
+    signals: list = field(default_factory=list)
+    """The recorded Signals, in column order."""
     loggers: dict = field(default_factory=dict)
-    """VectorLogSinks of the plant by signal: plant_state,
-    feedforward_force, feedback_force, control_force."""
-    lift_plant: LiftPlant | None = None
-    model: object = None
-    """The continuous model's subsystem (None for the plant)."""
-    controller: object = None
-    """The ControllerPorts of the paper's controller."""
-    lcm: object = None
-    """The in-memory DrakeLcm of the visualization: the diagram keeps a
-    raw pointer to it, so it must live as long as the diagram."""
+    """Discrete models: signal name (or 'model_state') -> VectorLogSink."""
+    batched: tuple = ()
+    """Discrete models: the signals computed from the model's logged
+    state by ``model.batch_outputs``."""
 
-    def create_context(self):
-        """A context at the scenario's start: at rest at its start height,
-        all loops closed, t = 0."""
+    @property
+    def is_discrete(self) -> bool:
+        return self.model.is_discrete
+
+    def create_context(self, scenario: Scenario | None = None):
+        """A context at the start of ``scenario`` (default: the one built):
+        its load mass and controller parameters set, at rest at its start
+        height, all loops closed, t = 0. ``scenario`` may differ from the
+        built one only in ``Scenario.CONTEXT_FIELDS``."""
+        scenario = self.scenario if scenario is None else scenario.validate()
+        difference = self.scenario.structural_difference(scenario)
+        if difference is not None:
+            raise UserError(
+                f"scenario {scenario.name!r} differs from the diagram's in "
+                f"{difference}, which shapes the diagram: build a new one "
+                "(only these are set through the context: "
+                f"{', '.join(Scenario.CONTEXT_FIELDS)})")
         context = self.diagram.CreateDefaultContext()
-        height = self.scenario.start_height
-        if self.lift_plant is not None:
-            plant_context = self.lift_plant.plant.GetMyContextFromRoot(context)
-            self.lift_plant.set_height(plant_context, height)
-        elif self.scenario.model == "minimal":
-            self.model.GetMyContextFromRoot(context).SetContinuousState(
-                [self.scenario.lift.theta_of_height(height), 0.0])
-        else:   # the redundant model starts from its mechanism's q_0
-            self.model.GetMyContextFromRoot(context).SetContinuousState(
-                np.concatenate([self.model.q0,
-                                np.zeros(self.model.formulation.n_q)]))
+        self.model.SetLiftParameters(context, scenario.lift)
+        self.controller.SetParameters(context, scenario.lift)
+        self.model.SetRestState(context, scenario.start_height)
         return context
-
-    def lift_states_from_states(self, states) -> np.ndarray:
-        """The continuous model's lift_state for rows of its state."""
-        if self.scenario.model == "minimal":
-            return lift_states_from_states(self.scenario.lift, states)
-        return self.model.lift_states_from_states(states)
 
 
 def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
     """Builds the closed-loop diagram of ``scenario`` (validated first).
 
-    ``meshcat``: a ``pydrake.geometry.Meshcat`` to draw the plant in, used
+    ``meshcat``: a ``pydrake.geometry.Meshcat`` to draw the model in, used
     with ``scenario.visualization`` (a default VisualizationConfig if that is
-    None); ignored by the continuous models, which have no geometry.
+    None); a model without geometry ignores it.
     """
     scenario.validate()
-    params = scenario.lift
     builder = DiagramBuilder()
-    result = LiftDiagram(diagram=None, scenario=scenario)
+    controller = builder.AddSystem(make_controller(scenario))
+    model = builder.AddSystem(make_model(scenario, meshcat))
+    builder.Connect(model.GetOutputPort("actuator_state"),
+                    controller.GetInputPort("actuator_state"))
+    builder.Connect(controller.GetOutputPort("control_force"),
+                    model.GetInputPort("control_force"))
 
-    controller = result.controller = AddPaperController(
-        builder, params,
-        switched_off=scenario.controller == "equilibrium_force",
-        implementation=scenario.controller_blocks)
-    period = scenario.output_period
+    signals = [Signal("lift_state", model.GetOutputPort("lift_state"),
+                      LIFT_STATE_NAMES),
+               Signal("actuator_state", model.GetOutputPort("actuator_state"),
+                      ACTUATOR_STATE_NAMES)]
+    signals += [Signal(name, model.GetOutputPort(name), tuple(columns))
+                for name, columns in model.extra_outputs.items()]
+    signals += [Signal(name, controller.GetOutputPort(name), (name,))
+                for name in (*controller.logged_outputs, "control_force")]
+    result = LiftDiagram(diagram=None, scenario=scenario, model=model,
+                         controller=controller, signals=signals)
 
-    if scenario.model in ("minimal", "redundant"):
-        if scenario.model == "minimal":
-            model = MinimalLiftModel(params)
-        else:
-            model = RedundantLiftModel(
-                paper_mechanism(params, scenario.start_height),
-                method=scenario.redundant_method)
-        model = builder.AddNamedSystem(f"{scenario.model}_model", model)
-        control_input = model.GetInputPort("control_force")
-        roller_state = model.GetOutputPort("roller_state")
-        result.model = model
+    if model.is_discrete:
+        period = scenario.output_period
+        result.batched = tuple(s.name for s in signals
+                               if s.name in model.batched_outputs)
+        if result.batched:
+            result.loggers["model_state"] = LogVectorOutput(
+                model.GetOutputPort("state"), builder, period)
+        for signal in signals:
+            if signal.name not in result.batched:
+                result.loggers[signal.name] = LogVectorOutput(
+                    signal.port, builder, period)
+        for name, logger in result.loggers.items():
+            logger.set_name(f"log_{name}")
     else:
-        lift = AddLiftPlant(builder, params, scenario.plant)
-        control_input = lift.plant.get_actuation_input_port()
-        roller_state = AddRollerStateOutput(builder, lift).get_output_port()
-        observer = builder.AddNamedSystem("lift_state",
-                                          LiftStateObserver(lift))
-        builder.Connect(lift.plant.get_state_output_port(),
-                        observer.get_input_port())
-        result.lift_plant = lift
-        result.loggers["plant_state"] = LogVectorOutput(
-            lift.plant.get_state_output_port(), builder, period)
-        for name, system in (("feedforward_force", controller.feedforward),
-                             ("feedback_force", controller.feedback),
-                             ("control_force", controller.total)):
-            result.loggers[name] = LogVectorOutput(
-                system.get_output_port(), builder, period)
-        if meshcat is not None or scenario.visualization is not None:
-            result.lcm = DrakeLcm("memq://lift_drake")
-            ApplyVisualizationConfig(
-                scenario.visualization or VisualizationConfig(), builder,
-                plant=lift.plant, scene_graph=lift.scene_graph,
-                meshcat=meshcat, lcm=result.lcm)
-
-    builder.Connect(roller_state, controller.feedback.get_input_port())
-    builder.Connect(controller.total.get_output_port(), control_input)
-
-    for name, logger in result.loggers.items():
-        logger.set_name(f"log_{name}")
+        recorded = builder.AddNamedSystem("recorded", Multiplexer(
+            [len(s.columns) for s in signals]))
+        for k, signal in enumerate(signals):
+            builder.Connect(signal.port, recorded.get_input_port(k))
+        builder.ExportOutput(recorded.get_output_port(), "recorded")
     result.diagram = builder.Build()
     result.diagram.set_name(f"lift_{scenario.model}_{scenario.name}")
     return result
 
 
 def diagram_graphviz(lift_diagram: LiftDiagram) -> str:
-    """The diagram's Graphviz source (Drake's GetGraphvizString), depth 1:
-    the controller blocks, the model and the loggers (our Figure 12)."""
-    return lift_diagram.diagram.GetGraphvizString(max_depth=1)
+    """The diagram's Graphviz source (Drake's GetGraphvizString), depth 2:
+    the controller's blocks, the model's systems and the loggers (our
+    Figure 12)."""
+    return lift_diagram.diagram.GetGraphvizString(max_depth=2)

@@ -1,9 +1,9 @@
 """The paper's figures (4-11 and 13) from RunResults, as PNG.
 
 Line styles follow the paper: the first case of a group solid, the second
-dashed, the third dotted; Figure 13 marks the minimal model with triangles,
-the redundant-coordinate model with squares and the 3D plant (the paper's
-Simscape model) with circles.
+dashed, the third dotted; Figure 13 marks each model with its class's
+``marker`` (the minimal model triangles, the redundant-coordinate model
+squares, the 3D plant, the paper's Simscape model, circles).
 """
 
 import io
@@ -14,12 +14,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from lift_drake.io import write_bytes_atomic  # noqa: E402
+from lift_drake.models import model_class  # noqa: E402
 
 LINE_STYLES = ("-", "--", ":")
-MODEL_MARKERS = {"minimal": "^", "redundant": "s", "plant": "o"}
-MODEL_LABELS = {"minimal": "minimal model", "redundant": "redundant model",
-                "plant": "3D plant (SDF, SAP)"}
-"""How tables and figures name each model."""
 
 # (figure kind, panels of (column, y label))
 PANELS = {
@@ -77,9 +74,9 @@ def agreement_figure(static_results, dynamic_results):
             model = result.scenario.model
             every = max(1, len(result.time) // 20)
             axis.plot(result.time, result["h"], "-",
-                      marker=MODEL_MARKERS.get(model, "x"),
+                      marker=model_class(model).marker,
                       markevery=every, markerfacecolor="none",
-                      label=MODEL_LABELS.get(model, model))
+                      label=model_class(model).label)
         axis.set_title(title)
         axis.set_xlabel("$t$ (s)")
         axis.set_ylabel("$h$ (m)")

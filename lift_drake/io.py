@@ -6,6 +6,8 @@ import os
 import tempfile
 from pathlib import Path
 
+from lift_drake.errors import UserError
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -37,7 +39,7 @@ def write_text_atomic(filename: str | Path, text: str) -> Path:
     return write_bytes_atomic(filename, text.encode("utf-8"))
 
 
-class ConfigError(ValueError):
+class ConfigError(UserError):
     """A configuration file that cannot be read; the message is one line."""
 
 

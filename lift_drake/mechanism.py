@@ -2,9 +2,10 @@
 
 (Shipped for the paper's values as ``mechanisms/paper_lift.yaml``.)
 
-This is the input of the general-purpose redundant-coordinate formulation of
-Section 5 (``lift_drake.redundant_model``): nothing in that formulation is
-specific to the lift. ``paper_mechanism(params)`` writes the paper's lift as
+It is the one description of the lift: the general-purpose
+redundant-coordinate formulation of Section 5 (``lift_drake.models.redundant``)
+reads it, and the SDF generator (``lift_drake.sdf_model``) writes the SDF
+plant from it. ``paper_mechanism(params)`` writes the paper's lift as
 this data, from Table 4 (initial configuration), Table 5 (force elements)
 and Table 6 (kinematic pairs); ``mechanisms/paper_lift.yaml`` is its YAML for
 the paper's values, and ``load_mechanism`` reads any such file.
@@ -15,10 +16,12 @@ Body numbers follow the paper: 1-9 are the bodies, 0 the ground.
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
 from pydrake.common.yaml import yaml_dump_typed
 
 from lift_drake.io import load_yaml_typed, write_text_atomic
 from lift_drake.parameters import LiftParameterError, LiftParameters
+from lift_drake.rotations import joint_triad, rotation_from_euler
 
 JOINT_TYPES = ("revolute", "prismatic")
 
@@ -36,6 +39,14 @@ class Body:
     euler_xyz: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     """Initial Euler angles (alpha, beta, gamma) of the X-Y-Z sequence,
     eqs. (87)-(91) (Table 4)."""
+    payload_mass: float = 0.0
+    """A point mass rigidly attached at the centroid (the lift's load on
+    the platform, Section 5.1): it adds to the translational inertia and
+    the weight, not to the moments. The SDF writes it as a welded link."""
+
+    @property
+    def total_mass(self) -> float:
+        return self.mass + self.payload_mass
 
 
 @dataclass
@@ -102,6 +113,12 @@ class Mechanism:
                 raise LiftParameterError(
                     f"mechanism.bodies[{k}].mass = {body.mass!r} is "
                     "invalid: must be a finite number > 0")
+            if not (math.isfinite(body.payload_mass)
+                    and body.payload_mass >= 0):
+                raise LiftParameterError(
+                    f"mechanism.bodies[{k}].payload_mass = "
+                    f"{body.payload_mass!r} is invalid: must be a finite "
+                    "number >= 0")
             if len(body.moments) != 3 or not all(
                     math.isfinite(m) and m > 0 for m in body.moments):
                 raise LiftParameterError(
@@ -128,7 +145,8 @@ class Mechanism:
 def paper_mechanism(params: LiftParameters,
                     height: float | None = None) -> Mechanism:
     """The paper's lift: Table 4 (bodies), Table 5 (dampers), Table 6
-    (joints), body 6 actuated along +X. Roller moments: see NOTES.md.
+    (joints), body 6 actuated along +X. Roller moments: see
+    ``parameters.Inertia``.
 
     ``height``: the platform height of the initial configuration; Table 4
     with h_0 replaced by it (None: h_0 itself).
@@ -153,7 +171,7 @@ def paper_mechanism(params: LiftParameters,
         Body("rear_right_bar", **bar, position=[s0 / 2, W, h0 / 2],
              euler_xyz=[hp, 0, -th0]),
         # The load is a mass attached to the platform (Section 5.1).
-        Body("platform", mass=i.platform_mass + i.load_mass,
+        Body("platform", mass=i.platform_mass, payload_mass=i.load_mass,
              moments=list(i.platform_moments), position=[L / 2, W / 2, h0],
              euler_xyz=[hp, 0, 0]),
         Body("front_bottom_roller", **roller, position=[s0, 0, 0],
@@ -207,10 +225,6 @@ def _choose_w_coefficients(mechanism: Mechanism) -> None:
     """For each prismatic joint keep w_i = v_2,i and pick w_j in the plane
     of v_2,j, v_3,j orthogonal to w_i at the initial configuration (c_0 = 0),
     where w_i . w_j is most sensitive to a rotation about the axis."""
-    from lift_drake.redundant_model import joint_triad, rotation_from_euler
-
-    import numpy as np
-
     def world_triad(body_number, v):
         triad = joint_triad(np.array(v, float))
         if body_number == 0:

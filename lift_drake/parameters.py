@@ -24,8 +24,10 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_dump_typed
 
+from lift_drake.errors import UserError
 
-class LiftParameterError(ValueError):
+
+class LiftParameterError(UserError):
     """An invalid lift parameter; the message names the field and the range."""
 
 
@@ -114,7 +116,8 @@ class Inertia:
     The roller moments are the physically consistent set of a 0.04 m x
     0.075 m steel cylinder (one axial moment 1.482e-4 about its local x, two
     transverse moments 4.213e-4): Table 2 prints two "axial" moments, a typo
-    (NOTES.md). Rollers only translate, so no result depends on it.
+    (the two transverse moments of a cylinder are equal; see
+    docs/modeling.md). Rollers only translate, so no result depends on it.
     """
 
     load_mass: float = 2000.0
@@ -226,22 +229,31 @@ class LiftParameters:
     def g(self) -> float:
         return self.physical.gravity
 
+    def lumped_masses(self, load_mass=None):
+        """(m_w, m_e, m_v) of eqs. (49), (35), (57) for ``load_mass`` (any
+        scalar type: float, AutoDiffXd, Expression; None: the load of
+        Table 2)."""
+        i = self.inertia
+        load = i.load_mass if load_mass is None else load_mass
+        m_w = i.platform_mass + load                                  # (49)
+        m_e = m_w + 2 * i.bar_mass + 2 * i.roller_mass                # (35)
+        m_v = i.roller_mass - 0.5 * m_w                               # (57)
+        return m_w, m_e, m_v
+
     @property
     def m_w(self) -> float:
         """m_w = m_p + m_l, eq. (49)."""
-        return self.inertia.platform_mass + self.inertia.load_mass
+        return self.lumped_masses()[0]
 
     @property
     def m_e(self) -> float:
         """m_e = m_p + m_l + 2 m_b + 2 m_r, eq. (35)."""
-        i = self.inertia
-        return i.platform_mass + i.load_mass + 2 * i.bar_mass \
-            + 2 * i.roller_mass
+        return self.lumped_masses()[1]
 
     @property
     def m_v(self) -> float:
         """m_v = m_r - m_w / 2, eq. (57)."""
-        return self.inertia.roller_mass - 0.5 * self.m_w
+        return self.lumped_masses()[2]
 
     @property
     def sigma_e(self) -> float:

@@ -18,22 +18,13 @@ from pydrake.multibody.plant import MultibodyPlantConfig
 from pydrake.systems.analysis import SimulatorConfig
 from pydrake.visualization import VisualizationConfig
 
-from lift_drake.controllers import IMPLEMENTATIONS
+from lift_drake.controllers import CONTROLLERS
+from lift_drake.errors import UserError
 from lift_drake.io import ConfigError, load_yaml_typed
+from lift_drake.models import MODELS
 from lift_drake.parameters import LiftParameterError, LiftParameters, \
     check_height, check_positive
 from lift_drake.paths import SCENARIO_DIR
-from lift_drake.redundant_model import ACCELERATION_METHODS
-
-MODELS = ("minimal", "plant", "redundant")
-"""The models a scenario can run on: the minimal-coordinate model of
-Section 4, the SDF MultibodyPlant (the Simscape-like model) and the
-redundant-coordinate model of Section 5."""
-
-CONTROLLERS = ("feedforward_feedback", "equilibrium_force")
-"""``feedforward_feedback``: the paper's F_FF + F_FB (eq. 60).
-``equilibrium_force``: the controller switched off and set on its constant
-equilibrium force F_e (the static test of Section 6.4)."""
 
 
 def _default_simulator_config() -> SimulatorConfig:
@@ -46,7 +37,7 @@ def _default_simulator_config() -> SimulatorConfig:
 
 
 def _default_plant_config() -> MultibodyPlantConfig:
-    from lift_drake.plant import default_plant_config
+    from lift_drake.models.plant import default_plant_config
 
     return default_plant_config()
 
@@ -60,15 +51,19 @@ class Scenario:
     """A short label, used for file names and tables."""
     description: str = ""
     model: str = "minimal"
-    """One of MODELS."""
+    """A registered model (``lift_drake.models.MODELS``): minimal, plant,
+    redundant."""
     controller: str = "feedforward_feedback"
-    """One of CONTROLLERS."""
+    """A registered controller (``lift_drake.controllers.CONTROLLERS``):
+    feedforward_feedback (the paper's F_FF + F_FB, eq. 60) or
+    equilibrium_force (switched off at F_e, the static test of Section
+    6.4)."""
     controller_blocks: str = "leaf_systems"
     """How the controller is built: 'leaf_systems' (the Python LeafSystems
     SmoothstepFeedforward and PdFeedback) or 'primitives' (the same laws
     from Drake's C++ TrajectorySource and AffineSystem; faster)."""
     redundant_method: str = "augmented"
-    """For model 'redundant', how q'' is solved: 'augmented' (eq. 164 as
+    """For the redundant model, how q'' is solved: 'augmented' (eq. 164 as
     it stands) or 'partitioned' (the same equations in the GCP partition,
     faster; see RedundantFormulation.accelerations)."""
     lift: LiftParameters = field(default_factory=LiftParameters)
@@ -82,7 +77,7 @@ class Scenario:
     """Delta t of the logged output (s), Table 7."""
     plant: MultibodyPlantConfig = field(
         default_factory=_default_plant_config)
-    """For model 'plant': discrete SAP, time step 1 ms."""
+    """For the plant model: discrete SAP, time step 1 ms."""
     simulator: SimulatorConfig = field(
         default_factory=_default_simulator_config)
     """For the continuous models, 'minimal' and 'redundant' (the plant is
@@ -94,16 +89,11 @@ class Scenario:
     def validate(self) -> "Scenario":
         """Raises LiftParameterError naming the first invalid field."""
         prefix = f"scenario {self.name!r}: "
-        for name, choices in (("model", MODELS),
-                              ("controller", CONTROLLERS),
-                              ("controller_blocks", IMPLEMENTATIONS),
-                              ("redundant_method", ACCELERATION_METHODS)):
-            value = getattr(self, name)
-            if value not in choices:
-                raise LiftParameterError(
-                    f"{prefix}{name} = {value!r} is invalid: must be one of "
-                    f"{', '.join(choices)}")
         try:
+            model = MODELS.get(self.model)
+            controller = CONTROLLERS.get(self.controller)
+            model.check_scenario(self)
+            controller.check_scenario(self)
             self.lift.validate()
             for name in ("duration", "output_period"):
                 check_positive(name, getattr(self, name))
@@ -114,13 +104,7 @@ class Scenario:
             if self.initial_height is not None:
                 check_height("initial_height", self.initial_height,
                              self.lift.L)
-            if self.model == "plant":
-                from lift_drake.plant import check_plant_config
-
-                check_plant_config(self.plant)
-        except LiftParameterError as e:
-            raise LiftParameterError(prefix + str(e)) from None
-        except ValueError as e:
+        except UserError as e:
             raise LiftParameterError(prefix + str(e)) from None
         return self
 
@@ -129,9 +113,40 @@ class Scenario:
         """The platform height at t = 0."""
         if self.initial_height is not None:
             return self.initial_height
-        if self.controller == "equilibrium_force":
-            return self.lift.physical.final_height
-        return self.lift.physical.initial_height
+        return CONTROLLERS.get(self.controller).start_height(self.lift)
+
+    CONTEXT_FIELDS = ("name", "description", "initial_height", "duration",
+                      "output_period", "simulator", "lift.inertia.load_mass",
+                      "lift.control", "lift.physical.initial_height",
+                      "lift.physical.final_height")
+    """What a built diagram takes from another scenario through its
+    context (``LiftDiagram.create_context``): the run's settings, the load
+    mass, the controller's parameters, the start and target heights. The
+    other fields shape the diagram itself."""
+
+    def structural_difference(self, other: "Scenario") -> str | None:
+        """The first field, as a dotted path, in which ``other`` differs
+        from this scenario outside CONTEXT_FIELDS; None if none does."""
+        from pydrake.common.yaml import yaml_dump_typed, yaml_load_data
+
+        def flatten(data, prefix=""):
+            if isinstance(data, dict):
+                for key, value in data.items():
+                    yield from flatten(value, f"{prefix}{key}.")
+            else:
+                yield prefix[:-1], data
+
+        def fields(scenario):
+            return {path: value for path, value in flatten(yaml_load_data(
+                yaml_dump_typed(scenario)))
+                if not any(path == f or path.startswith(f + ".")
+                           for f in self.CONTEXT_FIELDS)}
+
+        mine, theirs = fields(self), fields(other)
+        for path in sorted(set(mine) | set(theirs)):
+            if mine.get(path) != theirs.get(path):
+                return path
+        return None
 
     def replace(self, **changes) -> "Scenario":
         """A deep copy with some fields changed: editing the copy's nested

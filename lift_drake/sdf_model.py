@@ -4,21 +4,25 @@
 ``sdf/scissor_lift.sdf`` is its output for the paper's values (a test keeps
 the two equal; regenerate with ``lift-drake write-sdf``).
 
-Bodies and frames follow the paper: every link frame is central and principal
-(Table 2) and posed as in Table 4's initial configuration (height h_0), with
-the Euler angles of Table 4 (X-Y-Z sequence, eqs. 88-91). Joint positions are
+The SDF is written from the lift's one description, ``mechanism.
+paper_mechanism``: every link frame is central and principal (Table 2) and
+posed as in Table 4's initial configuration (height h_0), with the Euler
+angles of Table 4 (X-Y-Z sequence, eqs. 88-91); the tree joints and the ball
+closures are Table 6's joints, split as ``TREE_JOINTS`` and ``CLOSURES``. Joint positions are
 therefore displacements from Table 4's configuration; the joint axes are
 chosen so that every pivot angle equals theta - theta_0 and every slider
-position equals s - s_0 (see ``lift_drake.plant``).
+position equals s - s_0 (see ``lift_drake.models.plant``).
 """
 
 import math
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 
+import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
 
+from lift_drake.mechanism import Mechanism, paper_mechanism
 from lift_drake.parameters import LiftParameters
+from lift_drake.rotations import rotation_from_euler
 
 MODEL_NAME = "scissor_lift"
 
@@ -65,22 +69,6 @@ HEADER_COMMENT = """
 """
 
 
-@dataclass
-class _Pose:
-    """A world pose at Table 4's configuration: centroid and Euler angles
-    (alpha, beta, gamma) of the X-Y-Z sequence of eqs. (87)-(91)."""
-
-    position: tuple
-    euler_xyz: tuple
-
-    def rotation(self) -> RotationMatrix:
-        """A = A_x(alpha) A_y(beta) A_z(gamma), eq. (88)."""
-        a, b, c = self.euler_xyz
-        return (RotationMatrix.MakeXRotation(a)
-                @ RotationMatrix.MakeYRotation(b)
-                @ RotationMatrix.MakeZRotation(c))
-
-
 def _fmt(x: float) -> str:
     """Deterministic float text; tiny round-off is printed as 0."""
     return "0" if abs(x) < 1e-15 else format(float(x), ".15g")
@@ -90,82 +78,68 @@ def _vec(values) -> str:
     return " ".join(_fmt(v) for v in values)
 
 
-def table4_poses(params: LiftParameters) -> dict:
-    """The initial configuration of Table 4, keyed by link name."""
-    h0, s0, th0 = params.physical.initial_height, params.s_0, params.theta_0
-    L, W = params.L, params.geometry.platform_width
-    half_pi = math.pi / 2
-    bar_1 = (half_pi, 0.0, th0)
-    bar_2 = (half_pi, 0.0, -th0)
-    roller = (half_pi, half_pi, 0.0)
-    return {
-        "front_left_bar": _Pose((s0 / 2, 0, h0 / 2), bar_1),         # body 1
-        "front_right_bar": _Pose((s0 / 2, 0, h0 / 2), bar_2),        # body 2
-        "rear_left_bar": _Pose((s0 / 2, W, h0 / 2), bar_1),          # body 3
-        "rear_right_bar": _Pose((s0 / 2, W, h0 / 2), bar_2),         # body 4
-        "platform": _Pose((L / 2, W / 2, h0), (half_pi, 0.0, 0.0)),  # body 5
-        "front_bottom_roller": _Pose((s0, 0, 0), roller),            # body 6
-        "front_top_roller": _Pose((s0, 0, h0), roller),              # body 7
-        "rear_bottom_roller": _Pose((s0, W, 0), roller),             # body 8
-        "rear_top_roller": _Pose((s0, W, h0), roller),               # body 9
-    }
-
-
-def _tree_joints(params: LiftParameters):
-    """(name, child, parent, type, joint point in the child frame, axis in
-    the model frame at Table 4's configuration) of the 9 tree joints."""
-    half_L = params.L / 2
-    return [
-        ("pivot_O", "front_left_bar", "ground", "revolute",
-         (-half_L, 0, 0), (0, -1, 0)),
-        ("slider_A", "front_bottom_roller", "ground", "prismatic",
-         (0, 0, 0), (1, 0, 0)),
-        ("pivot_A", "front_right_bar", "front_bottom_roller", "revolute",
-         (half_L, 0, 0), (0, 1, 0)),
-        ("pivot_D", "platform", "front_right_bar", "revolute",
-         (-half_L, 0, params.geometry.platform_width / 2), (0, -1, 0)),
-        ("slider_B", "front_top_roller", "platform", "prismatic",
-         (0, 0, 0), (1, 0, 0)),
-        ("pivot_O_rear", "rear_left_bar", "ground", "revolute",
-         (-half_L, 0, 0), (0, -1, 0)),
-        ("slider_A_rear", "rear_bottom_roller", "ground", "prismatic",
-         (0, 0, 0), (1, 0, 0)),
-        ("pivot_A_rear", "rear_right_bar", "rear_bottom_roller", "revolute",
-         (half_L, 0, 0), (0, 1, 0)),
-        ("slider_B_rear", "rear_top_roller", "platform", "prismatic",
-         (0, 0, 0), (1, 0, 0)),
-    ]
-
+TREE_JOINTS = (
+    # (SDF joint, Table 6 joint, the child's side of it, axis sign)
+    ("pivot_O", "O", "i", 1), ("slider_A", "A_guide", "i", 1),
+    ("pivot_A", "A", "i", -1), ("pivot_D", "D", "j", 1),
+    ("slider_B", "B_guide", "i", 1), ("pivot_O_rear", "O'", "i", 1),
+    ("slider_A_rear", "A'_guide", "i", 1), ("pivot_A_rear", "A'", "i", -1),
+    ("slider_B_rear", "B'_guide", "i", 1),
+)
+"""The spanning tree of the header comment, as Table 6 joints: each tree
+joint's child is body i or body j of that joint, and its axis is the
+child's Table 6 axis v (in the model frame at Table 4's configuration)
+times the sign, chosen so that pivot angles are theta - theta_0."""
+CLOSURES = ("E", "B", "E'", "B'", "D'")
+"""The Table 6 joints that become ball constraints (body i = A, body j =
+B, at the joints' points u_i and u_j)."""
 
 ACTUATED_JOINT = "slider_A"
 """The one actuated joint: the front bottom roller's guide (force F_c)."""
+GROUND = "ground"
+"""The name of body 0 (the ground link, welded to the world)."""
 
 
-def ball_constraints(params: LiftParameters):
+def _joints_by_name(mechanism: Mechanism) -> dict:
+    return {joint.name: joint for joint in mechanism.joints}
+
+
+def _body_name(mechanism: Mechanism, number: int) -> str:
+    return GROUND if number == 0 else mechanism.bodies[number - 1].name
+
+
+def _tree_joints(mechanism: Mechanism):
+    """(name, child, parent, type, joint point in the child frame, axis in
+    the model frame, damping) of the tree joints, from Table 6 and Table 5
+    (a damper between the same two bodies gives the joint damping)."""
+    joints = _joints_by_name(mechanism)
+    rows = []
+    for name, table6, side, sign in TREE_JOINTS:
+        joint = joints[table6]
+        child, parent = ((joint.body_i, joint.body_j) if side == "i"
+                         else (joint.body_j, joint.body_i))
+        point, axis = ((joint.u_i, joint.v_i) if side == "i"
+                       else (joint.u_j, joint.v_j))
+        rotation = rotation_from_euler(
+            mechanism.bodies[child - 1].euler_xyz)
+        world_axis = sign * (rotation @ np.asarray(axis, float))
+        damping = sum(d.damping for d in mechanism.dampers
+                      if {d.body_i, d.body_j} == {child, parent})
+        rows.append((name, _body_name(mechanism, child),
+                     _body_name(mechanism, parent), joint.type,
+                     tuple(point), tuple(world_axis), damping))
+    return rows
+
+
+def ball_constraints(params: LiftParameters,
+                     mechanism: Mechanism | None = None):
     """(body A, p_AP, body B, p_BQ) of the five loop closures."""
-    half_L = params.L / 2
-    half_W = params.geometry.platform_width / 2
-    return [
-        ("front_left_bar", (0, 0, 0), "front_right_bar", (0, 0, 0)),    # E
-        ("front_left_bar", (half_L, 0, 0), "front_top_roller", (0, 0, 0)),
-        ("rear_left_bar", (0, 0, 0), "rear_right_bar", (0, 0, 0)),      # E'
-        ("rear_left_bar", (half_L, 0, 0), "rear_top_roller", (0, 0, 0)),
-        ("rear_right_bar", (-half_L, 0, 0), "platform",
-         (-half_L, 0, -half_W)),                                         # D'
-    ]
-
-
-def _inertias(params: LiftParameters) -> dict:
-    i = params.inertia
-    bar = (i.bar_mass, i.bar_moments)
-    roller = (i.roller_mass, i.roller_moments)
-    return {
-        "front_left_bar": bar, "front_right_bar": bar,
-        "rear_left_bar": bar, "rear_right_bar": bar,
-        "platform": (i.platform_mass, i.platform_moments),
-        "front_bottom_roller": roller, "front_top_roller": roller,
-        "rear_bottom_roller": roller, "rear_top_roller": roller,
-    }
+    mechanism = mechanism or paper_mechanism(params)
+    joints = _joints_by_name(mechanism)
+    return [(_body_name(mechanism, joints[name].body_i),
+             tuple(joints[name].u_i),
+             _body_name(mechanism, joints[name].body_j),
+             tuple(joints[name].u_j)) for name in CLOSURES]
 
 
 _COLORS = {
@@ -216,11 +190,13 @@ def _visual_of(name: str, params: LiftParameters):
 
 
 def lift_sdf_text(params: LiftParameters) -> str:
-    """The SDF text of the lift for ``params`` (validated first)."""
+    """The SDF text of the lift for ``params`` (validated first), written
+    from ``paper_mechanism(params)``: its bodies posed as in Table 4, its
+    Table 6 joints as TREE_JOINTS and CLOSURES, its Table 5 dampers as
+    joint damping."""
     params.validate()
     g = params.geometry
-    poses = table4_poses(params)
-    inertias = _inertias(params)
+    mechanism = paper_mechanism(params)
 
     sdf = ET.Element("sdf", {"version": "1.9",
                              "xmlns:drake": "http://drake.mit.edu"})
@@ -238,24 +214,24 @@ def lift_sdf_text(params: LiftParameters) -> str:
     ET.SubElement(weld, "parent").text = "world"
     ET.SubElement(weld, "child").text = "ground"
 
-    for name, pose in poses.items():
-        link = ET.SubElement(model, "link", name=name)
-        rpy = RollPitchYaw(pose.rotation()).vector()
-        ET.SubElement(link, "pose").text = _pose_text(pose.position, rpy)
-        mass, moments = inertias[name]
-        _add_inertial(link, mass, moments)
-        kind, size, color, visual_pose = _visual_of(name, params)
+    for body in mechanism.bodies:
+        link = ET.SubElement(model, "link", name=body.name)
+        rpy = RollPitchYaw(RotationMatrix(
+            rotation_from_euler(body.euler_xyz))).vector()
+        ET.SubElement(link, "pose").text = _pose_text(body.position, rpy)
+        _add_inertial(link, body.mass, body.moments)
+        kind, size, color, visual_pose = _visual_of(body.name, params)
         _add_visual(link, "visual", visual_pose, kind, size, color)
 
-    # The load: a mass welded to the platform at its centroid (the paper
-    # lumps it with body 5; its height V above the platform does not enter
-    # the dynamics because the load only translates, NOTES.md). A point mass;
-    # the box is only drawn.
+    # The load: the platform's payload, a mass welded to it at its centroid
+    # (the paper lumps it with body 5; its height V above the platform does
+    # not enter the dynamics because the load only translates). A point
+    # mass; the box is only drawn.
     load = ET.SubElement(model, "link", name="load")
-    platform_pose = poses["platform"]
-    ET.SubElement(load, "pose").text = _pose_text(platform_pose.position,
+    platform = next(b for b in mechanism.bodies if b.name == "platform")
+    ET.SubElement(load, "pose").text = _pose_text(platform.position,
                                                   (0, 0, 0))
-    _add_inertial(load, params.inertia.load_mass, (0, 0, 0))
+    _add_inertial(load, platform.payload_mass, (0, 0, 0))
     load_height = 0.4 * g.platform_width
     _add_visual(load, "visual",
                 _pose_text((0, 0, g.platform_thickness / 2 + load_height / 2),
@@ -266,8 +242,8 @@ def lift_sdf_text(params: LiftParameters) -> str:
     ET.SubElement(load_weld, "parent").text = "platform"
     ET.SubElement(load_weld, "child").text = "load"
 
-    damping = params.physical.viscous_damping
-    for name, child, parent, kind, point, axis in _tree_joints(params):
+    for name, child, parent, kind, point, axis, damping in \
+            _tree_joints(mechanism):
         joint = ET.SubElement(model, "joint", name=name, type=kind)
         ET.SubElement(joint, "parent").text = parent
         ET.SubElement(joint, "child").text = child
@@ -284,7 +260,7 @@ def lift_sdf_text(params: LiftParameters) -> str:
             limit = ET.SubElement(axis_element, "limit")
             ET.SubElement(limit, "effort").text = "0"
 
-    for body_A, p_AP, body_B, p_BQ in ball_constraints(params):
+    for body_A, p_AP, body_B, p_BQ in ball_constraints(params, mechanism):
         ball = ET.SubElement(model, "drake:ball_constraint")
         ET.SubElement(ball, "drake:ball_constraint_body_A").text = body_A
         ET.SubElement(ball, "drake:ball_constraint_p_AP").text = _vec(p_AP)

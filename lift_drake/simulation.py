@@ -1,10 +1,16 @@
 """Running a scenario and holding what it produced.
 
-``simulate(scenario)`` builds the closed loop, runs it for T_s and returns a
-``RunResult``: the time histories at every output sample, the wall time of
-the simulation (the paper's "computational time") and, for the plant, the
-constraint violation and platform tilt. ``simulate_many`` runs a list of
-scenarios on several processes.
+``simulate(scenario)`` builds the closed loop (or reuses one), runs it for
+T_s and returns a ``RunResult``: every recorded signal at every output
+sample (``diagram.build_diagram`` says which and how), and the wall times of
+the build, of the simulation itself (the paper's "computational time") and
+of the recording. ``simulate_many`` runs a list of scenarios on several
+processes.
+
+Linear algebra runs on one BLAS thread inside ``simulate``: the models'
+matrices are small (the redundant model's are at most 125 x 125), and
+OpenBLAS's threads only add synchronization to them (a 2 s redundant-model
+run took 10-27 s with the default threading on 2 cores, 2.2 s with one).
 """
 
 import io
@@ -13,20 +19,31 @@ import multiprocessing
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-from lift_drake.design import feedback_gains, linearize_at
+from lift_drake.controllers import CONTROLLERS
+from lift_drake.design import linearize_at
 from lift_drake.diagram import LiftDiagram, build_diagram
+from lift_drake.errors import UserError
 from lift_drake.io import write_text_atomic
-from lift_drake.minimal_model import LIFT_STATE_NAMES
+from lift_drake.models import MODELS
 from lift_drake.scenario import Scenario
 
 FORCE_NAMES = ("feedforward_force", "feedback_force", "control_force")
-BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")
-PLANT_COLUMNS = ["constraint_violation", "platform_tilt"]
+"""The paper controller's force columns (Figures 7 and 11)."""
+
+
+@contextmanager
+def single_blas_thread():
+    """numpy's BLAS limited to one thread inside the block (threadpoolctl)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        yield
 
 
 @dataclass
@@ -35,39 +52,68 @@ class RunResult:
 
     scenario: Scenario
     time: np.ndarray
-    lift_state: np.ndarray
-    """(N, 6): theta, theta', h, h', s, s' (LIFT_STATE_NAMES)."""
-    forces: np.ndarray
-    """(N, 3): F_FF, F_FB, F_c (N), FORCE_NAMES."""
+    signals: dict
+    """Signal name -> (N, k) array, in recording order (``build_diagram``):
+    lift_state, actuator_state, the model's extra outputs, the controller's
+    logged outputs and control_force."""
+    signal_columns: dict
+    """Signal name -> its k column names."""
     wall_time: float
-    """Wall-clock seconds of the simulation (see ``simulate``)."""
-    constraint_violation: np.ndarray | None = None
-    """(N,): the largest ball-constraint violation (m); plant only."""
-    platform_tilt: np.ndarray | None = None
-    """(N,): the platform's largest of |roll|, |pitch| (rad); plant only."""
+    """Wall-clock seconds of the simulation itself: the discrete plant's
+    stepping, or the continuous models' integration."""
+    record_time: float = 0.0
+    """Wall-clock seconds spent recording after the simulation (evaluating
+    the outputs at the samples)."""
+    build_time: float = 0.0
+    """Wall-clock seconds building the diagram (0 when one was reused)."""
+
+    @property
+    def total_time(self) -> float:
+        """The whole ``simulate()``: build + simulation + recording."""
+        return self.build_time + self.wall_time + self.record_time
+
+    def signal(self, name: str) -> np.ndarray | None:
+        return self.signals.get(name)
+
+    @property
+    def lift_state(self) -> np.ndarray:
+        """(N, 6): theta, theta', h, h', s, s' (LIFT_STATE_NAMES)."""
+        return self.signals["lift_state"]
+
+    @property
+    def forces(self) -> np.ndarray:
+        """(N, 3): F_FF, F_FB, F_c (N), FORCE_NAMES."""
+        return np.column_stack([self[name] for name in FORCE_NAMES])
+
+    @property
+    def constraint_violation(self) -> np.ndarray | None:
+        """(N,): the largest ball-constraint violation (m); models with
+        closures only."""
+        value = self.signals.get("constraint_violation")
+        return None if value is None else value[:, 0]
+
+    @property
+    def platform_tilt(self) -> np.ndarray | None:
+        """(N,): the platform's largest of |roll|, |pitch| (rad)."""
+        value = self.signals.get("platform_tilt")
+        return None if value is None else value[:, 0]
 
     def __getitem__(self, name: str) -> np.ndarray:
-        """A column by name: 't', a LIFT_STATE_NAMES or FORCE_NAMES entry,
-        or (plant only) a PLANT_COLUMNS entry."""
+        """A column by name: 't' or any column of a signal."""
         if name == "t":
             return self.time
-        if name in LIFT_STATE_NAMES:
-            return self.lift_state[:, LIFT_STATE_NAMES.index(name)]
-        if name in FORCE_NAMES:
-            return self.forces[:, FORCE_NAMES.index(name)]
-        if name in PLANT_COLUMNS and getattr(self, name) is not None:
-            return getattr(self, name)
+        for signal, columns in self.signal_columns.items():
+            if name in columns:
+                return self.signals[signal][:, columns.index(name)]
         raise KeyError(f"no column {name!r} in this run")
 
     @property
     def columns(self) -> list[str]:
-        names = ["t", *LIFT_STATE_NAMES, *FORCE_NAMES]
-        if self.constraint_violation is not None:
-            names += PLANT_COLUMNS
-        return names
+        return ["t", *(c for columns in self.signal_columns.values()
+                       for c in columns)]
 
     def to_csv_text(self) -> str:
-        table = np.column_stack([self[name] for name in self.columns])
+        table = np.column_stack([self.time, *self.signals.values()])
         buffer = io.StringIO()
         np.savetxt(buffer, table, delimiter=",", fmt="%.12g",
                    header=",".join(self.columns), comments="")
@@ -76,34 +122,6 @@ class RunResult:
     def write_csv(self, filename) -> None:
         """Writes the time histories as CSV (atomically)."""
         write_text_atomic(filename, self.to_csv_text())
-
-
-def _plant_columns(lift_diagram: LiftDiagram, states: np.ndarray):
-    """(lift state, constraint violation, platform tilt) at every logged
-    plant state (columns of ``states``)."""
-    lift = lift_diagram.lift_plant
-    plant_context = lift.plant.CreateDefaultContext()
-    n = states.shape[1]
-    lift_states, violations, tilts = np.empty((n, 6)), np.empty(n), \
-        np.empty(n)
-    for k in range(n):
-        lift.plant.SetPositionsAndVelocities(plant_context, states[:, k])
-        lift_states[k], violations[k], tilts[k] = lift.measure(plant_context)
-    return lift_states, violations, tilts
-
-
-def _sample_dense_output(lift_diagram: LiftDiagram, trajectory,
-                         times: np.ndarray):
-    """(lift_state, forces) of a continuous model at ``times`` from the
-    integrator's dense output of the model's state."""
-    states = trajectory.vector_values(times).T
-    lift_state = lift_diagram.lift_states_from_states(states)
-    controller = lift_diagram.controller
-    s, s_dot = lift_state[:, 4], lift_state[:, 5]
-    feedforward = controller.feedforward.force(times)
-    feedback = controller.feedback.force(s, s_dot)
-    return lift_state, np.column_stack([feedforward, feedback,
-                                        feedforward + feedback])
 
 
 STABILITY_FRACTION = 0.85
@@ -117,17 +135,17 @@ STABILITY_INTERVALS = {"runge_kutta2": 2.0, "runge_kutta3": 2.5,
 def stable_step(scenario: Scenario) -> float:
     """The largest step an explicit integrator can take stably on the
     closed loop: ``STABILITY_FRACTION`` of its stability interval over the
-    fastest pole of the loop linearized at theta_e (eqs. 68-71). Error
-    control alone would find this limit too, by rejecting the steps that
-    cross it; capping the step there avoids those rejections (a fifth of
-    the derivative evaluations of case B1 on the redundant model). Implicit
+    fastest pole of the loop linearized at theta_e (eqs. 68-71) with the
+    controller's gains (``LiftController.linear_gains``). Error control
+    alone would find this limit too, by rejecting the steps that cross it;
+    capping the step there avoids those rejections (a fifth of the
+    derivative evaluations of case B1 on the redundant model). Implicit
     schemes and unknown ones: no cap (inf)."""
     interval = STABILITY_INTERVALS.get(scenario.simulator.integration_scheme)
     if interval is None:
         return math.inf
     lift = scenario.lift
-    k_c, sigma_c = (0.0, 0.0) if scenario.controller == "equilibrium_force" \
-        else feedback_gains(lift)
+    k_c, sigma_c = CONTROLLERS.get(scenario.controller).linear_gains(lift)
     poles = linearize_at(lift, lift.theta_e, k_c, sigma_c).poles
     return STABILITY_FRACTION * interval / np.max(np.abs(poles))
 
@@ -138,57 +156,98 @@ def output_times(scenario: Scenario) -> np.ndarray:
     return np.arange(n + 1) * scenario.output_period
 
 
+def _record_dense(lift_diagram: LiftDiagram, context, trajectory,
+                  times: np.ndarray) -> dict:
+    """Every signal at ``times``: the diagram's ``recorded`` port evaluated
+    on ``context`` set to each time and to the dense output's state then."""
+    states = trajectory.vector_values(times)
+    port = lift_diagram.diagram.GetOutputPort("recorded")
+    values = np.empty((len(times), port.size()))
+    for k, t in enumerate(times):
+        # SetContinuousState, not a write through a vector fetched once:
+        # Drake invalidates the cached outputs when the state is set.
+        context.SetTime(t)
+        context.SetContinuousState(states[:, k])
+        values[k] = port.Eval(context)
+    signals, start = {}, 0
+    for signal in lift_diagram.signals:
+        width = len(signal.columns)
+        signals[signal.name] = values[:, start:start + width]
+        start += width
+    return signals
+
+
+def _record_logged(lift_diagram: LiftDiagram, context):
+    """(sample times, every signal) of a discrete model from its loggers;
+    the batched outputs from its logged state."""
+    logs = {name: logger.FindLog(context)
+            for name, logger in lift_diagram.loggers.items()}
+    times = next(iter(logs.values())).sample_times().copy()
+    batched = {}
+    if lift_diagram.batched:
+        batched = lift_diagram.model.batch_outputs(
+            logs["model_state"].data().T)
+    signals = {}
+    for signal in lift_diagram.signals:
+        signals[signal.name] = (batched[signal.name]
+                                if signal.name in lift_diagram.batched
+                                else logs[signal.name].data().T.copy())
+    return times, signals
+
+
 def simulate(scenario: Scenario, meshcat=None,
              lift_diagram: LiftDiagram | None = None) -> RunResult:
     """Runs ``scenario`` from its start state for ``scenario.duration``.
 
-    The discrete plant is logged every output period as it steps
-    (``wall_time`` covers the stepping; the lift state, constraint
-    violation and tilt are computed from the logged states afterwards). A
+    The discrete plant is logged every output period as it steps. A
     continuous model (minimal, redundant) is integrated with error control
-    and its dense output (Hermite interpolation of the steps) is sampled at
-    the output times, so the output period does not cap the step size.
-    ``wall_time`` covers the integration and the sampling.
+    and its dense output (Hermite interpolation of the steps) gives the
+    state at the output times, where the diagram's outputs are evaluated,
+    so the output period does not cap the step size.
 
-    ``meshcat`` draws the plant live (see ``build_diagram``);
-    ``lift_diagram`` reuses a diagram already built for this scenario.
+    ``meshcat`` draws the model live (see ``build_diagram``);
+    ``lift_diagram`` reuses a diagram already built: ``scenario`` may then
+    differ from the one it was built for in ``Scenario.CONTEXT_FIELDS``
+    (load mass, gains, T_a, heights, run settings), which are set in the
+    context.
     """
-    lift_diagram = lift_diagram or build_diagram(scenario, meshcat)
-    context = lift_diagram.create_context()
-    simulator = Simulator(lift_diagram.diagram, context)
-    continuous = lift_diagram.lift_plant is None
-    if continuous:
-        ApplySimulatorConfig(scenario.simulator, simulator)
-        integrator = simulator.get_mutable_integrator()
-        integrator.set_maximum_step_size(
-            min(scenario.simulator.max_step_size, stable_step(scenario)))
-    simulator.Initialize()
-    start = time.perf_counter()
-    if continuous:
-        integrator.StartDenseIntegration()
-        simulator.AdvanceTo(scenario.duration)
-        trajectory = integrator.StopDenseIntegration()
-        times = output_times(scenario)
-        # The model holds the diagram's only continuous state.
-        lift_state, forces = _sample_dense_output(lift_diagram, trajectory,
-                                                  times)
+    with single_blas_thread():
+        start = time.perf_counter()
+        built_here = lift_diagram is None
+        lift_diagram = lift_diagram or build_diagram(scenario, meshcat)
+        build_time = time.perf_counter() - start if built_here else 0.0
+        context = lift_diagram.create_context(scenario)
+        simulator = Simulator(lift_diagram.diagram, context)
+        continuous = not lift_diagram.is_discrete
+        if continuous:
+            ApplySimulatorConfig(scenario.simulator, simulator)
+            integrator = simulator.get_mutable_integrator()
+            integrator.set_maximum_step_size(
+                min(scenario.simulator.max_step_size, stable_step(scenario)))
+        simulator.Initialize()
+        start = time.perf_counter()
+        if continuous:
+            integrator.StartDenseIntegration()
+            simulator.AdvanceTo(scenario.duration)
+            trajectory = integrator.StopDenseIntegration()
+        else:
+            simulator.AdvanceTo(scenario.duration)
         wall_time = time.perf_counter() - start
-        return RunResult(scenario=scenario, time=times,
-                         lift_state=lift_state, forces=forces,
-                         wall_time=wall_time)
+        start = time.perf_counter()
+        if continuous:
+            times = output_times(scenario)
+            signals = _record_dense(lift_diagram, context, trajectory, times)
+        else:
+            times, signals = _record_logged(lift_diagram, context)
+        record_time = time.perf_counter() - start
+    return RunResult(
+        scenario=scenario, time=times, signals=signals,
+        signal_columns={s.name: s.columns for s in lift_diagram.signals},
+        wall_time=wall_time, record_time=record_time, build_time=build_time)
 
-    simulator.AdvanceTo(scenario.duration)
-    wall_time = time.perf_counter() - start
-    logs = {name: logger.FindLog(context)
-            for name, logger in lift_diagram.loggers.items()}
-    forces = np.column_stack([logs[name].data()[0] for name in FORCE_NAMES])
-    lift_state, violation, tilt = _plant_columns(
-        lift_diagram, logs["plant_state"].data())
-    return RunResult(scenario=scenario,
-                     time=logs["plant_state"].sample_times().copy(),
-                     lift_state=lift_state, forces=forces,
-                     wall_time=wall_time, constraint_violation=violation,
-                     platform_tilt=tilt)
+
+_RESULT_FIELDS = ("time", "signals", "signal_columns", "wall_time",
+                  "record_time", "build_time")
 
 
 def _simulate_from_yaml(text: str) -> dict:
@@ -197,15 +256,12 @@ def _simulate_from_yaml(text: str) -> dict:
     from pydrake.common.yaml import yaml_load_typed
 
     result = simulate(yaml_load_typed(schema=Scenario, data=text))
-    return {name: getattr(result, name) for name in (
-        "time", "lift_state", "forces", "wall_time",
-        "constraint_violation", "platform_tilt")}
+    return {name: getattr(result, name) for name in _RESULT_FIELDS}
 
 
 def _expected_cost(scenario: Scenario) -> float:
-    """Rough wall seconds per simulated second, for scheduling only."""
-    per_second = {"minimal": 0.01, "plant": 0.15, "redundant": 0.6}
-    return per_second[scenario.model] * scenario.duration
+    """Rough wall seconds of a run, for scheduling only."""
+    return MODELS.get(scenario.model).expected_cost * scenario.duration
 
 
 def default_jobs() -> int:
@@ -223,7 +279,7 @@ def simulate_many(scenarios, jobs: int | None = None, on_done=None):
     scenarios = [s.validate() for s in scenarios]
     jobs = default_jobs() if jobs is None else jobs
     if jobs < 1:
-        raise ValueError(f"jobs = {jobs!r} is invalid: must be >= 1")
+        raise UserError(f"jobs = {jobs!r} is invalid: must be >= 1")
     results = [None] * len(scenarios)
     if jobs == 1 or len(scenarios) == 1:
         for k, scenario in enumerate(scenarios):
@@ -232,29 +288,16 @@ def simulate_many(scenarios, jobs: int | None = None, on_done=None):
                 on_done(k, results[k])
         return results
     context = multiprocessing.get_context("spawn")
-    # One BLAS thread per worker: the workers already fill the cores, and
-    # the redundant model's small solves only lose from threading.
-    saved = {v: os.environ.get(v) for v in BLAS_THREAD_VARIABLES}
-    os.environ.update({v: "1" for v in BLAS_THREAD_VARIABLES})
     # Longest first, so that no long run starts last.
     order = sorted(range(len(scenarios)),
                    key=lambda k: -_expected_cost(scenarios[k]))
-    try:
-        with ProcessPoolExecutor(max_workers=jobs,
-                                 mp_context=context) as pool:
-            futures = {pool.submit(_simulate_from_yaml,
-                                   yaml_dump_typed(scenarios[k])): k
-                       for k in order}
-            for future in as_completed(futures):
-                k = futures[future]
-                results[k] = RunResult(scenario=scenarios[k],
-                                       **future.result())
-                if on_done:
-                    on_done(k, results[k])
-    finally:
-        for variable, value in saved.items():
-            if value is None:
-                os.environ.pop(variable, None)
-            else:
-                os.environ[variable] = value
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+        futures = {pool.submit(_simulate_from_yaml,
+                               yaml_dump_typed(scenarios[k])): k
+                   for k in order}
+        for future in as_completed(futures):
+            k = futures[future]
+            results[k] = RunResult(scenario=scenarios[k], **future.result())
+            if on_done:
+                on_done(k, results[k])
     return results

@@ -1,7 +1,7 @@
 """Meshcat pictures of any model's run.
 
 The SDF plant draws itself live (``build_diagram(scenario, meshcat)``). The
-continuous models have no geometry; ``animate(result, meshcat)`` replays
+models without geometry (``LiftModel.draws_itself`` False) ``animate(result, meshcat)`` replays
 their motion on the plant's geometry: at each frame the plant is put in the
 consistent configuration of the run's platform height h(t) and published,
 so a meshcat recording (``Meshcat.StaticHtml()``) can be saved for every
@@ -12,7 +12,7 @@ import numpy as np
 from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.systems.framework import DiagramBuilder
 
-from lift_drake.plant import AddLiftPlant
+from lift_drake.models.plant import AddLiftPlant
 
 
 def animate(result, meshcat, frame_rate: float = 30.0) -> int:

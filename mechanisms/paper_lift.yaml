@@ -7,46 +7,55 @@ bodies:
   moments: [0.004981, 1.698, 1.702]
   position: [0.5809475019311126, 0.0, 0.15]
   euler_xyz: [1.5707963267948966, 0.0, 0.25268025514207865]
+  payload_mass: 0.0
 - name: front_right_bar
   mass: 14.148
   moments: [0.004981, 1.698, 1.702]
   position: [0.5809475019311126, 0.0, 0.15]
   euler_xyz: [1.5707963267948966, 0.0, -0.25268025514207865]
+  payload_mass: 0.0
 - name: rear_left_bar
   mass: 14.148
   moments: [0.004981, 1.698, 1.702]
   position: [0.5809475019311126, 1.0, 0.15]
   euler_xyz: [1.5707963267948966, 0.0, 0.25268025514207865]
+  payload_mass: 0.0
 - name: rear_right_bar
   mass: 14.148
   moments: [0.004981, 1.698, 1.702]
   position: [0.5809475019311126, 1.0, 0.15]
   euler_xyz: [1.5707963267948966, 0.0, -0.25268025514207865]
+  payload_mass: 0.0
 - name: platform
-  mass: 2848.88
+  mass: 848.88
   moments: [71.193, 199.7, 129.4]
   position: [0.6, 0.5, 0.3]
   euler_xyz: [1.5707963267948966, 0.0, 0.0]
+  payload_mass: 2000.0
 - name: front_bottom_roller
   mass: 0.741
   moments: [0.0001482, 0.0004213, 0.0004213]
   position: [1.161895003862225, 0.0, 0.0]
   euler_xyz: [1.5707963267948966, 1.5707963267948966, 0.0]
+  payload_mass: 0.0
 - name: front_top_roller
   mass: 0.741
   moments: [0.0001482, 0.0004213, 0.0004213]
   position: [1.161895003862225, 0.0, 0.3]
   euler_xyz: [1.5707963267948966, 1.5707963267948966, 0.0]
+  payload_mass: 0.0
 - name: rear_bottom_roller
   mass: 0.741
   moments: [0.0001482, 0.0004213, 0.0004213]
   position: [1.161895003862225, 1.0, 0.0]
   euler_xyz: [1.5707963267948966, 1.5707963267948966, 0.0]
+  payload_mass: 0.0
 - name: rear_top_roller
   mass: 0.741
   moments: [0.0001482, 0.0004213, 0.0004213]
   position: [1.161895003862225, 1.0, 0.3]
   euler_xyz: [1.5707963267948966, 1.5707963267948966, 0.0]
+  payload_mass: 0.0
 joints:
 - name: O
   type: revolute

@@ -28,8 +28,8 @@ print(design_summary(params).to_text())
 # The scenario's closed-loop diagram (minimal model + the paper's blocks),
 # linearized by Drake at rest at theta_e after T_a (feedforward = F_e).
 closed_loop = build_diagram(Scenario(model="minimal", lift=params))
-context = closed_loop.diagram.CreateDefaultContext()
+context = closed_loop.create_context()
 context.SetTime(params.control.actuation_time)
-context.SetContinuousState([params.theta_e, 0.0])
+closed_loop.model.SetRestState(context, params.physical.final_height)
 poles = np.linalg.eigvals(Linearize(closed_loop.diagram, context).A())
 print("Linearize poles:", np.sort_complex(poles.astype(complex)))

@@ -10,9 +10,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
-from lift_drake.controllers import AddPaperController
+from lift_drake.controllers.paper import PaperController
 from lift_drake.metrics import maximum_overshoot, settling_time
-from lift_drake.minimal_model import MinimalLiftModel
+from lift_drake.models.minimal import MinimalLiftModel
 from lift_drake.parameters import LiftParameters
 
 parser = argparse.ArgumentParser(description=__doc__)
@@ -22,16 +22,17 @@ args = parser.parse_args()
 params = LiftParameters()
 builder = DiagramBuilder()
 model = builder.AddSystem(MinimalLiftModel(params))
-controller = AddPaperController(builder, params)
-builder.Connect(model.GetOutputPort("roller_state"),
-                controller.feedback.get_input_port())
-builder.Connect(controller.total.get_output_port(),
+controller = builder.AddSystem(PaperController(params))
+builder.Connect(model.GetOutputPort("actuator_state"),
+                controller.GetInputPort("actuator_state"))
+builder.Connect(controller.GetOutputPort("control_force"),
                 model.GetInputPort("control_force"))
 logger = LogVectorOutput(model.GetOutputPort("lift_state"), builder, 1e-3)
 diagram = builder.Build()
 
+# The default context is the model at rest at h_0 and the controller's
+# parameters for these lift parameters.
 context = diagram.CreateDefaultContext()
-model.GetMyContextFromRoot(context).SetContinuousState([params.theta_0, 0])
 simulator = Simulator(diagram, context)
 simulator.get_mutable_integrator().set_target_accuracy(1e-8)
 simulator.AdvanceTo(args.duration)

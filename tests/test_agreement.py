@@ -5,7 +5,7 @@ plant's time step."""
 import numpy as np
 import pytest
 
-from lift_drake.plant import default_plant_config
+from lift_drake.models.plant import default_plant_config
 from lift_drake.scenario import load_scenario
 from lift_drake.simulation import simulate
 

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from lift_drake.campaign import run_campaign
-from lift_drake.scenario import AGREEMENT_TESTS, MODELS, PAPER_CASES
+from lift_drake.models import MODELS
+from lift_drake.scenario import AGREEMENT_TESTS, PAPER_CASES
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -21,7 +22,7 @@ def campaign(tmp_path_factory):
 def test_every_output_is_written_and_parses(campaign):
     out, results, messages = campaign
     labels = list(PAPER_CASES) + [f"{t}_{m}" for t in AGREEMENT_TESTS
-                                  for m in MODELS]
+                                  for m in MODELS.names()]
     for label in labels:
         path = out / "timeseries" / f"{label}.csv"
         header = path.read_text().splitlines()[0].split(",")
@@ -44,7 +45,7 @@ def test_every_output_is_written_and_parses(campaign):
                        "fig13_agreement.png"]
     for png in (out / "figures").glob("*.png"):
         assert png.read_bytes()[:8] == PNG_MAGIC
-    for model in MODELS:
+    for model in MODELS.names():
         assert "digraph" in (out / f"diagram_{model}.dot").read_text()
         if shutil.which("dot"):
             assert (out / f"diagram_{model}.png").read_bytes()[:8] == \
@@ -71,4 +72,4 @@ def test_b_cases_on_another_model():
         ["redundant"] * 3
     assert jobs["static_plant"].duration == 1.0     # its own, shorter
     assert jobs["B2"].duration == 2.0
-    assert len(jobs) == len(PAPER_CASES) + len(AGREEMENT_TESTS) * len(MODELS)
+    assert len(jobs) == len(PAPER_CASES) + len(AGREEMENT_TESTS) * len(MODELS.names())

@@ -8,9 +8,9 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (Linearize, LogVectorOutput,
                                         SymbolicVectorSystem)
 
-from lift_drake.controllers import AddPaperController
+from lift_drake.controllers.paper import PaperController
 from lift_drake.design import design_summary
-from lift_drake.minimal_model import (MinimalLiftModel,
+from lift_drake.models.minimal import (MinimalLiftModel,
                                       minimal_model_expressions)
 
 
@@ -39,7 +39,7 @@ def test_acceleration_matches_eq58_at_random_states(paper):
         theta = rng.uniform(0.05, 1.5)
         theta_dot = rng.uniform(-3, 3)
         F_c = rng.uniform(-2e5, 2e5)
-        context.SetContinuousState([theta, theta_dot])
+        model.SetAngle(context, theta, theta_dot)
         model.GetInputPort("control_force").FixValue(context, [F_c])
         xdot = model.EvalTimeDerivatives(context).CopyToVector()
         assert xdot[0] == theta_dot
@@ -52,7 +52,7 @@ def test_outputs(paper):
     model = MinimalLiftModel(paper)
     context = model.CreateDefaultContext()
     theta, theta_dot = 0.7, -0.4
-    context.SetContinuousState([theta, theta_dot])
+    model.SetAngle(context, theta, theta_dot)
     L = paper.L
     expected = [theta, theta_dot, L * math.sin(theta),
                 L * math.cos(theta) * theta_dot, L * math.cos(theta),
@@ -62,7 +62,7 @@ def test_outputs(paper):
     np.testing.assert_allclose(
         model.GetOutputPort("state").Eval(context), expected[:2], rtol=1e-15)
     np.testing.assert_allclose(
-        model.GetOutputPort("roller_state").Eval(context), expected[4:],
+        model.GetOutputPort("actuator_state").Eval(context), expected[4:],
         rtol=1e-15)
 
 
@@ -72,7 +72,8 @@ def test_scalar_conversion(paper):
     symbolic = model.ToSymbolic()
     context = symbolic.CreateDefaultContext()
     theta, theta_dot, F = Variable("th"), Variable("thd"), Variable("F")
-    context.SetContinuousState([theta, theta_dot])
+    # The state is theta - theta_0 (a valid default), see MinimalLiftModel.
+    context.SetContinuousState([theta - paper.theta_0, theta_dot])
     symbolic.GetInputPort("control_force").FixValue(context, [F])
     acc = symbolic.EvalTimeDerivatives(context).CopyToVector()[1]
     value = acc.Evaluate({theta: 0.5, theta_dot: 0.2, F: -3e4})
@@ -83,12 +84,12 @@ def test_scalar_conversion(paper):
 def closed_loop(params):
     builder = DiagramBuilder()
     model = builder.AddNamedSystem("model", MinimalLiftModel(params))
-    controller = AddPaperController(builder, params)
-    builder.Connect(model.GetOutputPort("roller_state"),
-                    controller.feedback.get_input_port())
-    builder.Connect(controller.total.get_output_port(),
+    controller = builder.AddSystem(PaperController(params))
+    builder.Connect(model.GetOutputPort("actuator_state"),
+                    controller.GetInputPort("actuator_state"))
+    builder.Connect(controller.GetOutputPort("control_force"),
                     model.GetInputPort("control_force"))
-    return builder.Build()
+    return builder.Build(), model
 
 
 @pytest.mark.parametrize("f_n, xi", [(5.0, 2.0), (2.0, 0.3), (8.0, 1.5)])
@@ -96,10 +97,10 @@ def test_linearize_gives_designed_poles(paper, f_n, xi):
     # (xi = 1 is avoided: a double root is only defined to sqrt(eps).)
     paper.control.natural_frequency = f_n
     paper.control.damping_ratio = xi
-    diagram = closed_loop(paper)
+    diagram, model = closed_loop(paper)
     context = diagram.CreateDefaultContext()
     context.SetTime(paper.control.actuation_time + 1.0)  # F_FF = F_e
-    context.SetContinuousState([paper.theta_e, 0.0])
+    model.SetAngle(context, paper.theta_e)
     linear = Linearize(diagram, context, equilibrium_check_tolerance=1e-6)
     poles = np.sort_complex(np.linalg.eigvals(linear.A()).astype(complex))
     closed_form = design_summary(paper).linearization.poles
@@ -143,15 +144,38 @@ def test_energy_balance_unforced(paper):
     assert np.max(np.abs(energy - energy[0])) < 1e-9 * scale
 
 
-def test_vectorized_outputs_match_the_port(paper):
-    from lift_drake.minimal_model import lift_states_from_states
-
+def test_default_state_is_at_rest_at_h0(paper):
     model = MinimalLiftModel(paper)
     context = model.CreateDefaultContext()
-    states = np.random.default_rng(7).uniform([0.05, -4], [1.5, 4], (20, 2))
-    batch = lift_states_from_states(paper, states)
-    for state, row in zip(states, batch):
-        context.SetContinuousState(state)
-        np.testing.assert_allclose(
-            model.GetOutputPort("lift_state").Eval(context), row,
-            rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(model.GetOutputPort("state").Eval(context),
+                               [paper.theta_0, 0.0], rtol=1e-15)
+    assert model.GetOutputPort("lift_state").Eval(context)[2] == \
+        pytest.approx(paper.physical.initial_height, rel=1e-15)
+
+
+def test_load_mass_is_a_context_parameter(paper):
+    """The acceleration with the load mass set in the context equals that
+    of a model built for that load (eq. 58 typed in again, m_l = 1000 kg:
+    the built model's expressions take m_l from the context)."""
+    model = MinimalLiftModel(paper)
+    light = paper.__class__()
+    light.inertia.load_mass = 1000.0
+    context = model.CreateDefaultContext()
+    model.SetLiftParameters(context, light)
+    model.SetAngle(context, 0.6, 0.3)
+    model.GetInputPort("control_force").FixValue(context, [-5e4])
+    fresh = MinimalLiftModel(light)
+    fresh_context = fresh.CreateDefaultContext()
+    fresh.SetAngle(fresh_context, 0.6, 0.3)
+    fresh.GetInputPort("control_force").FixValue(fresh_context, [-5e4])
+    a = model.EvalTimeDerivatives(context).CopyToVector()[1]
+    b = fresh.EvalTimeDerivatives(fresh_context).CopyToVector()[1]
+    # theta_0 is the same for both (the heights are), so the expressions
+    # differ only in where m_l enters: round-off.
+    assert a == pytest.approx(b, rel=1e-13)
+    heavy = MinimalLiftModel(paper)
+    heavy_context = heavy.CreateDefaultContext()
+    heavy.SetAngle(heavy_context, 0.6, 0.3)
+    heavy.GetInputPort("control_force").FixValue(heavy_context, [-5e4])
+    assert abs(a - heavy.EvalTimeDerivatives(
+        heavy_context).CopyToVector()[1]) > 1.0   # the load really matters

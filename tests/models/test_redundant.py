@@ -12,7 +12,7 @@ from lift_drake.mechanism import (dump_mechanism, load_mechanism,
                                   paper_mechanism)
 from lift_drake.parameters import LiftParameterError
 from lift_drake.paths import PAPER_MECHANISM_YAML
-from lift_drake.redundant_model import (RedundantFormulation,
+from lift_drake.models.redundant import (RedundantFormulation,
                                         euler_parameters_from_rotation,
                                         rotation_from_euler, rotation_matrix)
 from lift_drake.scenario import load_scenario
@@ -161,7 +161,7 @@ def test_b1_agrees_with_minimal_model(paper):
 
 
 def test_model_rejects_an_unknown_method(paper):
-    from lift_drake.redundant_model import RedundantLiftModel
+    from lift_drake.models.redundant import RedundantLiftModel
 
     with pytest.raises(ValueError, match="method = 'lu' is invalid"):
         RedundantLiftModel(paper_mechanism(paper), method="lu")

@@ -25,7 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from lift_drake.mechanism import Mechanism
+from lift_drake.errors import UserError
+from lift_drake.mechanism import Mechanism, paper_mechanism
+from lift_drake.models import LiftModel
+from lift_drake.rotations import (euler_parameters_from_rotation, joint_triad,
+                                  rotation_from_euler, skew)
 
 N_P = 7
 """Coordinates per body: 3 translations and 4 Euler parameters (eq. 81)."""
@@ -35,52 +39,9 @@ ACCELERATION_METHODS = ("augmented", "partitioned")
 
 # --- rotations -----------------------------------------------------------
 
-def rotation_from_euler(euler_xyz) -> np.ndarray:
-    """A = A_x(alpha) A_y(beta) A_z(gamma), eqs. (88)-(91)."""
-    a, b, c = euler_xyz
-    Ax = np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)],
-                   [0, math.sin(a), math.cos(a)]])
-    Ay = np.array([[math.cos(b), 0, math.sin(b)], [0, 1, 0],
-                   [-math.sin(b), 0, math.cos(b)]])
-    Az = np.array([[math.cos(c), -math.sin(c), 0],
-                   [math.sin(c), math.cos(c), 0], [0, 0, 1]])
-    return Ax @ Ay @ Az
-
-
-def euler_parameters_from_rotation(A: np.ndarray) -> np.ndarray:
-    """Euler parameters of A, eqs. (95)-(98)."""
-    a, b, c = A[:, 0], A[:, 1], A[:, 2]
-    trace = a[0] + b[1] + c[2]                                     # (95)
-    p0 = 0.5 * math.sqrt(max(1.0 + trace, 0.0))                    # (96)
-    if p0 > 1e-8:                                                  # (97)
-        return np.array([p0, (b[2] - c[1]) / (4 * p0),
-                         (c[0] - a[2]) / (4 * p0), (a[1] - b[0]) / (4 * p0)])
-    p = [math.sqrt(max(0.25 * (1 + 2 * d - trace), 0.0))           # (98)
-         for d in (a[0], b[1], c[2])]
-    return np.array([0.0, *p])
-
-
-def skew(v) -> np.ndarray:
-    """v-tilde, eq. (86)."""
-    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-
-
 def rotation_matrix(theta) -> np.ndarray:
     """A = E E-bar^T, eqs. (84)-(86), of one set of Euler parameters."""
     return _rotations(np.asarray(theta, float)[None])[0]
-
-
-def joint_triad(v) -> np.ndarray:
-    """[v_1 v_2 v_3] of a joint axis v (local), eqs. (141)-(146)."""
-    vx, vy, vz = v
-    w = math.hypot(vx, vz)                                         # (142)
-    if w > 1e-12:                                                  # (143)
-        v2 = np.array([-vx * vy / w, w, -vy * vz / w])
-        v3 = np.array([-vz / w, 0.0, vx / w])
-    else:                                                          # (145)
-        v2 = np.array([0.0, 0.0, vy])
-        v3 = np.array([vy, 0.0, 0.0])
-    return np.column_stack([np.asarray(v, float), v2, v3])
 
 
 def _cross(a, b):
@@ -126,7 +87,7 @@ def _rotation_derivatives(theta):
 
 def g_bar_matrices(theta) -> np.ndarray:
     """G-bar = 2 E-bar = 2 [-p, p0 I - p-tilde] (B, 3, 4) for rows of Euler
-    parameters theta, eq. (103) with the erratum of NOTES.md."""
+    parameters theta, eq. (103) with its erratum (docs/modeling.md)."""
     p0, p = theta[:, 0], theta[:, 1:]
     G = np.empty((len(theta), 3, 4))
     G[:, :, 0] = -p
@@ -257,12 +218,11 @@ class RedundantFormulation:
             axis=0).ravel()
         self._phi_rows = np.arange(self.n_bodies)[:, None]
         self._phi_cols = N_P * self._phi_rows + 3 + np.arange(4)[None, :]
-        self._masses = np.array([b.mass for b in self.mechanism.bodies])
+        self.masses = np.array([b.total_mass for b in self.mechanism.bodies])
+        """Each body's mass with its payload (the default of the methods'
+        ``masses`` argument)."""
         self._moments = np.array([b.moments for b in self.mechanism.bodies])
-        gravity = np.zeros(self.n_q)
-        for k, mass in enumerate(self._masses):
-            gravity[N_P * k + 2] = -mass * self.mechanism.gravity   # (114)
-        self._gravity_force = gravity
+        self._gravity_rows = N_P * np.arange(self.n_bodies) + 2
         self._c0 = np.zeros(len(self._rows))
         self._c0_unset = np.array([r[2] is None for r in self._rows])
         self._c0[self._c0_unset] = self._dot_rows(self.initial_positions(),
@@ -273,12 +233,7 @@ class RedundantFormulation:
 
     def initial_positions(self) -> np.ndarray:
         """q_0 from the bodies' Table 4 data, eqs. (87)-(98)."""
-        q = np.zeros(self.n_q)
-        for k, body in enumerate(self.mechanism.bodies):
-            q[N_P * k:N_P * k + 3] = body.position
-            q[N_P * k + 3:N_P * k + 7] = euler_parameters_from_rotation(
-                rotation_from_euler(body.euler_xyz))
-        return q
+        return mechanism_positions(self.mechanism)
 
     def _vector_kinematics(self, q, v):
         """World value, velocity, compact Jacobian (K, 3, 7) over the
@@ -389,12 +344,14 @@ class RedundantFormulation:
 
     # --- dynamics --------------------------------------------------------
 
-    def mass_matrix(self, q, G=None) -> np.ndarray:
-        """M, eqs. (130)-(131): m I and G-bar^T I-bar G-bar per body."""
+    def mass_matrix(self, q, G=None, masses=None) -> np.ndarray:
+        """M, eqs. (130)-(131): m I and G-bar^T I-bar G-bar per body
+        (``masses``: each body's mass, default ``self.masses``)."""
         G = self._G_bars(q) if G is None else G
+        masses = self.masses if masses is None else masses
         M = np.zeros((self.n_q, self.n_q))
         translation = N_P * np.arange(self.n_bodies)[:, None] + np.arange(3)
-        M[translation, translation] = self._masses[:, None]
+        M[translation, translation] = masses[:, None]
         M[self._theta_block] = np.einsum("bxi,bx,bxj->bij", G,
                                          self._moments, G)
         return M
@@ -404,12 +361,14 @@ class RedundantFormulation:
         return g_bar_matrices(q.reshape(-1, N_P)[:, 3:])
 
     def generalized_forces(self, q, v, control_force: float,
-                           vectors=None, G=None) -> np.ndarray:
+                           vectors=None, G=None, masses=None) -> np.ndarray:
         """Q_b + Q_c: quadratic velocity (eq. 133), gravity (eq. 113),
         dampers (eqs. 122-123) and the control force (eq. 136)."""
         value, velocity, J = vectors or self._dot_rows(q, v)[3]
         G = self._G_bars(q) if G is None else G
-        Q = self._gravity_force.copy()
+        masses = self.masses if masses is None else masses
+        Q = np.zeros(self.n_q)
+        Q[self._gravity_rows] = -masses * self.mechanism.gravity    # (114)
         omega = np.einsum("bxi,bi->bx", G, v.reshape(-1, N_P)[:, 3:])
         gyroscopic = _cross(omega, self._moments * omega)           # (133)
         Q.reshape(-1, N_P)[:, 3:] -= np.einsum("bxi,bx->bi", G, gyroscopic)
@@ -426,7 +385,8 @@ class RedundantFormulation:
 
     def accelerations(self, q, v, control_force: float,
                       analysis: ConstraintAnalysis,
-                      method: str = "augmented") -> np.ndarray:
+                      method: str = "augmented",
+                      masses=None) -> np.ndarray:
         """q'' of the index-1 equations (163) on the independent rows.
 
         ``method='augmented'``: the augmented system of eq. (164),
@@ -445,8 +405,8 @@ class RedundantFormulation:
         C, Cq, kappa, vectors = self.constraint_terms(q, v, True)
         Cq, Qd = Cq[rows], -kappa[rows]
         G = self._G_bars(q)
-        M = self.mass_matrix(q, G)
-        Q = self.generalized_forces(q, v, control_force, vectors, G)
+        M = self.mass_matrix(q, G, masses)
+        Q = self.generalized_forces(q, v, control_force, vectors, G, masses)
         if method == "augmented":
             n, m = self.n_q, len(rows)
             Ma = np.zeros((n + m, n + m))
@@ -454,8 +414,8 @@ class RedundantFormulation:
             Ma[:n, n:], Ma[n:, :n] = Cq.T, Cq
             return np.linalg.solve(Ma, np.concatenate([Q, Qd]))[:n]
         if method != "partitioned":
-            raise ValueError(f"method = {method!r} is invalid: must be one "
-                             f"of {', '.join(ACCELERATION_METHODS)}")
+            raise UserError(f"method = {method!r} is invalid: must be one "
+                            f"of {', '.join(ACCELERATION_METHODS)}")
         dep, ind = analysis.dependent_coordinates, \
             analysis.independent_coordinates
         solved = np.linalg.solve(Cq[:, dep],
@@ -498,37 +458,65 @@ class RedundantFormulation:
 
 # --- the Drake System -----------------------------------------------------
 
-class RedundantLiftModel(LeafSystem):
+def mechanism_positions(mechanism: Mechanism) -> np.ndarray:
+    """q of the bodies' posed data (centroids, X-Y-Z Euler angles),
+    eqs. (87)-(98)."""
+    q = np.zeros(N_P * len(mechanism.bodies))
+    for k, body in enumerate(mechanism.bodies):
+        q[N_P * k:N_P * k + 3] = body.position
+        q[N_P * k + 3:N_P * k + 7] = euler_parameters_from_rotation(
+            rotation_from_euler(body.euler_xyz))
+    return q
+
+
+class RedundantLiftModel(LeafSystem, LiftModel):
     """The redundant-coordinate model of Section 5 as a Drake System.
 
     Input ``control_force`` (F_c, N). Continuous state z = [q; q'] (126 for
-    the lift, eq. 166). Outputs ``lift_state`` [theta, theta', h, h', s, s']
-    (from bodies 1, 5 and 6), ``roller_state`` [s, s'] and ``state`` z.
-    After every integration step the state is projected onto the
-    constraints by GCP (a per-step unrestricted update). ``method`` picks
-    how q'' is solved (``RedundantFormulation.accelerations``).
+    the lift, eq. 166), by default the mechanism's posed configuration at
+    rest. Outputs ``lift_state`` [theta, theta', h, h', s, s'] (from bodies
+    1, 5 and 6), ``actuator_state`` [s, s'] and ``state`` z. After every
+    integration step the state is projected onto the constraints by GCP (a
+    per-step unrestricted update). ``method`` picks how q'' is solved
+    (``RedundantFormulation.accelerations``).
+
+    The bodies' payload masses (the lift's load) are a numeric parameter of
+    the context. ``rest_positions(height)`` gives the posed q at a platform
+    height (for ``SetRestState``).
     """
+
+    label = "redundant model"
+    marker = "s"
+    expected_cost = 0.6
 
     def __init__(self, mechanism: Mechanism, bar="front_left_bar",
                  platform="platform", roller="front_bottom_roller",
-                 method: str = "augmented"):
-        super().__init__()
+                 method: str = "augmented", rest_positions=None):
+        LeafSystem.__init__(self)
         if method not in ACCELERATION_METHODS:
-            raise ValueError(f"method = {method!r} is invalid: must be one "
-                             f"of {', '.join(ACCELERATION_METHODS)}")
+            raise UserError(f"redundant_method = {method!r} is invalid: "
+                            "must be one of "
+                            f"{', '.join(ACCELERATION_METHODS)}")
         self.method = method
         self.formulation = f = RedundantFormulation(mechanism)
+        self._rest_positions = rest_positions
+        self._base_masses = np.array([b.mass for b in mechanism.bodies])
+        self._platform_name = platform
         names = [b.name for b in mechanism.bodies]
         self._bar, self._platform, self._roller = (
             names.index(bar), names.index(platform), names.index(roller))
-        self.q0 = f.initial_positions()
+        self.q0 = mechanism_positions(mechanism)
         self.analysis = f.analyse(self.q0)
         self.DeclareVectorInputPort("control_force", 1)
-        self.DeclareContinuousState(f.n_q, f.n_q, 0)
+        self.DeclareContinuousState(
+            BasicVector(np.concatenate([self.q0, np.zeros(f.n_q)])),
+            f.n_q, f.n_q, 0)
+        self._payload = self.DeclareNumericParameter(BasicVector(
+            [b.payload_mass for b in mechanism.bodies]))
         self.DeclareVectorOutputPort("lift_state", 6, self._calc_lift_state,
                                      {self.all_state_ticket()})
-        self.DeclareVectorOutputPort("roller_state", 2,
-                                     self._calc_roller_state,
+        self.DeclareVectorOutputPort("actuator_state", 2,
+                                     self._calc_actuator_state,
                                      {self.all_state_ticket()})
         self.DeclareVectorOutputPort(
             "state", 2 * f.n_q,
@@ -536,6 +524,44 @@ class RedundantLiftModel(LeafSystem):
             {self.all_state_ticket()})
         self.DeclarePerStepUnrestrictedUpdateEvent(self._project)
 
+    @classmethod
+    def check_scenario(cls, scenario) -> None:
+        if scenario.redundant_method not in ACCELERATION_METHODS:
+            raise UserError(
+                f"redundant_method = {scenario.redundant_method!r} is "
+                f"invalid: must be one of {', '.join(ACCELERATION_METHODS)}")
+
+    @classmethod
+    def from_scenario(cls, scenario, meshcat=None) -> "RedundantLiftModel":
+        lift = scenario.lift
+        return cls(paper_mechanism(lift, scenario.start_height),
+                   method=scenario.redundant_method,
+                   rest_positions=lambda h: mechanism_positions(
+                       paper_mechanism(lift, h)))
+
+    def SetRestState(self, context, height: float) -> None:
+        if self._rest_positions is None:
+            raise UserError("this redundant model was built without "
+                            "rest_positions: it cannot pose a height")
+        q = self._rest_positions(height)
+        self.GetMyMutableContextFromRoot(context).SetContinuousState(
+            np.concatenate([q, np.zeros(self.formulation.n_q)]))
+
+    def SetLiftParameters(self, context, lift) -> None:
+        own = self.GetMyMutableContextFromRoot(context)
+        payload = own.get_numeric_parameter(self._payload).CopyToVector()
+        payload[self._platform] = lift.inertia.load_mass
+        own.get_mutable_numeric_parameter(self._payload).SetFromVector(
+            payload)
+
+    def residual_at_rest(self, context) -> float:
+        z = self._state(self.GetMyContextFromRoot(context))
+        return float(np.abs(self.formulation.constraints(
+            z[:self.formulation.n_q])).max())
+
+    def _masses(self, context) -> np.ndarray:
+        return self._base_masses + context.get_numeric_parameter(
+            self._payload).get_value()
     def lift_state_of(self, z) -> np.ndarray:
         """[theta, theta', h, h', s, s'] of a state z: theta from bar 1's
         local x axis, theta' from its angular velocity about -Y."""
@@ -549,17 +575,13 @@ class RedundantLiftModel(LeafSystem):
         return np.array([math.atan2(A[2, 0], A[0, 0]), -omega_world[1],
                          q[p + 2], v[p + 2], q[r], v[r]])
 
-    def lift_states_from_states(self, states) -> np.ndarray:
-        """``lift_state_of`` for each row of ``states``."""
-        return np.array([self.lift_state_of(z) for z in states])
-
     def _state(self, context):
         return context.get_continuous_state_vector().CopyToVector()
 
     def _calc_lift_state(self, context, output: BasicVector):
         output.SetFromVector(self.lift_state_of(self._state(context)))
 
-    def _calc_roller_state(self, context, output: BasicVector):
+    def _calc_actuator_state(self, context, output: BasicVector):
         z = context.get_continuous_state_vector()
         r = N_P * self._roller
         output.SetFromVector([z.GetAtIndex(r),
@@ -570,7 +592,8 @@ class RedundantLiftModel(LeafSystem):
         n = self.formulation.n_q
         force = self.get_input_port().Eval(context)[0]
         qdd = self.formulation.accelerations(z[:n], z[n:], force,
-                                             self.analysis, self.method)
+                                             self.analysis, self.method,
+                                             self._masses(context))
         derivatives.get_mutable_vector().SetFromVector(
             np.concatenate([z[n:], qdd]))
 

@@ -11,7 +11,9 @@ from pydrake.systems.framework import DiagramBuilder
 
 from lift_drake.design import equilibrium_force_at_height
 from lift_drake.parameters import LiftParameterError
-from lift_drake.plant import AddLiftPlant, PlantConfigError
+from pydrake.multibody.tree import BodyIndex
+
+from lift_drake.models.plant import AddLiftPlant, PlantConfigError
 
 HEIGHTS = (0.1, 0.3, 0.6, 1.0, 1.15)
 
@@ -68,7 +70,7 @@ def table4(p):
 
 def test_masses_and_inertias_tables_1_2(lift):
     bar = (14.148, (4.981e-3, 1.698, 1.702))
-    roller = (0.741, (1.482e-4, 4.213e-4, 4.213e-4))  # NOTES.md
+    roller = (0.741, (1.482e-4, 4.213e-4, 4.213e-4))  # docs/modeling.md
     expected = {"front_left_bar": bar, "front_right_bar": bar,
                 "rear_left_bar": bar, "rear_right_bar": bar,
                 "platform": (848.88, (71.193, 199.7, 129.4)),
@@ -186,7 +188,7 @@ def test_statics_force_balance(lift, paper, height):
 def test_statics_short_hold(lift, paper, height):
     """SAP statics: held by the eq. (39) force for 0.2 s the plant stays put
     up to the constraints' sag (about 1e-6 m at 1 ms), which the open-loop
-    instability (e-folding 0.1-0.2 s, NOTES.md) amplifies at most ~50x in
+    instability (e-folding 0.1-0.2 s, docs/modeling.md) amplifies at most ~50x in
     0.2 s; a 1 % force error moves it by over 1e-3 m."""
 
     def drift(scale):
@@ -250,8 +252,39 @@ def test_constraint_violations_at_arbitrary_states(lift, paper):
         assert max(expected) > 1e-3      # the state really is inconsistent
         np.testing.assert_allclose(lift.constraint_violations(context),
                                    expected, rtol=1e-12, atol=1e-15)
-        state, violation, tilt = lift.measure(context)
-        np.testing.assert_allclose(state, lift.lift_state(context),
-                                   rtol=1e-14)
-        assert violation == max(lift.constraint_violations(context))
-        assert tilt == np.abs(lift.platform_tilt(context)).max()
+        x = lift.plant.GetPositionsAndVelocities(context)
+        batch = lift.outputs_from_states(np.vstack([x, x]))
+        # lift_state and platform_tilt read Drake's own body poses and
+        # velocities; the batch computes them with TreeKinematics.
+        np.testing.assert_allclose(batch["lift_state"][1],
+                                   lift.lift_state(context), rtol=1e-12,
+                                   atol=1e-14)
+        assert batch["platform_tilt"][0, 0] == pytest.approx(
+            np.abs(lift.platform_tilt(context)).max(), rel=1e-12)
+        assert batch["constraint_violation"][0, 0] == pytest.approx(
+            max(expected), rel=1e-12)
+
+
+def test_tree_kinematics_match_drake(lift):
+    """TreeKinematics (numpy, many states at once) against Drake's body
+    poses and spatial velocities, every body, at arbitrary states."""
+    _, context = plant_context(lift)
+    plant = lift.plant
+    rng = np.random.default_rng(11)
+    states = rng.normal(size=(4, 18)) * 0.3
+    R, p, w, v = lift.kinematics.calc(states)
+    for k, x in enumerate(states):
+        plant.SetPositionsAndVelocities(context, x)
+        for index in range(plant.num_bodies()):
+            body = plant.get_body(BodyIndex(index))
+            X = plant.EvalBodyPoseInWorld(context, body)
+            V = plant.EvalBodySpatialVelocityInWorld(context, body)
+            # Round-off of a chain of at most four joints.
+            np.testing.assert_allclose(R[k, index], X.rotation().matrix(),
+                                       atol=1e-14)
+            np.testing.assert_allclose(p[k, index], X.translation(),
+                                       atol=1e-14)
+            np.testing.assert_allclose(w[k, index], V.rotational(),
+                                       atol=1e-13)
+            np.testing.assert_allclose(v[k, index], V.translational(),
+                                       atol=1e-13)

@@ -1,0 +1,74 @@
+"""The lift's controllers behind one contract, and their registry.
+
+A controller is a Drake Diagram that also derives from ``LiftController``
+and has these named ports:
+
+    input  ``actuator_state``  (2)  the model's actuated coordinate and speed;
+    output ``control_force``   (1)  the actuator's force F_c (N);
+
+and any signals it wants recorded with every run, listed in
+``logged_outputs`` (the paper's controller: ``feedforward_force``,
+``feedback_force``). Its tunable values (gains, T_a, the start and target
+forces and positions) are numeric parameters of its context, written by
+``SetParameters`` from a ``LiftParameters``, so a gain sweep reuses one
+built diagram.
+
+``CONTROLLERS`` maps a scenario's ``controller`` name to its class, built by
+the class method ``from_scenario(scenario)``. Adding a controller is one
+module here and one entry below.
+"""
+
+from lift_drake.registry import Entry, Registry
+
+
+class LiftController:
+    """What every controller offers besides its ports (a mixin of the
+    controller's Drake Diagram class)."""
+
+    logged_outputs: tuple = ()
+    """Output port names recorded with every run (besides control_force)."""
+
+    @classmethod
+    def from_scenario(cls, scenario) -> "LiftController":
+        raise NotImplementedError
+
+    @classmethod
+    def check_scenario(cls, scenario) -> None:
+        """Raises a one-line UserError for a setting of ``scenario`` this
+        controller cannot run (called by ``Scenario.validate``)."""
+
+    @classmethod
+    def start_height(cls, lift) -> float:
+        """Where a run of this controller starts by default: at rest at the
+        lift's initial height h_0."""
+        return lift.physical.initial_height
+
+    @classmethod
+    def linear_gains(cls, lift) -> tuple[float, float]:
+        """(stiffness, damping) the controller adds about the target, in
+        force per actuator displacement and speed: the loop's linearization
+        (eqs. 68-71) that bounds an explicit integrator's step."""
+        raise NotImplementedError
+
+    def SetParameters(self, context, lift) -> None:
+        """Writes the controller's parameters for ``lift`` into the
+        controller's part of ``context`` (a root context)."""
+        raise NotImplementedError
+
+
+CONTROLLERS = Registry(
+    "controller",
+    Entry("feedforward_feedback",
+          "lift_drake.controllers.paper:PaperController",
+          "the paper's smoothstep feedforward + PD feedback (eq. 60)"),
+    Entry("equilibrium_force",
+          "lift_drake.controllers.paper:EquilibriumForceController",
+          "the paper's controller switched off at F_e (Section 6.4 static "
+          "test)"),
+)
+"""The registered controllers (name -> a LiftController class)."""
+
+
+def make_controller(scenario) -> LiftController:
+    """The controller that ``scenario.controller`` names."""
+    return CONTROLLERS.get(scenario.controller).from_scenario(scenario)

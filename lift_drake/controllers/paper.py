@@ -1,0 +1,336 @@
+"""The paper's controller as Drake systems (Sections 2.2, 2.3 and 4.4).
+
+* ``SmoothstepFeedforward``: the quasi-static feedforward F_a(t) of
+  eqs. (8)-(10), (61)-(62); no input, output ``feedforward_force``;
+  numeric parameters [F_0, F_e, T_a].
+* ``PdFeedback``: the error-based PD feedback F_b of eqs. (11)-(13),
+  (63)-(64); input ``actuator_state`` = [s, s'], output ``feedback_force``;
+  numeric parameters [k_c, sigma_c, s_e].
+
+Both are scalar-type templates (float, AutoDiffXd, Expression), so a closed
+loop that contains them can be linearized with ``Linearize`` or analysed
+symbolically. ``PaperController`` is the Diagram of both and their sum F_c
+(eq. 60), wired the way the paper's Simscape model wires its controller
+blocks (Figure 12). It can also build the same two laws from Drake's C++
+systems (``implementation='primitives'``: a ``TrajectorySource`` of the
+cubic and a one-layer linear ``MultilayerPerceptron``), which removes the
+Python call per evaluation. The LeafSystems' parameters and the
+perceptron's weights are numeric parameters of the context; the
+TrajectorySource keeps its trajectory in the system, which
+``SetParameters`` replaces.
+"""
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.symbolic import Expression, if_then_else
+from pydrake.systems.framework import (BasicVector_, Diagram, DiagramBuilder,
+                                       LeafSystem_)
+from pydrake.systems.primitives import (Adder, MultilayerPerceptron,
+                                        PerceptronActivationType,
+                                        TrajectorySource)
+from pydrake.systems.scalar_conversion import TemplateSystem
+from pydrake.trajectories import PiecewisePolynomial
+
+from lift_drake.controllers import LiftController
+from lift_drake.design import feedback_gains, final_force, initial_force
+from lift_drake.errors import UserError
+from lift_drake.parameters import LiftParameters, check_nonnegative, \
+    check_positive
+
+
+def smoothstep(tau):
+    """f_u(tau) = 3 tau^2 - 2 tau^3 on [0, 1), 1 after, eq. (8) (tau >= 0);
+    tau a float, AutoDiffXd, Expression or numpy array."""
+    if isinstance(tau, Expression):
+        return if_then_else(tau < 1.0, 3 * tau**2 - 2 * tau**3,
+                            Expression(1.0))
+    if isinstance(tau, np.ndarray):
+        return np.where(tau < 1.0, 3 * tau**2 - 2 * tau**3, 1.0)
+    value = tau.value() if isinstance(tau, AutoDiffXd) else tau
+    return 3 * tau**2 - 2 * tau**3 if value < 1.0 else 0 * tau + 1.0
+
+
+def feedforward_law(t, initial_force, final_force, actuation_time):
+    """F_a(t) = F_0 + f_u(t / T_a) (F_e - F_0), eqs. (61)-(62)."""
+    return initial_force + smoothstep(t / actuation_time) * (
+        final_force - initial_force)
+
+
+def feedback_law(s, s_dot, proportional_gain, derivative_gain,
+                 target_position):
+    """F_b = -k_c (s - s_e) - sigma_c s', eqs. (63)-(64)."""
+    return (-proportional_gain * (s - target_position)          # (64)
+            - derivative_gain * s_dot)                          # (63)
+
+
+def _check_feedforward(initial_force, final_force, actuation_time):
+    check_positive("actuation_time", actuation_time)
+
+
+def _check_feedback(proportional_gain, derivative_gain, target_position):
+    check_nonnegative("proportional_gain", proportional_gain)
+    check_nonnegative("derivative_gain", derivative_gain)
+
+
+class _ParameterizedBlock:
+    """``SetValues`` of a block whose parameters are one numeric vector."""
+
+    def SetValues(self, context, values) -> None:
+        """Writes the block's parameter vector into ``context`` (a root
+        context of a diagram holding the block, or the block's own)."""
+        self._parameter_vector(context).SetFromVector(values)
+
+    def GetValues(self, context) -> np.ndarray:
+        return self._parameter_vector(context).CopyToVector()
+
+
+@TemplateSystem.define("SmoothstepFeedforward_")
+def SmoothstepFeedforward_(T):
+
+    class Impl(LeafSystem_[T], _ParameterizedBlock):
+        """F_a(t) = F_0 + (3 tau^2 - 2 tau^3)(F_e - F_0) for t < T_a, F_e
+        after, tau = t / T_a: eqs. (61)-(62). Starts at F_0 and ends at F_e,
+        both with zero slope. Numeric parameters [F_0, F_e, T_a]."""
+
+        def _construct(self, initial_force, final_force, actuation_time,
+                       converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            _check_feedforward(initial_force, final_force, actuation_time)
+            self.defaults = [float(initial_force), float(final_force),
+                             float(actuation_time)]
+            self.DeclareNumericParameter(BasicVector_[T](self.defaults))
+            self.DeclareVectorOutputPort("feedforward_force", 1, self._calc)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, *other.defaults, converter=converter)
+
+        def _parameter_vector(self, context):
+            return self.GetMyMutableContextFromRoot(
+                context).get_mutable_numeric_parameter(0)
+
+        def _calc(self, context, output):
+            F_0, F_e, T_a = context.get_numeric_parameter(0).CopyToVector()
+            output.SetAtIndex(0, feedforward_law(context.get_time(), F_0,
+                                                 F_e, T_a))
+
+    return Impl
+
+
+@TemplateSystem.define("PdFeedback_")
+def PdFeedback_(T):
+
+    class Impl(LeafSystem_[T], _ParameterizedBlock):
+        """F_b = -k_c (s - s_e) - sigma_c s', eqs. (63)-(64): the PD law on
+        the error of the actuated coordinate from its *final* position s_e.
+        Numeric parameters [k_c, sigma_c, s_e]."""
+
+        def _construct(self, proportional_gain, derivative_gain,
+                       target_position, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            _check_feedback(proportional_gain, derivative_gain,
+                            target_position)
+            self.defaults = [float(proportional_gain),
+                             float(derivative_gain), float(target_position)]
+            self.DeclareNumericParameter(BasicVector_[T](self.defaults))
+            self.DeclareVectorInputPort("actuator_state", 2)
+            self.DeclareVectorOutputPort("feedback_force", 1, self._calc,
+                                         prerequisites_of_calc={
+                                             self.all_input_ports_ticket(),
+                                             self.all_parameters_ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, *other.defaults, converter=converter)
+
+        def _parameter_vector(self, context):
+            return self.GetMyMutableContextFromRoot(
+                context).get_mutable_numeric_parameter(0)
+
+        def _calc(self, context, output):
+            s, s_dot = self.get_input_port().Eval(context)
+            k_c, sigma_c, s_e = context.get_numeric_parameter(0).CopyToVector()
+            output.SetAtIndex(0, feedback_law(s, s_dot, k_c, sigma_c, s_e))
+
+    return Impl
+
+
+SmoothstepFeedforward = SmoothstepFeedforward_[None]
+PdFeedback = PdFeedback_[None]
+
+
+@dataclass
+class Block:
+    """A controller block as PaperController adds it: the Drake system and
+    how to write and read its parameter vector in a (root) context."""
+
+    system: object
+    set_values: Callable
+    get_values: Callable
+
+
+def _leaf_block(system) -> Block:
+    return Block(system, system.SetValues, system.GetValues)
+
+
+def LeafFeedforward(initial_force, final_force, actuation_time) -> Block:
+    return _leaf_block(SmoothstepFeedforward(initial_force, final_force,
+                                             actuation_time))
+
+
+def LeafFeedback(proportional_gain, derivative_gain, target_position):
+    return _leaf_block(PdFeedback(proportional_gain, derivative_gain,
+                                  target_position))
+
+
+def _cubic(initial_force, final_force, actuation_time):
+    return PiecewisePolynomial.CubicHermite(
+        [0.0, actuation_time], [[initial_force, final_force]], [[0.0, 0.0]])
+
+
+def PrimitiveFeedforward(initial_force, final_force, actuation_time):
+    """Eq. (61) as Drake's C++ TrajectorySource: the cubic Hermite segment
+    from F_0 to F_e with zero end slopes is exactly F_0 + (3 tau^2 -
+    2 tau^3) (F_e - F_0), and a PiecewisePolynomial holds its end value
+    after T_a. Drake keeps a TrajectorySource's trajectory in the system,
+    not in the context: writing [F_0, F_e, T_a] replaces it (every context
+    of the diagram then sees the new values)."""
+    values = [float(initial_force), float(final_force), float(actuation_time)]
+    _check_feedforward(*values)
+    system = TrajectorySource(_cubic(*values))
+
+    def set_values(context, new_values):
+        _check_feedforward(*new_values)
+        values[:] = map(float, new_values)
+        system.UpdateTrajectory(_cubic(*values))
+
+    return Block(system, set_values, lambda context: np.array(values))
+
+
+def PrimitiveFeedback(proportional_gain, derivative_gain, target_position):
+    """Eq. (63) as Drake's C++ MultilayerPerceptron of one linear layer,
+    F_b = [-k_c, -sigma_c] [s, s'] + k_c s_e, whose weights and bias are
+    numeric parameters of the context."""
+    _check_feedback(proportional_gain, derivative_gain, target_position)
+    system = MultilayerPerceptron([2, 1], PerceptronActivationType.kIdentity)
+
+    def set_values(context, values):
+        k_c, sigma_c, s_e = values
+        own = system.GetMyMutableContextFromRoot(context)
+        system.SetWeights(own, 0, np.array([[-k_c, -sigma_c]]))
+        system.SetBiases(own, 0, np.array([k_c * s_e]))
+
+    def get_values(context):
+        own = system.GetMyMutableContextFromRoot(context)
+        W, b = system.GetWeights(own, 0), system.GetBiases(own, 0)
+        k_c = -W[0, 0]
+        return np.array([k_c, -W[0, 1], b[0] / k_c if k_c else math.nan])
+
+    # The perceptron's default weights are zero (Drake's model vector
+    # cannot be changed): a context gets the law's gains from
+    # PaperController.SetParameters, as LiftDiagram.create_context does.
+    return Block(system, set_values, get_values)
+
+
+IMPLEMENTATIONS = {"leaf_systems": (LeafFeedforward, LeafFeedback),
+                   "primitives": (PrimitiveFeedforward, PrimitiveFeedback)}
+"""How PaperController builds its blocks: the Python LeafSystems above,
+or the same laws as Drake C++ systems (faster: no Python call per
+evaluation). Both give the same forces (to round-off) and ports."""
+
+
+class PaperController(Diagram, LiftController):
+    """F_c = F_FF + F_FB (eq. 60): the smoothstep feedforward from F_0 to
+    F_e over T_a and the PD feedback on s - s_e, with F_0, F_e, T_a, k_c,
+    sigma_c and s_e from the lift's parameters (Tables 3 and 10).
+
+    Ports: input ``actuator_state``; outputs ``control_force``,
+    ``feedforward_force``, ``feedback_force``. Subsystems ``feedforward``,
+    ``feedback`` and ``control_sum``."""
+
+    logged_outputs = ("feedforward_force", "feedback_force")
+
+    def __init__(self, lift: LiftParameters,
+                 implementation: str = "leaf_systems"):
+        Diagram.__init__(self)
+        if implementation not in IMPLEMENTATIONS:
+            raise UserError(
+                f"controller_blocks = {implementation!r} is invalid: must be "
+                f"one of {', '.join(IMPLEMENTATIONS)}")
+        feedforward_block, feedback_block = IMPLEMENTATIONS[implementation]
+        ff_values, fb_values = self.parameter_values(lift)
+        builder = DiagramBuilder()
+        self.blocks = (feedforward_block(*ff_values),
+                       feedback_block(*fb_values))
+        self.feedforward = builder.AddNamedSystem(
+            "feedforward", self.blocks[0].system)
+        self.feedback = builder.AddNamedSystem(
+            "feedback", self.blocks[1].system)
+        total = builder.AddNamedSystem("control_sum", Adder(2, 1))
+        builder.Connect(self.feedforward.get_output_port(),
+                        total.get_input_port(0))
+        builder.Connect(self.feedback.get_output_port(),
+                        total.get_input_port(1))
+        builder.ExportInput(self.feedback.get_input_port(), "actuator_state")
+        builder.ExportOutput(total.get_output_port(), "control_force")
+        builder.ExportOutput(self.feedforward.get_output_port(),
+                             "feedforward_force")
+        builder.ExportOutput(self.feedback.get_output_port(),
+                             "feedback_force")
+        builder.BuildInto(self)
+        self.set_name("controller")
+
+    @classmethod
+    def check_scenario(cls, scenario) -> None:
+        if scenario.controller_blocks not in IMPLEMENTATIONS:
+            raise UserError(
+                f"controller_blocks = {scenario.controller_blocks!r} is "
+                f"invalid: must be one of {', '.join(IMPLEMENTATIONS)}")
+
+    @classmethod
+    def from_scenario(cls, scenario) -> "PaperController":
+        return cls(scenario.lift, scenario.controller_blocks)
+
+    @classmethod
+    def parameter_values(cls, lift: LiftParameters):
+        """([F_0, F_e, T_a], [k_c, sigma_c, s_e]) for ``lift``: eq. (39)
+        at h_0 and h_e, Table 3's T_a, the gains in force (eqs. 72-75 or
+        Table 10) and s_e (Section 4.1)."""
+        k_c, sigma_c = cls.linear_gains(lift)
+        return ([initial_force(lift), final_force(lift),
+                 lift.control.actuation_time], [k_c, sigma_c, lift.s_e])
+
+    @classmethod
+    def linear_gains(cls, lift: LiftParameters) -> tuple[float, float]:
+        return feedback_gains(lift)
+
+    def SetParameters(self, context, lift: LiftParameters) -> None:
+        for block, values in zip(self.blocks, self.parameter_values(lift)):
+            block.set_values(context, values)
+
+    def GetParameters(self, context) -> tuple[np.ndarray, np.ndarray]:
+        """([F_0, F_e, T_a], [k_c, sigma_c, s_e]) in ``context``."""
+        return tuple(block.get_values(context) for block in self.blocks)
+
+
+class EquilibriumForceController(PaperController):
+    """The static test of Section 6.4: the paper's controller "set on its
+    constant equilibrium force value", F_FF = F_e throughout and the
+    feedback gains zero; a run starts at rest at h_e."""
+
+    @classmethod
+    def parameter_values(cls, lift: LiftParameters):
+        F_e = final_force(lift)
+        return ([F_e, F_e, lift.control.actuation_time],
+                [0.0, 0.0, lift.s_e])
+
+    @classmethod
+    def linear_gains(cls, lift: LiftParameters) -> tuple[float, float]:
+        return 0.0, 0.0
+
+    @classmethod
+    def start_height(cls, lift: LiftParameters) -> float:
+        return lift.physical.final_height

@@ -1,0 +1,175 @@
+"""The minimal-coordinate model of Section 4 as a Drake System.
+
+One generalized coordinate, the angle theta of bar OB from the horizontal.
+The equation of motion (eqs. 47-59)
+
+    I_e(theta) theta'' = f_b(theta, theta') + f_c(theta, F_c),
+
+is written as ``pydrake.symbolic`` expressions and turned into a
+``SymbolicVectorSystem``, so the model runs with float, AutoDiffXd and
+Expression scalars and Drake's ``Linearize`` applies to it and to any closed
+loop built around it.
+
+Ports of ``MinimalLiftModel`` (a Diagram; the model contract of
+``lift_drake.models``):
+    input  ``control_force``   F_c (N), along global +X on roller A;
+    output ``lift_state``      [theta, theta', h, h', s, s'], with
+                               h = L sin(theta), s = L cos(theta) (Section 4.1);
+    output ``actuator_state``  [s, s'] (m, m/s): what the PD feedback measures;
+    output ``state``           [theta, theta'] (rad, rad/s), eq. (76).
+
+The load mass m_l is a numeric parameter of the context (the value of the
+``load_mass`` source), so a sweep over the payload reuses one diagram.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.symbolic import Expression, Variable, cos, sin
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import (ConstantVectorSource, MatrixGain,
+                                        Multiplexer, SymbolicVectorSystem)
+
+from lift_drake.models import LiftModel
+from lift_drake.parameters import LiftParameters
+
+
+def equivalent_inertia(params: LiftParameters, cos_theta, sin_theta,
+                       load_mass=None):
+    """I_e(theta), eq. (48), for any scalar type (eq. 54 misprints
+    2 m_v L^2 for 2 m_r L^2); ``load_mass`` None: the load of Table 2."""
+    L, m_r = params.L, params.inertia.roller_mass
+    m_w = params.lumped_masses(load_mass)[0]
+    return (m_w * L**2 * cos_theta**2 + params.inertia.bar_mass * L**2
+            + 4 * params.bar_Izz + 2 * m_r * L**2 * sin_theta**2
+            + 2 * m_r * L**2)
+
+
+def lift_state_of(params: LiftParameters, theta, theta_dot, cos=np.cos,
+                  sin=np.sin) -> list:
+    """[theta, theta', h, h', s, s'] with h = L sin(theta), s = L cos(theta)
+    (Section 4.1), for any scalar type given its cos and sin."""
+    L = params.L
+    return [theta, theta_dot, L * sin(theta), L * cos(theta) * theta_dot,
+            L * cos(theta), -L * sin(theta) * theta_dot]
+
+
+@dataclass
+class MinimalModelExpressions:
+    """Symbolic terms of eqs. (34), (47)-(59) in the variables below."""
+
+    theta: Variable
+    theta_dot: Variable
+    control_force: Variable
+    inertia: Expression
+    """I_e(theta), eq. (48)."""
+    uncontrolled_force: Expression
+    """f_b(theta, theta'), eq. (59)."""
+    controlled_force: Expression
+    """f_c = -F_c L sin(theta), eq. (59)."""
+    kinetic_energy: Expression
+    """T = I_e theta'^2 / 2, eq. (47)."""
+    potential_energy: Expression
+    """U = m_e g L sin(theta), eq. (34) (the constant m_l g V dropped)."""
+
+    @property
+    def acceleration(self) -> Expression:
+        """theta'' = (f_b + f_c) / I_e, eqs. (55), (58), (77)."""
+        return (self.uncontrolled_force + self.controlled_force) / self.inertia
+
+
+def minimal_model_expressions(params: LiftParameters, theta=None,
+                              load_mass=None) -> MinimalModelExpressions:
+    """Builds the symbolic terms of the minimal model for ``params``.
+
+    ``theta``: the angle as a Variable or an expression (default a new
+    Variable 'theta'); ``load_mass``: m_l as a number or a symbolic
+    expression (default Table 2's load)."""
+    params.validate()
+    theta = Variable("theta") if theta is None else theta
+    theta_dot = Variable("theta_dot")
+    F_c = Variable("F_c")
+    L, g = params.L, params.g
+    _, m_e, m_v = params.lumped_masses(load_mass)
+    inertia = equivalent_inertia(params, cos(theta), sin(theta),
+                                 load_mass)                           # (48)
+    f_b = (-m_v * L**2 * sin(2 * theta) * theta_dot**2
+           - m_e * g * L * cos(theta)
+           - params.sigma_e * L**2 * sin(theta) ** 2 * theta_dot)    # (59)
+    f_c = -F_c * L * sin(theta)                                      # (59)
+    return MinimalModelExpressions(
+        theta=theta, theta_dot=theta_dot, control_force=F_c,
+        inertia=inertia, uncontrolled_force=f_b, controlled_force=f_c,
+        kinetic_energy=0.5 * inertia * theta_dot**2,
+        potential_energy=m_e * g * L * sin(theta))
+
+
+class MinimalLiftModel(Diagram, LiftModel):
+    """The minimal-coordinate model of Section 4 (see the module docstring).
+
+    The continuous state is [theta - theta_0, theta'] (eq. 76 shifted by
+    Table 3's theta_0), so the default context is the rest state at h_0;
+    the ``state`` output gives [theta, theta'].
+    """
+
+    label = "minimal model"
+    marker = "^"
+    expected_cost = 0.01
+
+    def __init__(self, params: LiftParameters):
+        Diagram.__init__(self)
+        self.params = params
+        self.theta_reference = params.theta_0
+        offset = Variable("theta_offset")
+        load_mass = Variable("load_mass")
+        terms = minimal_model_expressions(
+            params, theta=self.theta_reference + offset, load_mass=load_mass)
+        theta = terms.theta
+        lift_state = lift_state_of(params, theta, terms.theta_dot, cos, sin)
+        dynamics = SymbolicVectorSystem(
+            state=[offset, terms.theta_dot],
+            input=[terms.control_force, load_mass],
+            dynamics=[terms.theta_dot, terms.acceleration],
+            output=lift_state)
+
+        builder = DiagramBuilder()
+        builder.AddNamedSystem("minimal_dynamics", dynamics)
+        inputs = builder.AddNamedSystem("inputs", Multiplexer([1, 1]))
+        self._load_mass = builder.AddNamedSystem(
+            "load_mass", ConstantVectorSource([params.inertia.load_mass]))
+        builder.Connect(self._load_mass.get_output_port(),
+                        inputs.get_input_port(1))
+        builder.Connect(inputs.get_output_port(), dynamics.get_input_port())
+        select_state = builder.AddNamedSystem(
+            "select_state", MatrixGain(np.eye(6)[0:2, :]))
+        select_actuator = builder.AddNamedSystem(
+            "select_actuator", MatrixGain(np.eye(6)[4:6, :]))
+        for select in (select_state, select_actuator):
+            builder.Connect(dynamics.get_output_port(),
+                            select.get_input_port())
+        builder.ExportInput(inputs.get_input_port(0), "control_force")
+        builder.ExportOutput(dynamics.get_output_port(), "lift_state")
+        builder.ExportOutput(select_actuator.get_output_port(),
+                             "actuator_state")
+        builder.ExportOutput(select_state.get_output_port(), "state")
+        builder.BuildInto(self)
+        self.set_name("minimal_model")
+        self._dynamics = dynamics
+
+    @classmethod
+    def from_scenario(cls, scenario, meshcat=None) -> "MinimalLiftModel":
+        return cls(scenario.lift)
+
+    def SetAngle(self, context, theta, theta_dot=0.0) -> None:
+        """Sets the state to bar angle ``theta`` and rate ``theta_dot``
+        (any scalar type of the context)."""
+        self._dynamics.GetMyMutableContextFromRoot(context) \
+            .SetContinuousState([theta - self.theta_reference, theta_dot])
+
+    def SetRestState(self, context, height: float) -> None:
+        self.SetAngle(context, self.params.theta_of_height(height, "height"))
+
+    def SetLiftParameters(self, context, lift: LiftParameters) -> None:
+        self._load_mass.get_mutable_source_value(
+            self._load_mass.GetMyMutableContextFromRoot(context)
+        ).SetFromVector([lift.inertia.load_mass])

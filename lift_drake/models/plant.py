@@ -1,0 +1,496 @@
+"""The 3D lift as a Drake MultibodyPlant loaded from SDF (Sections 3 and 5).
+
+``AddLiftPlant`` parses the SDF of ``lift_drake.sdf_model`` into a discrete
+``MultibodyPlant`` with the SAP solver, which enforces the five
+``drake:ball_constraint`` loop closures (compliantly: their violation shrinks
+with the time step). ``LiftPlant`` holds the plant and reads the paper's
+quantities theta, theta', h, h', s, s' off its state, one context at a time
+or, vectorized, for many states at once (``TreeKinematics``).
+
+``PlantLiftModel`` is the model of the contract (``lift_drake.models``): one
+Diagram holding the plant, its SceneGraph, the systems that compute its
+outputs and, when asked, its meshcat visualization. Ports: input
+``control_force``; outputs ``lift_state``, ``actuator_state``,
+``constraint_violation`` (the largest closure gap, m), ``platform_tilt``
+(the largest of |roll|, |pitch|, rad) and ``state`` (the plant's [q; v]).
+The load's mass is a parameter of the plant's context.
+
+The plant's joint coordinates are displacements from Table 4's configuration:
+every pivot angle is theta - theta_0 and every slider position s - s_0.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.lcm import DrakeLcm
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import (AddMultibodyPlant, MultibodyPlant,
+                                     MultibodyPlantConfig)
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, \
+    LeafSystem
+from pydrake.systems.primitives import AffineSystem
+from pydrake.visualization import ApplyVisualizationConfig, \
+    VisualizationConfig
+
+from lift_drake.errors import UserError
+from lift_drake.mechanism import paper_mechanism
+from lift_drake.models import LiftModel
+from lift_drake.parameters import LiftParameters, check_height
+from lift_drake.rotations import rotation_from_euler
+from lift_drake.sdf_model import (ACTUATED_JOINT, GROUND, TREE_JOINTS,
+                                  ball_constraints, lift_sdf_text)
+
+THETA_JOINT = "pivot_O"
+"""The tree joint whose angle is theta - theta_0 (bar 1 on the ground)."""
+PLATFORM = "platform"
+LOAD = "load"
+
+
+def default_plant_config() -> MultibodyPlantConfig:
+    """SAP, 1 ms (Table 7's output step): constraints need a discrete plant
+    with the SAP solver. Output ports unsampled: the lift reads only the
+    state port, whose value is the same either way, and skipping the
+    sampled copies saves about 10 % per step."""
+    return MultibodyPlantConfig(time_step=1e-3,
+                                discrete_contact_approximation="sap",
+                                use_sampled_output_ports=False)
+
+
+class PlantConfigError(UserError):
+    """A MultibodyPlantConfig the lift cannot use."""
+
+
+def check_plant_config(config: MultibodyPlantConfig) -> None:
+    """Raises PlantConfigError unless ``config`` is discrete SAP."""
+    if not (math.isfinite(config.time_step) and config.time_step > 0):
+        raise PlantConfigError(
+            f"plant.time_step = {config.time_step!r} is invalid: the loop "
+            "closures need a discrete plant, time_step > 0 (e.g. 1e-3 s)")
+    if config.discrete_contact_approximation != "sap":
+        raise PlantConfigError(
+            "plant.discrete_contact_approximation = "
+            f"{config.discrete_contact_approximation!r} is invalid: the "
+            "ball-constraint loop closures need 'sap'")
+
+
+def _roll_pitch(R) -> np.ndarray:
+    """(roll, pitch) of platform rotation matrices R (..., 3, 3) relative
+    to level; Table 4: the platform's local x is global X, its local y
+    global Z."""
+    x_axis, y_axis = R[..., :, 0], R[..., :, 1]
+    return np.stack([np.arctan2(-y_axis[..., 1], y_axis[..., 2]),
+                     np.arctan2(x_axis[..., 2], x_axis[..., 0])], axis=-1)
+
+
+def _rodrigues(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rotations (N, 3, 3) by ``angle`` (N,) about the unit ``axis``."""
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]],
+                  [-axis[1], axis[0], 0]])
+    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    return np.eye(3) + s * K + (1 - c) * (K @ K)
+
+
+class TreeKinematics:
+    """World poses and velocities of every body of a finalized
+    MultibodyPlant whose joints are revolute, prismatic or welds, for many
+    states at once (numpy): what the plant's output ports compute one state
+    at a time, without a Python call per state."""
+
+    def __init__(self, plant: MultibodyPlant):
+        self.plant = plant
+        self.n_q = plant.num_positions()
+        joints = {}
+        for index in plant.GetJointIndices():
+            joint = plant.get_joint(index)
+            kind = joint.type_name()
+            if kind not in ("revolute", "prismatic", "weld"):
+                raise UserError(
+                    f"joint {joint.name()!r} is of type {kind!r}: the "
+                    "batched kinematics handle revolute, prismatic and weld "
+                    "joints only")
+            joints[int(joint.child_body().index())] = joint
+        self._steps = []
+        done = {int(plant.world_body().index())}
+
+        def add(body_index):
+            if body_index in done:
+                return
+            joint = joints[body_index]
+            parent = int(joint.parent_body().index())
+            add(parent)
+            X_PF = joint.frame_on_parent().GetFixedPoseInBodyFrame()
+            X_CM = joint.frame_on_child().GetFixedPoseInBodyFrame()
+            X_MC = X_CM.inverse()
+            kind = joint.type_name()
+            if kind == "revolute":
+                axis = joint.revolute_axis()
+            elif kind == "prismatic":
+                axis = joint.translation_axis()
+            else:
+                axis = None
+            X_FM = joint.X_FM() if kind == "weld" else None
+            self._steps.append((
+                body_index, parent, kind,
+                X_PF.rotation().matrix(), X_PF.translation(),
+                X_MC.rotation().matrix(), X_MC.translation(), axis,
+                None if X_FM is None else X_FM.rotation().matrix(),
+                None if X_FM is None else X_FM.translation(),
+                joint.position_start() if axis is not None else -1,
+                joint.velocity_start() if axis is not None else -1))
+            done.add(body_index)
+
+        for body_index in sorted(joints):
+            add(body_index)
+        self.num_bodies = plant.num_bodies()
+
+    def calc(self, states: np.ndarray):
+        """(R_WB, p_WB, w_WB, v_WB) of every body, shapes (N, nb, 3, 3),
+        (N, nb, 3) x 3, for plant states (N, n_q + n_v) as rows."""
+        states = np.atleast_2d(states)
+        n = len(states)
+        q, v = states[:, :self.n_q], states[:, self.n_q:]
+        R = np.zeros((n, self.num_bodies, 3, 3))
+        p = np.zeros((n, self.num_bodies, 3))
+        w = np.zeros((n, self.num_bodies, 3))
+        vel = np.zeros((n, self.num_bodies, 3))
+        R[:, 0] = np.eye(3)
+        for (child, parent, kind, R_PF, p_PF, R_MC, p_MC, axis, R_FM_weld,
+             p_FM_weld, iq, iv) in self._steps:
+            R_WP, p_WP = R[:, parent], p[:, parent]
+            R_WF = R_WP @ R_PF
+            p_WF = p_WP + R_WP @ p_PF
+            if kind == "revolute":
+                R_WM = R_WF @ _rodrigues(axis, q[:, iq])
+                p_WM = p_WF
+            elif kind == "prismatic":
+                R_WM = R_WF
+                p_WM = p_WF + (R_WF @ axis) * q[:, iq, None]
+            else:
+                R_WM = R_WF @ R_FM_weld
+                p_WM = p_WF + R_WF @ p_FM_weld
+            R[:, child] = R_WM @ R_MC
+            p[:, child] = p_WM + R_WM @ p_MC
+            w_C, v_C = w[:, parent].copy(), vel[:, parent] + np.cross(
+                w[:, parent], p[:, child] - p_WP)
+            if kind == "revolute":
+                w_rel = (R_WF @ axis) * v[:, iv, None]
+                w_C += w_rel
+                v_C += np.cross(w_rel, p[:, child] - p_WM)
+            elif kind == "prismatic":
+                v_C += (R_WF @ axis) * v[:, iv, None]
+            w[:, child], vel[:, child] = w_C, v_C
+        return R, p, w, vel
+
+
+@dataclass
+class LiftPlant:
+    """A lift MultibodyPlant and the helpers that read the paper's
+    quantities off it. Built by ``AddLiftPlant``."""
+
+    plant: MultibodyPlant
+    scene_graph: object
+    params: LiftParameters
+
+    def __post_init__(self):
+        # Handles looked up once: the measurements run at every sample.
+        plant = self.plant
+        self._platform = plant.GetBodyByName(PLATFORM)
+        self._pivot = plant.GetJointByName(THETA_JOINT)
+        self._slider = plant.GetJointByName(ACTUATED_JOINT)
+        self._balls = [
+            (plant.GetBodyByName(name_A), np.array(p_AP, float),
+             plant.GetBodyByName(name_B), np.array(p_BQ, float))
+            for name_A, p_AP, name_B, p_BQ in ball_constraints(self.params)]
+        self._ball_A = np.array([int(b.index()) for b, *_ in self._balls])
+        self._ball_B = np.array([int(b.index()) for _, _, b, _ in
+                                 self._balls])
+        self._ball_p_AP = np.array([p for _, p, _, _ in self._balls])
+        self._ball_p_BQ = np.array([p for *_, p in self._balls])
+        self.kinematics = TreeKinematics(plant)
+        self._tree_joints = [(plant.GetJointByName(name), table6, side)
+                             for name, table6, side, _ in TREE_JOINTS]
+
+    def joint(self, name: str):
+        return self.plant.GetJointByName(name)
+
+    @property
+    def actuated_joint(self):
+        return self.joint(ACTUATED_JOINT)
+
+    def state_index(self, joint_name: str) -> tuple[int, int]:
+        """(position index, velocity index) of a 1-DOF joint in the plant's
+        state vector x = [q; v]."""
+        joint = self.joint(joint_name)
+        return (joint.position_start(),
+                self.plant.num_positions() + joint.velocity_start())
+
+    # --- configurations ---------------------------------------------------
+
+    def consistent_positions(self, height: float) -> np.ndarray:
+        """Joint positions q with the platform at ``height`` and every loop
+        closed: each tree joint's displacement between the mechanism posed
+        at h_0 (Table 4, the joints' zero) and posed at ``height``
+        (``paper_mechanism(params, height)``, eqs. 17-21)."""
+        check_height("height", height, self.params.L)
+        poses = [_body_poses(paper_mechanism(self.params, h))
+                 for h in (self.params.physical.initial_height, height)]
+        q = np.zeros(self.plant.num_positions())
+        for joint, _, _ in self._tree_joints:
+            child, parent = joint.child_body().name(), \
+                joint.parent_body().name()
+            (R_P0, p_P0), (R_C0, p_C0) = poses[0][parent], poses[0][child]
+            (R_P, p_P), (R_C, p_C) = poses[1][parent], poses[1][child]
+            X_CM = joint.frame_on_child().GetFixedPoseInBodyFrame()
+            if joint.type_name() == "revolute":
+                # The child's rotation relative to the parent, about the
+                # joint axis (expressed in the parent at Table 4's pose).
+                delta = (R_P.T @ R_C) @ (R_P0.T @ R_C0).T
+                axis = (joint.frame_on_parent().GetFixedPoseInBodyFrame()
+                        .rotation().matrix() @ joint.revolute_axis())
+                sin_part = 0.5 * np.array([delta[2, 1] - delta[1, 2],
+                                           delta[0, 2] - delta[2, 0],
+                                           delta[1, 0] - delta[0, 1]])
+                q[joint.position_start()] = math.atan2(
+                    axis @ sin_part, 0.5 * (np.trace(delta) - 1))
+            else:
+                point = X_CM.translation()
+                rel0 = R_P0.T @ (p_C0 + R_C0 @ point - p_P0)
+                rel = R_P.T @ (p_C + R_C @ point - p_P)
+                axis = (joint.frame_on_parent().GetFixedPoseInBodyFrame()
+                        .rotation().matrix() @ joint.translation_axis())
+                q[joint.position_start()] = axis @ (rel - rel0)
+        return q
+
+    def set_height(self, plant_context, height: float) -> None:
+        """Puts the plant at rest at platform ``height``, all constraints
+        satisfied (h must lie in (0, L))."""
+        self.plant.SetPositions(plant_context,
+                                self.consistent_positions(height))
+        self.plant.SetVelocities(plant_context,
+                                 np.zeros(self.plant.num_velocities()))
+
+    # --- measurements, one context ----------------------------------------
+
+    def lift_state(self, plant_context) -> np.ndarray:
+        """[theta, theta', h, h', s, s'] of the plant: theta from the front
+        left bar's pivot O, s from the actuated roller's slider, h and h'
+        from the platform centroid's world pose and velocity."""
+        plant, params = self.plant, self.params
+        q = plant.GetPositions(plant_context)
+        v = plant.GetVelocities(plant_context)
+        pivot, slider = self._pivot, self._slider
+        pose = plant.EvalBodyPoseInWorld(plant_context, self._platform)
+        velocity = plant.EvalBodySpatialVelocityInWorld(plant_context,
+                                                        self._platform)
+        return np.array([
+            params.theta_0 + q[pivot.position_start()],
+            v[pivot.velocity_start()],
+            pose.translation()[2], velocity.translational()[2],
+            params.s_0 + q[slider.position_start()],
+            v[slider.velocity_start()]])
+
+    def platform_tilt(self, plant_context) -> np.ndarray:
+        """(roll, pitch) of the platform relative to level (rad): the
+        platform should stay level, up to the constraints' compliance."""
+        return _roll_pitch(self.plant.EvalBodyPoseInWorld(
+            plant_context, self._platform).rotation().matrix())
+
+    def constraint_violations(self, plant_context) -> np.ndarray:
+        """|p_WP - p_WQ| (m) for each ball constraint (E, B, E', B', D')."""
+        x = self.plant.GetPositionsAndVelocities(plant_context)
+        return self.outputs_from_states(x[None])["closure_gaps"][0]
+
+    def constraint_jacobian(self, plant_context) -> np.ndarray:
+        """d(p_WP - p_WQ)/dq of all ball constraints, stacked (3 rows each).
+        Every joint here has q' = v, so the velocity Jacobian is the
+        position Jacobian."""
+        plant = self.plant
+        world = plant.world_frame()
+        rows = []
+        for body_A, p_AP, body_B, p_BQ in self._balls:
+            J_P = plant.CalcJacobianTranslationalVelocity(
+                plant_context, JacobianWrtVariable.kQDot,
+                body_A.body_frame(), p_AP, world, world)
+            J_Q = plant.CalcJacobianTranslationalVelocity(
+                plant_context, JacobianWrtVariable.kQDot,
+                body_B.body_frame(), p_BQ, world, world)
+            rows.append(J_P - J_Q)
+        return np.vstack(rows)
+
+    # --- measurements, many states ----------------------------------------
+
+    def outputs_from_states(self, states: np.ndarray) -> dict:
+        """For plant states x = [q; v] as rows: ``lift_state`` (N, 6),
+        ``closure_gaps`` (N, 5) of the ball constraints,
+        ``constraint_violation`` (N, 1) their largest and ``platform_tilt``
+        (N, 1), the largest of |roll| and |pitch|; vectorized."""
+        states = np.atleast_2d(states)
+        R, p, _, vel = self.kinematics.calc(states)
+        params, n_q = self.params, self.plant.num_positions()
+        k = int(self._platform.index())
+        i_theta, i_s = self._pivot.position_start(), \
+            self._slider.position_start()
+        lift_state = np.column_stack([
+            params.theta_0 + states[:, i_theta],
+            states[:, n_q + self._pivot.velocity_start()],
+            p[:, k, 2], vel[:, k, 2],
+            params.s_0 + states[:, i_s],
+            states[:, n_q + self._slider.velocity_start()]])
+        p_WP = np.einsum("nbij,bj->nbi", R[:, self._ball_A],
+                         self._ball_p_AP) + p[:, self._ball_A]
+        p_WQ = np.einsum("nbij,bj->nbi", R[:, self._ball_B],
+                         self._ball_p_BQ) + p[:, self._ball_B]
+        gaps = np.linalg.norm(p_WP - p_WQ, axis=2)
+        tilt = np.abs(_roll_pitch(R[:, k])).max(axis=1)
+        return {"lift_state": lift_state, "closure_gaps": gaps,
+                "constraint_violation": gaps.max(axis=1)[:, None],
+                "platform_tilt": tilt[:, None]}
+
+    def actuator_state_gain(self) -> tuple[np.ndarray, np.ndarray]:
+        """(D, y0) with [s, s'] = D x + y0 for the plant state x = [q; v]."""
+        i_q, i_v = self.state_index(ACTUATED_JOINT)
+        D = np.zeros((2, self.plant.num_multibody_states()))
+        D[0, i_q] = 1.0
+        D[1, i_v] = 1.0
+        return D, np.array([self.params.s_0, 0.0])
+
+
+def _body_poses(mechanism) -> dict:
+    """name -> (R_WB, p_WB) of the mechanism's bodies (and the ground)."""
+    poses = {GROUND: (np.eye(3), np.zeros(3))}
+    for body in mechanism.bodies:
+        poses[body.name] = (rotation_from_euler(body.euler_xyz),
+                            np.asarray(body.position, float))
+    platform = poses[PLATFORM]
+    poses[LOAD] = (np.eye(3), platform[1])
+    return poses
+
+
+def AddLiftPlant(builder, params: LiftParameters,
+                 plant_config: MultibodyPlantConfig | None = None
+                 ) -> LiftPlant:
+    """Adds the lift's MultibodyPlant (and a SceneGraph) to ``builder``,
+    parsed from the SDF that ``lift_sdf_text(params)`` writes, finalized.
+
+    ``plant_config`` defaults to ``default_plant_config()`` (SAP, 1 ms);
+    anything else than a discrete SAP plant raises PlantConfigError.
+    """
+    params.validate()
+    config = plant_config or default_plant_config()
+    check_plant_config(config)
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    Parser(plant).AddModelsFromString(lift_sdf_text(params), "sdf")
+    # Table 3's g (Drake's default is 9.81).
+    plant.mutable_gravity_field().set_gravity_vector([0, 0, -params.g])
+    plant.Finalize()
+    lift = LiftPlant(plant, scene_graph, params)
+    default_q = lift.consistent_positions(params.physical.initial_height)
+    for joint, _, _ in lift._tree_joints:
+        joint.set_default_positions([default_q[joint.position_start()]])
+    return lift
+
+
+class PlantOutputs(LeafSystem):
+    """Input ``plant_state`` x = [q; v]; outputs ``lift_state``,
+    ``constraint_violation`` and ``platform_tilt``
+    (``LiftPlant.outputs_from_states`` of one state)."""
+
+    NAMES = {"lift_state": 6, "constraint_violation": 1, "platform_tilt": 1}
+
+    def __init__(self, lift: LiftPlant):
+        super().__init__()
+        self._lift = lift
+        self.DeclareVectorInputPort("plant_state",
+                                    lift.plant.num_multibody_states())
+        for name, size in self.NAMES.items():
+            self.DeclareVectorOutputPort(
+                name, size, self._calc(name),
+                {self.all_input_ports_ticket()})
+
+    def _calc(self, name):
+        def calc(context, output: BasicVector):
+            x = self.get_input_port().Eval(context)
+            output.SetFromVector(
+                self._lift.outputs_from_states(x[None])[name][0])
+        return calc
+
+
+class PlantLiftModel(Diagram, LiftModel):
+    """The SDF plant as one Diagram (see the module docstring)."""
+
+    label = "3D plant (SDF, SAP)"
+    marker = "o"
+    extra_outputs = {"constraint_violation": ("constraint_violation",),
+                     "platform_tilt": ("platform_tilt",)}
+    is_discrete = True
+    draws_itself = True
+    expected_cost = 0.15
+    batched_outputs = ("lift_state", "actuator_state",
+                       "constraint_violation", "platform_tilt")
+
+    def __init__(self, params: LiftParameters,
+                 plant_config: MultibodyPlantConfig | None = None,
+                 meshcat=None,
+                 visualization: VisualizationConfig | None = None):
+        Diagram.__init__(self)
+        builder = DiagramBuilder()
+        lift = self.lift = AddLiftPlant(builder, params, plant_config)
+        plant = lift.plant
+        D, y0 = lift.actuator_state_gain()
+        n = plant.num_multibody_states()
+        actuator = builder.AddNamedSystem("actuator_state", AffineSystem(
+            A=np.zeros((0, 0)), B=np.zeros((0, n)), f0=np.zeros(0),
+            C=np.zeros((2, 0)), D=D, y0=y0))
+        outputs = builder.AddNamedSystem("outputs", PlantOutputs(lift))
+        for system in (actuator, outputs):
+            builder.Connect(plant.get_state_output_port(),
+                            system.get_input_port())
+        builder.ExportInput(plant.get_actuation_input_port(),
+                            "control_force")
+        builder.ExportOutput(outputs.GetOutputPort("lift_state"),
+                             "lift_state")
+        builder.ExportOutput(actuator.get_output_port(), "actuator_state")
+        for name in self.extra_outputs:
+            builder.ExportOutput(outputs.GetOutputPort(name), name)
+        builder.ExportOutput(plant.get_state_output_port(), "state")
+        self.lcm = None
+        if meshcat is not None or visualization is not None:
+            # The diagram keeps a raw pointer to the LCM: it lives here.
+            self.lcm = DrakeLcm("memq://lift_drake")
+            ApplyVisualizationConfig(
+                visualization or VisualizationConfig(), builder,
+                plant=plant, scene_graph=lift.scene_graph, meshcat=meshcat,
+                lcm=self.lcm)
+        builder.BuildInto(self)
+        self.set_name("plant_model")
+
+    @classmethod
+    def check_scenario(cls, scenario) -> None:
+        check_plant_config(scenario.plant)
+
+    @classmethod
+    def from_scenario(cls, scenario, meshcat=None) -> "PlantLiftModel":
+        return cls(scenario.lift, scenario.plant, meshcat,
+                   scenario.visualization)
+
+    def SetRestState(self, context, height: float) -> None:
+        self.lift.set_height(
+            self.lift.plant.GetMyMutableContextFromRoot(context), height)
+
+    def SetLiftParameters(self, context, lift: LiftParameters) -> None:
+        plant = self.lift.plant
+        plant.GetBodyByName(LOAD).SetMass(
+            plant.GetMyMutableContextFromRoot(context),
+            lift.inertia.load_mass)
+
+    def batch_outputs(self, states: np.ndarray) -> dict:
+        outputs = self.lift.outputs_from_states(states)
+        D, y0 = self.lift.actuator_state_gain()
+        outputs["actuator_state"] = states @ D.T + y0
+        return outputs
+
+    def residual_at_rest(self, context) -> float:
+        return float(self.GetOutputPort("constraint_violation").Eval(
+            self.GetMyContextFromRoot(context))[0])
