@@ -85,6 +85,21 @@ class LiftModel:
         sample. A discrete model's recording uses it."""
         return {}
 
+    agreement_tolerance = 0.0
+    """How far (m) this model's platform height may lie from the minimal
+    model's over case B1 (10 s, output every 1 ms) with its default
+    settings, and why: a property of the model's numerics, checked by the
+    contract test."""
+    rest_tolerance = 1e-12
+    """How far from closing its loops (``residual_at_rest``) the model is
+    allowed to be when posed at rest (round-off of its kinematics)."""
+
+    def RestAccelerations(self, context) -> np.ndarray:
+        """The accelerations of the model's coordinates at the state in
+        ``context`` with every velocity zero and the input as given, the
+        loops held closed: zero at a static equilibrium (eq. 39)."""
+        raise NotImplementedError
+
     def residual_at_rest(self, context) -> float:
         """How far ``context`` is from closing the loops (m, or the
         model's constraint units); 0 for a model without loops."""

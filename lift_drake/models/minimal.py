@@ -169,6 +169,12 @@ class MinimalLiftModel(Diagram, LiftModel):
     def SetRestState(self, context, height: float) -> None:
         self.SetAngle(context, self.params.theta_of_height(height, "height"))
 
+    def RestAccelerations(self, context) -> np.ndarray:
+        own = self._dynamics.GetMyMutableContextFromRoot(context)
+        x = own.get_continuous_state_vector().CopyToVector()
+        own.SetContinuousState([x[0], 0.0])
+        return self._dynamics.EvalTimeDerivatives(own).CopyToVector()[1:]
+
     def SetLiftParameters(self, context, lift: LiftParameters) -> None:
         self._load_mass.get_mutable_source_value(
             self._load_mass.GetMyMutableContextFromRoot(context)

@@ -491,6 +491,33 @@ class PlantLiftModel(Diagram, LiftModel):
         outputs["actuator_state"] = states @ D.T + y0
         return outputs
 
+    agreement_tolerance = 5e-3
+    """SAP's time stepping is first order and its loop closures compliant:
+    at 1 ms the platform lies 3.6e-3 m from the minimal model's at the
+    force peak (halving with the step, tests/test_agreement.py)."""
+    rest_tolerance = 1e-12
+    """Posed from the mechanism's exact configuration: the closure gaps are
+    round-off (measured 5e-15 m), far below SAP's compliance (1e-6 m)."""
+
+    def RestAccelerations(self, context) -> np.ndarray:
+        """The rigid plant's accelerations with the closures as exact
+        constraints (the SAP plant's continuous-time limit): M a = tau +
+        J^T lambda with J a = 0 at zero velocity, tau the gravity, the
+        actuation and the joint damping (zero at rest). J is rank
+        deficient (15 rows, rank 8): a least-squares solve for lambda."""
+        plant = self.lift.plant
+        own = plant.GetMyMutableContextFromRoot(context)
+        plant.SetVelocities(own, np.zeros(plant.num_velocities()))
+        M = plant.CalcMassMatrix(own)
+        u = plant.get_actuation_input_port().Eval(own)
+        tau = (plant.CalcGravityGeneralizedForces(own)
+               + plant.MakeActuationMatrix() @ u)
+        J = self.lift.constraint_jacobian(own)
+        M_inv_tau = np.linalg.solve(M, tau)
+        M_inv_JT = np.linalg.solve(M, J.T)
+        lam = np.linalg.lstsq(J @ M_inv_JT, -J @ M_inv_tau, rcond=1e-12)[0]
+        return M_inv_tau + M_inv_JT @ lam
+
     def residual_at_rest(self, context) -> float:
         return float(self.GetOutputPort("constraint_violation").Eval(
             self.GetMyContextFromRoot(context))[0])
