@@ -9,7 +9,11 @@
 2. Work-precision: the SDF plant over its time step, the minimal model over
    its accuracy setting (table and PNG).
 3. The whole campaign command, and a 3 x 3 sweep over k_c and sigma_c
-   multipliers on the plant run serially and on every core.
+   multipliers on the plant run serially and on every core (one diagram
+   per process, the gains set in its context).
+
+``--baseline DIR`` times every configuration of 1. on another checkout too
+(same machine, same run), for a before/after.
 
 Writes results.json and results.md (and work_precision.png) into --out.
 """
@@ -63,18 +67,32 @@ def b1_scenario(model: str, changes: dict):
     return scenario.replace(**changes)
 
 
-def _timed_runs(model: str, changes: dict, repeats: int) -> dict:
-    """Worker (a fresh process): warm-up, then ``repeats`` timed runs."""
+def _timed_runs(model: str, changes: dict, repeats: int,
+                code: str | None = None) -> dict:
+    """Worker (a fresh process): warm-up, then ``repeats`` timed runs of
+    ``simulate()`` as a whole (build + run + recording) and on a diagram
+    built once. ``code``: the folder of another lift_drake checkout to
+    time instead of this one (the before of a before/after)."""
+    if code is not None:
+        sys.path.insert(0, code)
+    from lift_drake.diagram import build_diagram
     from lift_drake.simulation import simulate
 
     scenario = b1_scenario(model, changes)
     simulate(scenario)                                     # warm-up
-    walls, result = [], None
+    walls, wholes, built_runs, result = [], [], [], None
+    built = build_diagram(scenario)
     for _ in range(repeats):
+        start = time.perf_counter()
         result = simulate(scenario)
+        wholes.append(time.perf_counter() - start)
         walls.append(result.wall_time)
+        start = time.perf_counter()
+        simulate(scenario, lift_diagram=built)
+        built_runs.append(time.perf_counter() - start)
     peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return {"walls": walls, "h": result["h"], "time": result.time,
+    return {"walls": walls, "wholes": wholes, "built_runs": built_runs,
+            "h": result["h"], "time": result.time,
             "violation": (None if result.constraint_violation is None
                           else float(result.constraint_violation.max())),
             "duration": scenario.duration, "peak_rss_mib": peak_kib / 1024}
@@ -105,19 +123,33 @@ def accuracy_figures(h, t, ref_t, ref_h, h_e=1.0) -> dict:
                 maximum_overshoot(h, h_e) - maximum_overshoot(ref_h, h_e))}
 
 
-def model_speed(repeats: int, ref, progress) -> list:
+def model_speed(repeats: int, ref, progress, baseline=None) -> list:
+    """Each configuration in a fresh process; with ``baseline`` (another
+    checkout's folder) the same configuration on that code too, right
+    after, on the same machine."""
     rows = []
     for label, model, changes in CONFIGURATIONS:
         progress(f"  {label} ...")
         run = in_fresh_process(_timed_runs, model, changes, repeats)
         median = statistics.median(run["walls"])
-        rows.append({"configuration": label, "model": model,
-                     "median_wall_s": median,
-                     "walls_s": run["walls"],
-                     "real_time_factor": run["duration"] / median,
-                     "peak_rss_mib": run["peak_rss_mib"],
-                     "max_constraint_violation": run["violation"],
-                     **accuracy_figures(run["h"], run["time"], *ref)})
+        row = {"configuration": label, "model": model,
+               "median_wall_s": median, "walls_s": run["walls"],
+               "median_simulate_s": statistics.median(run["wholes"]),
+               "median_simulate_built_s": statistics.median(
+                   run["built_runs"]),
+               "real_time_factor": run["duration"] / median,
+               "peak_rss_mib": run["peak_rss_mib"],
+               "max_constraint_violation": run["violation"],
+               **accuracy_figures(run["h"], run["time"], *ref)}
+        if baseline is not None:
+            before = in_fresh_process(_timed_runs, model, changes, repeats,
+                                      baseline)
+            row["before"] = {
+                "median_wall_s": statistics.median(before["walls"]),
+                "median_simulate_s": statistics.median(before["wholes"]),
+                "median_simulate_built_s": statistics.median(
+                    before["built_runs"])}
+        rows.append(row)
     return rows
 
 
@@ -183,7 +215,9 @@ def sweep(progress) -> dict:
 def markdown(results: dict) -> str:
     m = results["machine"]
     lines = [f"Machine: {m['cpu']}, {m['cores']} cores, Python {m['python']},"
-             f" Drake {m['drake']}, {m['date']}.", "",
+             f" Drake {m['drake']}, {m['date']}."
+             + (f" Baseline (before): commit {results['baseline']['commit']}."
+                if "baseline" in results else ""), "",
              "**Case B1, 10 s, output every 1 ms** (median of "
              f"{results['repeats']} runs after a warm-up; reference: minimal "
              "model at accuracy 1e-12)", "",
@@ -199,6 +233,30 @@ def markdown(results: dict) -> str:
             f"{r['max_abs_dh']:.2e} | {r['steady_state_error']:.2e} | "
             f"{r['overshoot_difference_pct']:+.2e} | "
             f"{'-' if violation is None else f'{violation:.2e}'} |")
+    lines += ["", "**Whole `simulate()`** (median, seconds): the simulation "
+              "itself (`wall_time`: stepping or integration), `simulate()` "
+              "on a diagram built once (run + recording) and its ratio to "
+              "the simulation, and `simulate()` with its build"
+              + ("; before: the same on the baseline code, same machine, "
+                 "same run (its continuous models' `wall_time` included "
+                 "their sampling)" if "baseline" in results else "") + ".",
+              "", "| configuration | simulation | simulate(), built | ratio |"
+              " simulate() with build |"
+              + (" before: simulation | before: simulate(), built |"
+                 " before: with build |" if "baseline" in results else ""),
+              "|---|---|---|---|---|"
+              + ("---|---|---|" if "baseline" in results else "")]
+    for r in results["models"]:
+        line = (f"| {r['configuration']} | {r['median_wall_s']:.4f} | "
+                f"{r['median_simulate_built_s']:.4f} | "
+                f"{r['median_simulate_built_s'] / r['median_wall_s']:.2f} | "
+                f"{r['median_simulate_s']:.4f} |")
+        if "before" in r:
+            b = r["before"]
+            line += (f" {b['median_wall_s']:.4f} | "
+                     f"{b['median_simulate_built_s']:.4f} | "
+                     f"{b['median_simulate_s']:.4f} |")
+        lines.append(line)
     wp = results["work_precision"]
     lines += ["", "**Work-precision**", "",
               "| model | setting | wall (s) | max abs(dh) (m) |"
@@ -252,6 +310,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--out", default=str(HERE / "results"))
+    parser.add_argument("--baseline", help="folder of another lift_drake "
+                        "checkout (e.g. a git worktree of an older commit) "
+                        "to time beside this one, configuration by "
+                        "configuration")
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error(f"--repeats {args.repeats} is invalid: must be >= 1")
@@ -263,8 +325,15 @@ def main() -> None:
     from lift_drake.campaign import machine_info
 
     results = {"machine": machine_info(), "repeats": args.repeats}
+    if args.baseline:
+        baseline = str(Path(args.baseline).resolve())
+        commit = subprocess.run(["git", "-C", baseline, "rev-parse",
+                                 "--short", "HEAD"], capture_output=True,
+                                text=True).stdout.strip()
+        results["baseline"] = {"folder": baseline, "commit": commit}
     progress("models on case B1:")
-    results["models"] = model_speed(args.repeats, ref, progress)
+    results["models"] = model_speed(args.repeats, ref, progress,
+                                    args.baseline and baseline)
     progress("work-precision:")
     results["work_precision"] = work_precision(ref, progress)
     progress("campaign and sweep:")

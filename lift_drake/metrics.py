@@ -1,5 +1,5 @@
 """Controller performance metrics with the paper's conventions (Tables 8, 9;
-NOTES.md).
+docs/modeling.md).
 
 For a response y(t) with final (target) value y_e:
 

@@ -248,6 +248,26 @@ def simulate(scenario: Scenario, meshcat=None,
 
 _RESULT_FIELDS = ("time", "signals", "signal_columns", "wall_time",
                   "record_time", "build_time")
+_DIAGRAMS: list = []
+"""The diagrams this process has built for simulate_many, reused for every
+scenario that differs from theirs only in Scenario.CONTEXT_FIELDS."""
+_MAX_DIAGRAMS = 8
+
+
+def _reusing_simulate(scenario: Scenario) -> RunResult:
+    """simulate() on a diagram this process built before for the same
+    structure (the case's parameters set in the context), else a new one."""
+    for built in _DIAGRAMS:
+        if built.scenario.structural_difference(scenario) is None:
+            return simulate(scenario, lift_diagram=built)
+    result_start = time.perf_counter()
+    built = build_diagram(scenario)
+    build_time = time.perf_counter() - result_start
+    _DIAGRAMS.insert(0, built)
+    del _DIAGRAMS[_MAX_DIAGRAMS:]
+    result = simulate(scenario, lift_diagram=built)
+    result.build_time = build_time
+    return result
 
 
 def _simulate_from_yaml(text: str) -> dict:
@@ -255,7 +275,7 @@ def _simulate_from_yaml(text: str) -> dict:
     data crosses the process boundary)."""
     from pydrake.common.yaml import yaml_load_typed
 
-    result = simulate(yaml_load_typed(schema=Scenario, data=text))
+    result = _reusing_simulate(yaml_load_typed(schema=Scenario, data=text))
     return {name: getattr(result, name) for name in _RESULT_FIELDS}
 
 
@@ -273,7 +293,8 @@ def simulate_many(scenarios, jobs: int | None = None, on_done=None):
     """Simulates ``scenarios`` (a list) with ``jobs`` worker processes
     (None: one per core; 1: in this process) and returns their RunResults
     in the same order. ``on_done(index, result)`` is called as each one
-    finishes."""
+    finishes. Each process builds a diagram once per structure and runs
+    every scenario of that structure on it, changing only the context."""
     from pydrake.common.yaml import yaml_dump_typed
 
     scenarios = [s.validate() for s in scenarios]
@@ -283,7 +304,7 @@ def simulate_many(scenarios, jobs: int | None = None, on_done=None):
     results = [None] * len(scenarios)
     if jobs == 1 or len(scenarios) == 1:
         for k, scenario in enumerate(scenarios):
-            results[k] = simulate(scenario)
+            results[k] = _reusing_simulate(scenario)
             if on_done:
                 on_done(k, results[k])
         return results

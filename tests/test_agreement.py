@@ -48,8 +48,8 @@ def test_constraint_violation_shrinks_with_time_step(b1_runs):
     # SAP's constraint compliance scales with dt^2 (measured ratios 4.0):
     assert peak[1e-3] / peak[5e-4] > 3.0
     assert at_rest[1e-3] / at_rest[5e-4] > 3.0
-    # Orders of magnitude NOTES.md reports at 1 ms (2.8e-5 m at the force
-    # peak, 3e-6 m at rest), within a factor 3.
+    # Orders of magnitude expected at 1 ms before the plant was built
+    # (2.8e-5 m at the force peak, 3e-6 m at rest), within a factor 3.
     assert peak[1e-3] < 3 * 2.8e-5
     assert at_rest[1e-3] < 3 * 3e-6
 

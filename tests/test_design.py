@@ -13,7 +13,7 @@ def test_table3_gains(paper):
     # Table 3 prints four significant digits.
     assert f"{k_c:.3e}" == "1.308e+06"
     assert f"{sigma_c:.3e}" == "1.610e+05"
-    # NOTES.md gives five.
+    # docs/modeling.md gives five.
     assert f"{k_c:.4e}" == "1.3082e+06"
     assert f"{sigma_c:.4e}" == "1.6099e+05"
     assert feedback_gains(paper) == (k_c, sigma_c)
@@ -26,7 +26,7 @@ def test_explicit_gains_override_design(paper):
 
 
 def test_equilibrium_forces(paper):
-    # Eq. (39) and the signs of NOTES.md.
+    # Eq. (39) and the signs of docs/modeling.md.
     for theta in (0.1, paper.theta_0, 0.7, paper.theta_e, 1.4):
         expected = -paper.m_e * paper.g * math.cos(theta) / math.sin(theta)
         assert equilibrium_force(paper, theta) == pytest.approx(
@@ -40,7 +40,7 @@ def test_equilibrium_forces(paper):
 def test_linearization_at_theta_e(paper):
     k_c, sigma_c = design_gains(paper, 5.0, 2.0)
     lin = linearize_at(paper, paper.theta_e, k_c, sigma_c)
-    assert lin.inertia == pytest.approx(1284.3, abs=0.05)   # NOTES.md
+    assert lin.inertia == pytest.approx(1284.3, abs=0.05)   # docs/modeling.md
     assert lin.natural_frequency == pytest.approx(5.0, rel=1e-12)
     assert lin.damping_ratio == pytest.approx(2.0, rel=1e-12)
     # Overdamped: two real poles -omega (xi -+ sqrt(xi^2 - 1)).
@@ -50,7 +50,7 @@ def test_linearization_at_theta_e(paper):
 
 
 def test_open_loop_is_unstable(paper):
-    # Eq. (71) with k_c = 0: k_e = -m_e g L / sin(theta_e) < 0 (NOTES.md).
+    # Eq. (71) with k_c = 0: k_e = -m_e g L / sin(theta_e) < 0 (docs/modeling.md).
     lin = linearize_at(paper, paper.theta_e, 0.0, 0.0)
     assert lin.stiffness == pytest.approx(
         -paper.m_e * paper.g * paper.L / math.sin(paper.theta_e), rel=1e-12)
@@ -85,6 +85,6 @@ def test_statics_table(paper):
             -paper.m_e * paper.g / math.tan(theta), rel=1e-14)
         assert row["open_loop_stiffness"] == pytest.approx(
             -paper.m_e * paper.g * paper.L / math.sin(theta), rel=1e-12)
-    # NOTES.md: e-folding time about 0.18 s at theta_e.
+    # docs/modeling.md: e-folding time about 0.18 s at theta_e.
     assert rows[-1]["e_folding_time"] == pytest.approx(0.18, abs=0.005)
     assert len(statics_text(rows).splitlines()) == 4

@@ -14,7 +14,7 @@ def test_table3_derived_quantities(paper):
     assert round(paper.s_0, 3) == 1.162
     assert round(paper.theta_e, 3) == 0.985
     assert round(paper.s_e, 3) == 0.663
-    # NOTES.md: m_e = 2878.66 kg (eq. 35); eqs. 49, 52, 57 by hand.
+    # docs/modeling.md: m_e = 2878.66 kg (eq. 35); eqs. 49, 52, 57 by hand.
     assert paper.m_e == pytest.approx(848.88 + 2000 + 2 * 14.148 + 2 * 0.741)
     assert round(paper.m_e, 2) == 2878.66
     assert paper.m_w == pytest.approx(2848.88)
