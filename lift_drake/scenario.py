@@ -21,7 +21,7 @@ from pydrake.visualization import VisualizationConfig
 from lift_drake.controllers import CONTROLLERS
 from lift_drake.errors import UserError
 from lift_drake.io import ConfigError, load_yaml_typed
-from lift_drake.models import MODELS
+from lift_drake.models import MODELS, check_mechanism_file
 from lift_drake.parameters import LiftParameterError, LiftParameters, \
     check_height, check_positive
 from lift_drake.paths import SCENARIO_DIR
@@ -68,6 +68,12 @@ class Scenario:
     faster; see RedundantFormulation.accelerations)."""
     lift: LiftParameters = field(default_factory=LiftParameters)
     """Tables 1-3; ``lift.control`` holds T_a and the gains (Table 10)."""
+    mechanism: typing.Optional[str] = None
+    """A mechanism YAML file (``lift_drake.mechanism``; relative paths from
+    the scenario's folder) for the models that read mechanism data (the
+    redundant model), instead of the paper's lift built from ``lift``; a
+    run of it starts from the configuration the file poses. None: the
+    lift of ``lift``."""
     initial_height: typing.Optional[float] = None
     """Platform height at t = 0, at rest (m); None: lift.physical.
     initial_height (h_0), or h_e for the equilibrium_force controller."""
@@ -92,6 +98,9 @@ class Scenario:
         try:
             model = MODELS.get(self.model)
             controller = CONTROLLERS.get(self.controller)
+            check_mechanism_file(model, self)
+            if self.mechanism is not None:
+                self.load_mechanism()
             model.check_scenario(self)
             controller.check_scenario(self)
             self.lift.validate()
@@ -114,6 +123,13 @@ class Scenario:
         if self.initial_height is not None:
             return self.initial_height
         return CONTROLLERS.get(self.controller).start_height(self.lift)
+
+    def load_mechanism(self):
+        """The Mechanism of ``mechanism`` (validated), or None."""
+        from lift_drake.mechanism import load_mechanism
+
+        return None if self.mechanism is None else load_mechanism(
+            self.mechanism)
 
     CONTEXT_FIELDS = ("name", "description", "initial_height", "duration",
                       "output_period", "simulator", "lift.inertia.load_mass",
@@ -179,4 +195,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     scenario = load_yaml_typed(Scenario, path)
     if scenario.name == "custom":
         scenario.name = path.stem
+    if scenario.mechanism is not None:
+        scenario.mechanism = str((path.parent / scenario.mechanism)
+                                 .resolve())
     return scenario.validate()

@@ -1,6 +1,7 @@
 import pytest
 
 from lift_drake.design import feedback_gains
+from lift_drake.errors import UserError
 from lift_drake.io import ConfigError
 from lift_drake.parameters import LiftParameterError
 from lift_drake.scenario import (AGREEMENT_TESTS, PAPER_CASES, Scenario,
@@ -72,3 +73,32 @@ def test_yaml_scenario_with_drake_configs(tmp_path):
 
 def test_default_scenario_is_valid():
     assert Scenario().validate().model == "minimal"
+
+
+def test_a_scenario_can_name_a_mechanism_file(tmp_path):
+    """The shipped mechanism file, named by a scenario (relative to the
+    scenario's folder), gives the redundant model the same run as the
+    lift's parameters (the file is that lift's data); a model built from
+    the parameters refuses it."""
+    import shutil
+
+    import numpy as np
+
+    from lift_drake.paths import PAPER_MECHANISM_YAML
+    from lift_drake.simulation import simulate
+
+    shutil.copy(PAPER_MECHANISM_YAML, tmp_path / "lift.yaml")
+    (tmp_path / "run.yaml").write_text(
+        "model: redundant\nmechanism: lift.yaml\nduration: 0.2\n")
+    scenario = load_scenario(tmp_path / "run.yaml")
+    assert scenario.mechanism == str((tmp_path / "lift.yaml").resolve())
+    from_file = simulate(scenario)
+    from_parameters = simulate(scenario.replace(mechanism=None))
+    np.testing.assert_allclose(from_file["h"], from_parameters["h"],
+                               rtol=0, atol=1e-12)
+    with pytest.raises(LiftParameterError, match="cannot be used with "
+                       "model 'plant'"):
+        scenario.replace(model="plant").validate()
+    with pytest.raises(UserError, match="is not where this "
+                       "mechanism is posed"):
+        simulate(scenario.replace(initial_height=0.5))

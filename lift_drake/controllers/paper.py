@@ -77,6 +77,16 @@ def _check_feedback(proportional_gain, derivative_gain, target_position):
     check_nonnegative("derivative_gain", derivative_gain)
 
 
+def _parameters(context):
+    """The block's parameter vector: a view for float (no copy on the hot
+    path), a copy for the object arrays of AutoDiffXd and Expression."""
+    vector = context.get_numeric_parameter(0)
+    try:
+        return vector.value()
+    except RuntimeError:      # dtype=object arrays cannot be referenced
+        return vector.CopyToVector()
+
+
 class _ParameterizedBlock:
     """``SetValues`` of a block whose parameters are one numeric vector."""
 
@@ -114,7 +124,7 @@ def SmoothstepFeedforward_(T):
                 context).get_mutable_numeric_parameter(0)
 
         def _calc(self, context, output):
-            F_0, F_e, T_a = context.get_numeric_parameter(0).CopyToVector()
+            F_0, F_e, T_a = _parameters(context)
             output.SetAtIndex(0, feedforward_law(context.get_time(), F_0,
                                                  F_e, T_a))
 
@@ -152,7 +162,7 @@ def PdFeedback_(T):
 
         def _calc(self, context, output):
             s, s_dot = self.get_input_port().Eval(context)
-            k_c, sigma_c, s_e = context.get_numeric_parameter(0).CopyToVector()
+            k_c, sigma_c, s_e = _parameters(context)
             output.SetAtIndex(0, feedback_law(s, s_dot, k_c, sigma_c, s_e))
 
     return Impl

@@ -25,6 +25,7 @@ use it with no other edit.
 
 import numpy as np
 
+from lift_drake.errors import UserError
 from lift_drake.registry import Entry, Registry
 
 LIFT_STATE_NAMES = ("theta", "theta_dot", "h", "h_dot", "s", "s_dot")
@@ -59,6 +60,9 @@ class LiftModel:
         """The model for ``scenario`` (its lift, its model settings);
         ``meshcat``: draw the model there if it has geometry."""
         raise NotImplementedError
+
+    reads_mechanism_files = False
+    """True: the model can take its mechanism from ``scenario.mechanism``."""
 
     @classmethod
     def check_scenario(cls, scenario) -> None:
@@ -104,6 +108,16 @@ class LiftModel:
         """How far ``context`` is from closing the loops (m, or the
         model's constraint units); 0 for a model without loops."""
         return 0.0
+
+
+def check_mechanism_file(model: type, scenario) -> None:
+    """Raises unless ``model`` reads mechanism files or none is named."""
+    if scenario.mechanism is not None and not model.reads_mechanism_files:
+        raise UserError(
+            f"mechanism = {scenario.mechanism!r} cannot be used with model "
+            f"{scenario.model!r}: it is built from the lift's parameters "
+            f"(mechanism files are read by: "
+            f"{', '.join(n for n in MODELS.names() if MODELS.get(n).reads_mechanism_files)})")
 
 
 MODELS = Registry(

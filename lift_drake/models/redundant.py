@@ -488,6 +488,7 @@ class RedundantLiftModel(LeafSystem, LiftModel):
     label = "redundant model"
     marker = "s"
     expected_cost = 0.6
+    reads_mechanism_files = True
 
     def __init__(self, mechanism: Mechanism, bar="front_left_bar",
                  platform="platform", roller="front_bottom_roller",
@@ -534,6 +535,9 @@ class RedundantLiftModel(LeafSystem, LiftModel):
     @classmethod
     def from_scenario(cls, scenario, meshcat=None) -> "RedundantLiftModel":
         lift = scenario.lift
+        mechanism = scenario.load_mechanism()
+        if mechanism is not None:
+            return cls(mechanism, method=scenario.redundant_method)
         return cls(paper_mechanism(lift, scenario.start_height),
                    method=scenario.redundant_method,
                    rest_positions=lambda h: mechanism_positions(
@@ -541,9 +545,18 @@ class RedundantLiftModel(LeafSystem, LiftModel):
 
     def SetRestState(self, context, height: float) -> None:
         if self._rest_positions is None:
-            raise UserError("this redundant model was built without "
-                            "rest_positions: it cannot pose a height")
-        q = self._rest_positions(height)
+            # A mechanism given as data is posed at one configuration only.
+            posed = self.lift_state_of(np.concatenate(
+                [self.q0, np.zeros(self.formulation.n_q)]))[2]
+            if abs(posed - height) > 1e-9:
+                raise UserError(
+                    f"height = {height!r} m is not where this mechanism is "
+                    f"posed (h = {posed:.9g} m): a run of a mechanism file "
+                    "starts from its own configuration (set "
+                    "initial_height to it)")
+            q = self.q0
+        else:
+            q = self._rest_positions(height)
         self.GetMyMutableContextFromRoot(context).SetContinuousState(
             np.concatenate([q, np.zeros(self.formulation.n_q)]))
 
