@@ -15,6 +15,8 @@ and writes into ``output_dir``::
     tables.md              Tables 8-10 and the agreement, as Markdown
     figures/fig04_*.png .. fig13_agreement.png
     diagram_<model>.dot/.png   the closed-loop diagrams (our Figure 12)
+    b1_meshcat.html        case B1 replayed in 3D (Meshcat's own page)
+    report.html            all of it on one self-contained page
 """
 
 import importlib.metadata
@@ -23,6 +25,7 @@ import os
 import platform
 import shutil
 import subprocess
+import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +38,7 @@ from lift_drake.diagram import build_diagram, diagram_graphviz
 from lift_drake.io import write_bytes_atomic, write_text_atomic
 from lift_drake.metrics import run_metrics
 from lift_drake.models import MODELS, model_class
+from lift_drake.report import write_report
 from lift_drake.scenario import AGREEMENT_TESTS, PAPER_CASES, load_scenario
 from lift_drake.simulation import simulate_many
 
@@ -60,6 +64,23 @@ class CampaignResults:
     agreement: dict = field(default_factory=dict)
     wall_time: float = 0.0
     tables_markdown: str = ""
+    files: list = field(default_factory=list)
+    """Every file the campaign wrote, relative to ``output_dir``."""
+
+    def files_summary(self) -> str:
+        """The files written, folders counted: 'report.html, tables.md,
+        figures/ (9 files), ...'."""
+        top, folders = [], {}
+        for name in self.files:
+            head, _, rest = name.partition("/")
+            if rest:
+                folders[head] = folders.get(head, 0) + 1
+            else:
+                top.append(name)
+        order = {"report.html": 0, "tables.md": 1, "metrics.json": 2}
+        top.sort(key=lambda n: (order.get(n, 3), n))
+        return ", ".join(top + [f"{d}/ ({n} files)"
+                                for d, n in sorted(folders.items())])
 
 
 def _agreement(runs: dict, models) -> dict:
@@ -143,19 +164,77 @@ def tables_markdown(results: CampaignResults) -> str:
 
 
 def _write_diagram_pictures(output_dir: Path, progress) -> None:
+    dot = shutil.which("dot")
     for model in MODELS.names():
         scenario = load_scenario("B1").replace(model=model)
         dot_source = diagram_graphviz(build_diagram(scenario))
         dot_file = output_dir / f"diagram_{model}.dot"
         write_text_atomic(dot_file, dot_source)
-        dot = shutil.which("dot")
         if dot is None:
-            progress(f"  graphviz 'dot' not found: wrote {dot_file} only "
-                     "(render it with: dot -Tpng -O <file>)")
             continue
         png = subprocess.run([dot, "-Tpng"], input=dot_source.encode(),
                              capture_output=True, check=True).stdout
         write_bytes_atomic(output_dir / f"diagram_{model}.png", png)
+    if dot is None:
+        progress("  graphviz 'dot' not found: wrote the diagrams' .dot "
+                 "sources only (render one with: dot -Tpng -O <file>)")
+
+
+RECORDING = "b1_meshcat.html"
+
+
+def _write_recording(output_dir: Path, result, progress) -> str | None:
+    """The B1 run replayed on the plant's geometry as a self-contained
+    meshcat page; None (and a note) if meshcat cannot start here."""
+    from pydrake.geometry import Meshcat
+
+    from lift_drake.visualization import animate
+
+    try:
+        meshcat = Meshcat()
+    except RuntimeError as e:
+        progress(f"  meshcat could not start ({e}); no recording written")
+        return None
+    animate(result, meshcat)
+    write_text_atomic(output_dir / RECORDING, meshcat.StaticHtml())
+    return RECORDING
+
+
+def _staging_folder(output_dir: Path) -> Path:
+    """A new empty folder beside ``output_dir`` that the campaign writes
+    into, renamed into place only once complete (``_publish``)."""
+    output_dir.parent.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=f".{output_dir.name}.partial-",
+                                    dir=output_dir.parent))
+    mask = os.umask(0)
+    os.umask(mask)
+    staging.chmod(0o777 & ~mask)          # mkdtemp makes it 0700
+    return staging
+
+
+def _publish(staging: Path, output_dir: Path) -> None:
+    """Replaces ``output_dir`` by the complete ``staging`` folder: readers
+    see the previous complete result or the new one, never a mix. Two
+    campaigns finishing together each publish whole; the last one stays."""
+    for _ in range(10):
+        try:
+            os.rename(staging, output_dir)
+            return
+        except OSError:
+            if not output_dir.exists():
+                raise
+        if not output_dir.is_dir() or output_dir.is_symlink():
+            raise NotADirectoryError(
+                f"--out {output_dir} exists and is not a folder")
+        old = Path(tempfile.mkdtemp(prefix=f".{output_dir.name}.old-",
+                                    dir=output_dir.parent))
+        try:
+            os.rename(output_dir, old / "previous")
+        except FileNotFoundError:
+            pass                   # another campaign moved it first
+        shutil.rmtree(old, ignore_errors=True)
+    raise OSError(f"could not replace {output_dir}: another process keeps "
+                  "writing it")
 
 
 def machine_info() -> dict:
@@ -204,8 +283,26 @@ def run_campaign(output_dir: str | Path = "output/campaign",
                  progress=print) -> CampaignResults:
     """Runs the campaign with ``jobs`` worker processes (None: one per
     core) and writes its outputs (module docstring) into ``output_dir``;
-    ``b_model`` is the model of cases B1-B3 (Table 9)."""
+    ``b_model`` is the model of cases B1-B3 (Table 9).
+
+    The outputs are written into a new folder beside ``output_dir`` and
+    replace it only when all are complete: an interrupted or failed
+    campaign leaves the previous result as it was."""
     output_dir = Path(output_dir)
+    staging = _staging_folder(output_dir)
+    try:
+        results = _run_campaign(staging, duration, models, jobs, b_model,
+                                progress)
+        _publish(staging, output_dir)
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    results.output_dir = output_dir
+    return results
+
+
+def _run_campaign(output_dir: Path, duration, models, jobs, b_model,
+                  progress) -> CampaignResults:
     models = MODELS.names() if models is None else models
     results = CampaignResults(output_dir=output_dir)
     labelled = campaign_scenarios(models, duration, b_model)
@@ -252,9 +349,16 @@ def run_campaign(output_dir: str | Path = "output/campaign",
         results.runs[case].scenario.lift)),
         actuation_time=results.runs[case].scenario.lift.control
         .actuation_time) for case in PAPER_CASES}
+    machine = machine_info()
     write_text_atomic(output_dir / "metrics.json", json.dumps({
         "runs": {label: m.as_dict() for label, m in results.metrics.items()},
         "agreement": results.agreement, "table10": table10,
-        "campaign_wall_time": results.wall_time, "machine": machine_info(),
+        "campaign_wall_time": results.wall_time, "machine": machine,
     }, indent=2, allow_nan=True) + "\n")
+    progress("writing the B1 recording and the report ...")
+    recording = _write_recording(output_dir, results.runs["B1"], progress)
+    write_report(output_dir, results.tables_markdown, machine,
+                 results.wall_time, recording)
+    results.files = sorted(str(p.relative_to(output_dir))
+                           for p in output_dir.rglob("*") if p.is_file())
     return results

@@ -71,10 +71,9 @@ def _cmd_statics(args) -> None:
 
 
 def _cmd_write_sdf(args) -> None:
-    from lift_drake.paths import LIFT_SDF
     from lift_drake.sdf_model import write_lift_sdf
 
-    out = args.out or LIFT_SDF
+    out = args.out
     write_lift_sdf(_load_params(args.params), out)
     print(f"wrote {out}")
 
@@ -86,9 +85,9 @@ def _cmd_campaign(args) -> None:
                            b_model=args.b_model)
     print()
     print(results.tables_markdown)
-    print(f"campaign finished in {results.wall_time:.1f} s; outputs in "
-          f"{results.output_dir}/ (tables.md, metrics.json, figures/, "
-          "timeseries/, diagram_*.png)")
+    print(f"campaign finished in {results.wall_time:.1f} s; wrote "
+          f"{results.output_dir}/: {results.files_summary()}")
+    print(f"open {results.output_dir / 'report.html'} in a browser")
 
 
 def _cmd_scenarios(args) -> None:
@@ -210,8 +209,8 @@ def build_parser() -> argparse.ArgumentParser:
     sdf = sub.add_parser("write-sdf", help="write the lift's SDF for a set "
                          "of parameters")
     _add_params_argument(sdf)
-    sdf.add_argument("--out", help="output file (default: "
-                     "sdf/scissor_lift.sdf)")
+    sdf.add_argument("--out", default="output/scissor_lift.sdf",
+                     help="output file (default: output/scissor_lift.sdf)")
     sdf.set_defaults(func=_cmd_write_sdf)
     return parser
 

@@ -18,22 +18,26 @@ from lift_drake.models import model_class  # noqa: E402
 
 LINE_STYLES = ("-", "--", ":")
 
-# (figure kind, panels of (column, y label))
+# (figure kind, panels of (column, y label, scale))
 PANELS = {
-    "bar": [("theta", r"$\theta$ (rad)"),
-            ("theta_dot", r"$\dot\theta$ (rad/s)")],
-    "platform": [("h", "$h$ (m)"), ("h_dot", r"$\dot h$ (m/s)")],
-    "roller": [("s", "$s$ (m)"), ("s_dot", r"$\dot s$ (m/s)")],
-    "forces": [("feedforward_force", "$F_{c,FF}$ (N)"),
-               ("feedback_force", "$F_{c,FB}$ (N)"),
-               ("control_force", "$F_c$ (N)")],
+    "bar": [("theta", r"$\theta$ (rad)", 1.0),
+            ("theta_dot", r"$\dot\theta$ (rad/s)", 1.0)],
+    "platform": [("h", "$h$ (m)", 1.0), ("h_dot", r"$\dot h$ (m/s)", 1.0)],
+    "roller": [("s", "$s$ (m)", 1.0), ("s_dot", r"$\dot s$ (m/s)", 1.0)],
+    "forces": [("feedforward_force", "$F_{c,FF}$ (kN)", 1e-3),
+               ("feedback_force", "$F_{c,FB}$ (kN)", 1e-3),
+               ("control_force", "$F_c$ (kN)", 1e-3)],
 }
+"""Forces are drawn in kN, the rest in SI units."""
 TITLES = {
     "bar": "Angular displacement and velocity of the bar",
     "platform": "Vertical displacement and velocity of the platform",
     "roller": "Horizontal displacement and velocity of the roller",
     "forces": "Feedforward, feedback and total control force",
 }
+TRANSIENT = 0.5
+"""Seconds shown in the right-hand column: the paper's controller does
+its work in the first 0.3 s of the 10 s runs."""
 
 
 def save_figure(figure, filename) -> None:
@@ -44,20 +48,41 @@ def save_figure(figure, filename) -> None:
     write_bytes_atomic(filename, buffer.getvalue())
 
 
+def _style(axis, label: str, ylabel: str | None) -> None:
+    """The one axis style of every figure: grid, panel label (a), (b) ...
+    in the upper left, no offset on the tick labels."""
+    axis.grid(True, alpha=0.3)
+    axis.ticklabel_format(axis="y", useOffset=False, style="plain")
+    axis.text(0.015, 0.96, f"({label})", transform=axis.transAxes,
+              va="top", ha="left", fontweight="bold")
+    if ylabel:
+        axis.set_ylabel(ylabel)
+
+
 def case_figure(results, kind: str, title_prefix: str = ""):
-    """One of Figures 4-11: ``kind`` in PANELS, one line per result."""
+    """One of Figures 4-11: ``kind`` in PANELS, one line per result; the
+    left column the whole run, the right one its first TRANSIENT seconds
+    (where the force peaks of the paper's controller are)."""
     panels = PANELS[kind]
-    figure, axes = plt.subplots(len(panels), 1, sharex=True,
-                                figsize=(7, 2.4 * len(panels) + 0.6))
-    for axis, (column, label) in zip(axes, panels):
-        for style, result in zip(LINE_STYLES * 3, results):
-            axis.plot(result.time, result[column], style, color="k",
-                      linewidth=1.2,
-                      label=f"Case {result.scenario.name}")
-        axis.set_ylabel(label)
-        axis.grid(True, alpha=0.3)
-    axes[0].legend(loc="best")
-    axes[-1].set_xlabel("$t$ (s)")
+    figure, axes = plt.subplots(len(panels), 2, sharex="col",
+                                figsize=(10, 2.4 * len(panels) + 0.8),
+                                gridspec_kw={"width_ratios": [3, 2]})
+    letters = iter("abcdefghij")
+    for row, (column, label, scale) in zip(axes, panels):
+        for axis in row:
+            for style, result in zip(LINE_STYLES * 3, results):
+                axis.plot(result.time, scale * result[column], style,
+                          color="k", linewidth=1.2,
+                          label=f"Case {result.scenario.name}")
+        row[1].set_xlim(0.0, min(TRANSIENT, max(r.time[-1]
+                                                for r in results)))
+        _style(row[0], next(letters), label)
+        _style(row[1], next(letters), None)
+    axes[0, 0].legend(loc="lower right")
+    axes[0, 0].set_title("whole run", fontsize=10)
+    axes[0, 1].set_title(f"first {TRANSIENT:g} s", fontsize=10)
+    for axis in axes[-1]:
+        axis.set_xlabel("$t$ (s)")
     figure.suptitle(f"{title_prefix}{TITLES[kind]}")
     figure.tight_layout()
     return figure
@@ -67,9 +92,9 @@ def agreement_figure(static_results, dynamic_results):
     """Figure 13: platform height in the static (a) and dynamic (b) tests,
     one marked line per model."""
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
-    for axis, results, title in (
-            (axes[0], static_results, "(a) static test"),
-            (axes[1], dynamic_results, "(b) dynamic test")):
+    for axis, results, (label, title) in (
+            (axes[0], static_results, ("a", "static test")),
+            (axes[1], dynamic_results, ("b", "dynamic test"))):
         for result in results:
             model = result.scenario.model
             every = max(1, len(result.time) // 20)
@@ -79,8 +104,7 @@ def agreement_figure(static_results, dynamic_results):
                       label=model_class(model).label)
         axis.set_title(title)
         axis.set_xlabel("$t$ (s)")
-        axis.set_ylabel("$h$ (m)")
-        axis.grid(True, alpha=0.3)
+        _style(axis, label, "$h$ (m)")
         axis.legend(loc="best")
     figure.suptitle("Vertical displacement of the platform: model agreement")
     figure.tight_layout()

@@ -11,14 +11,6 @@ from lift_drake.scenario import AGREEMENT_TESTS, PAPER_CASES
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.fixture(scope="module")
-def campaign(tmp_path_factory):
-    out = tmp_path_factory.mktemp("campaign")
-    messages = []
-    results = run_campaign(out, duration=0.4, progress=messages.append)
-    return out, results, messages
-
-
 def test_every_output_is_written_and_parses(campaign):
     out, results, messages = campaign
     labels = list(PAPER_CASES) + [f"{t}_{m}" for t in AGREEMENT_TESTS
@@ -51,7 +43,35 @@ def test_every_output_is_written_and_parses(campaign):
             assert (out / f"diagram_{model}.png").read_bytes()[:8] == \
                 PNG_MAGIC
     assert not list(out.rglob("*.tmp"))     # nothing half-written
+    assert not list(out.parent.glob(".*partial*"))   # staging folder gone
     assert any("[1/" in m for m in messages)
+    # The closing summary lists exactly the files written.
+    on_disk = sorted(str(p.relative_to(out)) for p in out.rglob("*")
+                     if p.is_file())
+    assert results.files == on_disk
+    assert "report.html" in results.files_summary()
+
+
+def test_a_failed_campaign_leaves_the_previous_result(tmp_path,
+                                                      monkeypatch):
+    """The outputs are written beside the target and replace it only when
+    complete: a campaign that fails midway leaves the older one whole."""
+    import lift_drake.campaign as campaign_module
+
+    out = tmp_path / "result"
+    out.mkdir()
+    (out / "tables.md").write_text("the previous campaign")
+
+    def broken_figure(*args, **kwargs):
+        raise RuntimeError("disk full (simulated)")
+
+    monkeypatch.setattr(campaign_module.figures, "case_figure",
+                        broken_figure)
+    with pytest.raises(RuntimeError, match="simulated"):
+        run_campaign(out, duration=0.05, jobs=1, progress=lambda m: None)
+    assert sorted(p.name for p in out.iterdir()) == ["tables.md"]
+    assert (out / "tables.md").read_text() == "the previous campaign"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["result"]
 
 
 def test_campaign_results_are_consistent(campaign):

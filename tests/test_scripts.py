@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from lift_drake.paths import PROJECT_ROOT
+from conftest import PROJECT_ROOT
 
 SCRIPTS = {
     "design_gains.py": ["--f-n", "3", "--xi", "0.9"],

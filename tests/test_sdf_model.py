@@ -6,7 +6,8 @@ from lift_drake.sdf_model import lift_sdf_text
 
 
 def test_shipped_sdf_is_generated_from_paper_values():
-    # Regenerate with `lift-drake write-sdf` when the generator changes.
+    # Regenerate with `lift-drake write-sdf --out sdf/scissor_lift.sdf`
+    # when the generator changes.
     assert LIFT_SDF.read_text() == lift_sdf_text(LiftParameters())
 
 
@@ -26,3 +27,22 @@ def test_sdf_follows_parameters():
                  and j.find("axis/limit/effort") is None]
     assert unlimited == ["slider_A"]
     assert len(model.findall("{http://drake.mit.edu}ball_constraint")) == 5
+
+
+def test_the_sdf_loads_by_package_url(tmp_path, monkeypatch):
+    """package://lift_drake/scissor_lift.sdf through Drake's package map,
+    from an unrelated working folder."""
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from lift_drake.paths import LIFT_SDF_URL, add_package_map
+
+    monkeypatch.chdir(tmp_path)
+    plant = MultibodyPlant(1e-3)
+    parser = Parser(plant)
+    add_package_map(parser.package_map())
+    add_package_map(parser.package_map())        # idempotent
+    parser.AddModels(url=LIFT_SDF_URL)
+    plant.Finalize()
+    assert plant.num_positions() == 9
+    assert plant.GetBodyByName("load").default_mass() == 2000.0
