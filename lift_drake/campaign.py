@@ -35,6 +35,7 @@ import numpy as np
 from lift_drake import figures
 from lift_drake.design import feedback_gains
 from lift_drake.diagram import build_diagram, diagram_graphviz
+from lift_drake.errors import UserError
 from lift_drake.io import write_bytes_atomic, write_text_atomic
 from lift_drake.metrics import run_metrics
 from lift_drake.models import MODELS, model_class
@@ -289,7 +290,14 @@ def run_campaign(output_dir: str | Path = "output/campaign",
     replace it only when all are complete: an interrupted or failed
     campaign leaves the previous result as it was."""
     output_dir = Path(output_dir)
-    staging = _staging_folder(output_dir)
+    if output_dir.exists() and not output_dir.is_dir():
+        raise UserError(f"--out {output_dir} is invalid: it exists and is "
+                        "not a folder")
+    try:
+        staging = _staging_folder(output_dir)
+    except OSError as e:
+        raise UserError(f"cannot write the campaign into {output_dir}: "
+                        f"{e.strerror or e}") from None
     try:
         results = _run_campaign(staging, duration, models, jobs, b_model,
                                 progress)

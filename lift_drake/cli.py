@@ -13,6 +13,7 @@ line ``lift-drake: error: ...`` with exit status 2.
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -20,7 +21,7 @@ from lift_drake.errors import UserError
 from lift_drake.models import MODELS
 from lift_drake.parameters import LiftParameters, load_lift_parameters
 
-USER_ERRORS = (UserError, FileNotFoundError)
+USER_ERRORS = (UserError,)
 """What a user's input can cause: one line, exit status 2. Anything else
 is a bug and keeps its traceback."""
 MODELS_CHOICES = MODELS.names()
@@ -98,10 +99,45 @@ def _cmd_scenarios(args) -> None:
         print(f"{name:<8s} {scenario.model:<8s} {scenario.description}")
 
 
+METRIC_ROWS = (  # (field, label, unit, format)
+    ("rise_time", "rise time", "s", ".4f"),
+    ("maximum_overshoot", "maximum overshoot", "%", ".3f"),
+    ("settling_time", "settling time (5 %)", "s", ".4f"),
+    ("steady_state_error", "steady-state error", "m", ".3e"),
+    ("peak_control_force", "peak control force", "N", ".4e"),
+    ("max_constraint_violation", "max closure gap", "m", ".2e"),
+    ("computational_time", "computational time", "s", ".3f"),
+)
+
+
+def metrics_text(metrics) -> str:
+    """The metrics of a run as an aligned table (Tables 8-9's digits)."""
+    lines = []
+    for name, label, unit, spec in METRIC_ROWS:
+        value = getattr(metrics, name)
+        if value is None:
+            continue
+        text = "not settled" if value != value else format(value, spec)
+        lines.append(f"  {label:<22s} {text:>12s} {unit}")
+    return "\n".join(lines)
+
+
+def _warn(message: str) -> None:
+    print(f"lift-drake: warning: {message}", file=sys.stderr)
+
+
+def _progress(t, duration, elapsed, eta) -> None:
+    end = "\r" if sys.stderr.isatty() else "\n"
+    print(f"  {t:8.3f} of {duration:g} s simulated, {t / elapsed:.2f} s/s, "
+          f"about {eta:.0f} s to go", end=end, file=sys.stderr, flush=True)
+
+
 def _cmd_run(args) -> None:
+    from lift_drake.errors import RunError
     from lift_drake.metrics import run_metrics
+    from lift_drake.models import model_class
     from lift_drake.scenario import load_scenario
-    from lift_drake.simulation import simulate
+    from lift_drake.simulation import estimate_wall_time, simulate
 
     scenario = load_scenario(args.scenario)
     if args.model is not None:
@@ -109,38 +145,75 @@ def _cmd_run(args) -> None:
     if args.duration is not None:
         scenario = scenario.replace(duration=args.duration)
     scenario.validate()
+    out = Path(args.out)
+    label = f"{scenario.name}_{scenario.model}"
+    csv = out / f"{label}.csv"
+    check_writable(csv)
+    if args.html:
+        check_writable(Path(args.html))
+    for note in scenario.warnings():
+        _warn(note)
+    estimate = estimate_wall_time(scenario)
+    if estimate > 5.0:
+        print(f"estimated run time: about {estimate:.0f} s of wall clock"
+              + ("" if args.max_wall else " (--max-wall SECONDS bounds it)"),
+              file=sys.stderr)
     meshcat = None
     if args.meshcat or args.html:
         from pydrake.geometry import Meshcat
 
         meshcat = Meshcat()
-        print(f"meshcat: {meshcat.web_url()}")
-    from lift_drake.models import model_class
-
+        if args.meshcat:
+            print(f"meshcat (while this command runs): {meshcat.web_url()}")
     live = meshcat is not None and model_class(scenario.model).draws_itself
     if live and args.html:
         meshcat.StartRecording()
-    result = simulate(scenario, meshcat=meshcat if live else None)
+    try:
+        result = simulate(scenario, meshcat=meshcat if live else None,
+                          max_wall=args.max_wall, progress=_progress)
+    except RunError as e:
+        if e.partial is not None and len(e.partial.time):
+            partial = out / f"{label}.partial.csv"
+            e.partial.write_csv(partial)
+            e.args = (f"{e.args[0]} (the time histories up to t = "
+                      f"{e.partial.time[-1]:.4g} s are in {partial})",)
+        raise
     if live and args.html:
         meshcat.StopRecording()
         meshcat.PublishRecording()
     elif meshcat is not None:
-        # The continuous models are replayed on the plant's geometry.
+        # The models without geometry are replayed on the plant's.
         from lift_drake.visualization import animate
 
         animate(result, meshcat)
+    result.write_csv(csv)
+    metrics = run_metrics(result)
+    print(f"{scenario.name} on the {model_class(scenario.model).label}, "
+          f"{scenario.duration:g} s simulated:")
+    print(metrics_text(metrics))
+    print(f"wrote {csv}")
     if args.html:
         from lift_drake.io import write_text_atomic
 
         write_text_atomic(args.html, meshcat.StaticHtml())
-        print(f"wrote {args.html}")
-    out = Path(args.out)
-    label = f"{scenario.name}_{scenario.model}"
-    result.write_csv(out / f"{label}.csv")
-    metrics = run_metrics(result)
-    for key, value in metrics.as_dict().items():
-        print(f"  {key:<26s} {value}")
-    print(f"wrote {out / (label + '.csv')}")
+        print(f"wrote {args.html} (a self-contained meshcat recording)")
+
+
+def check_writable(path: Path) -> None:
+    """Raises a one-line OutputError unless ``path`` can be written: its
+    folder exists or can be made, and is writable."""
+    from lift_drake.errors import UserError
+
+    folder = path.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise UserError(f"cannot write {path}: {e.strerror} ({folder})") \
+            from None
+    if path.is_dir():
+        raise UserError(f"cannot write {path}: it is a folder")
+    if not os.access(folder, os.W_OK):
+        raise UserError(f"cannot write {path}: {folder} is not writable")
 
 
 def _add_params_argument(parser) -> None:
@@ -186,6 +259,9 @@ def build_parser() -> argparse.ArgumentParser:
                      "continuous models replayed on its geometry)")
     run.add_argument("--html", help="save a self-contained meshcat "
                      "recording of the run to this HTML file")
+    run.add_argument("--max-wall", type=_positive_float, metavar="SECONDS",
+                     help="stop the run (exit status 3) after this much "
+                     "wall-clock time, keeping what it reached")
     run.set_defaults(func=_cmd_run)
 
     scenarios = sub.add_parser("scenarios", help="list the named scenarios")
@@ -215,19 +291,62 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+EXIT_STATUSES = {0: "success", 2: "bad input or environment: a value, a "
+                 "file, a setting or an output path (one line says which)",
+                 3: "the run failed as a run: it diverged, left the lift's "
+                 "range, opened its closures, hit --max-wall or Drake's "
+                 "solver failed (one line says when and why)",
+                 130: "interrupted (Ctrl-C)", 143: "terminated (SIGTERM)"}
+"""The command line's exit statuses (README)."""
+
+
+def _one_line(error: BaseException) -> str:
+    return " ".join(str(error).split())
+
+
+def _terminate(signum, frame):
+    raise SystemExit(143)    # unwinds: temporary folders and workers go
+
+
 def main(argv=None) -> int:
+    import signal
+
+    from lift_drake.errors import RunError
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    if threading_is_main():
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         args.func(args)
+        sys.stdout.flush()
     except USER_ERRORS as e:
-        message = " ".join(str(e).split())
-        print(f"lift-drake: error: {message}", file=sys.stderr)
+        print(f"lift-drake: error: {_one_line(e)}", file=sys.stderr)
+        return 2
+    except RunError as e:
+        print(f"lift-drake: run failed: {_one_line(e)}", file=sys.stderr)
+        return 3
+    except BrokenPipeError:
+        # The reader went away (``| head``): end quietly.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
+    except OSError as e:
+        # The environment: a full disk, a read-only folder, a permission.
+        where = f" ({e.filename})" if e.filename else ""
+        print(f"lift-drake: error: {e.strerror or _one_line(e)}{where}",
+              file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("lift-drake: interrupted", file=sys.stderr)
         return 130
     return 0
+
+
+def threading_is_main() -> bool:
+    import threading
+
+    return threading.current_thread() is threading.main_thread()
 
 
 if __name__ == "__main__":

@@ -2,10 +2,24 @@
 
 ``UserError`` is the base of every error that a user's input causes (a bad
 value, file or setting): the command line prints it as one line and exits
-with status 2. Anything else is a bug and keeps its traceback.
+with status 2. ``RunError`` is a run that failed as a run (exit status 3).
+Anything else is a bug and keeps its traceback.
 """
 
 
 class UserError(ValueError):
     """An error caused by the user's input; the message is one line that
     names the offending value and the allowed range."""
+
+
+class RunError(Exception):
+    """A run that could not finish as a normal run: it diverged, left the
+    lift's reachable range, opened its loop closures beyond the tolerance,
+    hit its wall-clock budget, or the solver failed. The message is one line
+    naming the time, the quantity and the likely cause; ``partial`` holds
+    the time histories recorded up to there (or None). The command line
+    prints it and exits with status 3."""
+
+    def __init__(self, message: str, partial=None):
+        super().__init__(message)
+        self.partial = partial

@@ -10,7 +10,10 @@ YAML with ``pydrake.common.yaml``; the paper's cases A1-A3 and B1-B3
 
 import copy
 import dataclasses
+import math
 import typing
+
+import numpy as np
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -40,6 +43,48 @@ def _default_plant_config() -> MultibodyPlantConfig:
     from lift_drake.models.plant import default_plant_config
 
     return default_plant_config()
+
+
+DENSE_OUTPUT_SCHEMES = ("runge_kutta5", "runge_kutta3", "bogacki_shampine3",
+                        "radau3", "runge_kutta2", "explicit_euler",
+                        "semi_explicit_euler")
+"""Drake's schemes whose dense output the continuous models' recording can
+use (implicit_euler, velocity_implicit_euler and radau1 fail to build it;
+cenic integrates MultibodyPlants only)."""
+FIXED_STEP_SCHEMES = ("runge_kutta2", "explicit_euler", "semi_explicit_euler")
+"""Drake's schemes without error control: they take steps of
+max_step_size (capped at the stability limit) whatever the accuracy."""
+MAX_SAMPLES = 1_000_000
+"""The most output samples a run may record (100 s at Table 7's 1 ms)."""
+BYTES_PER_SAMPLE = 8 * 40
+"""Memory per sample, about: the recorded columns and the plant's logged
+state, 8 bytes each."""
+
+
+def check_simulator_config(config: SimulatorConfig) -> None:
+    """Raises a one-line UserError for a SimulatorConfig Drake would fail
+    on deep inside a run."""
+    from pydrake.systems.analysis import GetIntegrationSchemes
+
+    schemes = GetIntegrationSchemes()
+    if config.integration_scheme not in schemes:
+        raise UserError(
+            f"simulator.integration_scheme = {config.integration_scheme!r} "
+            f"is invalid: must be one of Drake's {', '.join(schemes)}")
+    if config.use_error_control and not (
+            math.isfinite(config.accuracy) and 0 < config.accuracy < 1):
+        raise UserError(f"simulator.accuracy = {config.accuracy!r} is "
+                        "invalid: must lie in (0, 1) (Table 7: 1e-8)")
+    if not (math.isfinite(config.max_step_size)
+            and config.max_step_size > 0):
+        raise UserError(
+            f"simulator.max_step_size = {config.max_step_size!r} is invalid:"
+            " must be a finite number > 0 (s)")
+    if not (math.isfinite(config.target_realtime_rate)
+            and config.target_realtime_rate >= 0):
+        raise UserError(
+            "simulator.target_realtime_rate = "
+            f"{config.target_realtime_rate!r} is invalid: must be >= 0")
 
 
 @dataclass
@@ -91,6 +136,12 @@ class Scenario:
     capped at the loop's stability limit (``simulation.stable_step``)."""
     visualization: typing.Optional[VisualizationConfig] = None
     """Meshcat visualization of the plant; None: none."""
+    closure_tolerance: float = 1e-3
+    """The largest loop-closure gap (m) a run of a model with closures may
+    reach before it is stopped as failed: 18 times the SAP plant's gap at
+    the force peak of case B1 at 1 ms (5.5e-5 m) and a millimetre, a fault
+    one would see on a real lift. The plant at 20 ms opens its closures
+    by 0.42 m."""
 
     def validate(self) -> "Scenario":
         """Raises LiftParameterError naming the first invalid field."""
@@ -104,18 +155,75 @@ class Scenario:
             model.check_scenario(self)
             controller.check_scenario(self)
             self.lift.validate()
-            for name in ("duration", "output_period"):
+            for name in ("duration", "output_period", "closure_tolerance"):
                 check_positive(name, getattr(self, name))
             if self.output_period > self.duration:
                 raise LiftParameterError(
                     f"output_period = {self.output_period!r} is invalid: "
                     f"must be <= duration = {self.duration!r}")
+            samples = self.duration / self.output_period + 1
+            if samples > MAX_SAMPLES:
+                gib = samples * BYTES_PER_SAMPLE / 2**30
+                raise LiftParameterError(
+                    f"duration = {self.duration!r} s with output_period = "
+                    f"{self.output_period!r} s gives {samples:,.0f} samples "
+                    f"(about {gib:,.1f} GiB): at most {MAX_SAMPLES:,} (e.g. "
+                    f"output_period >= {self.duration / (MAX_SAMPLES - 1):.3g}"
+                    " s)")
+            check_simulator_config(self.simulator)
+            if not model.is_discrete and self.simulator.integration_scheme \
+                    not in DENSE_OUTPUT_SCHEMES:
+                raise UserError(
+                    "simulator.integration_scheme = "
+                    f"{self.simulator.integration_scheme!r} is invalid for "
+                    f"model {self.model!r}: its dense output, which the "
+                    "recording needs, is one of "
+                    f"{', '.join(DENSE_OUTPUT_SCHEMES)}")
             if self.initial_height is not None:
                 check_height("initial_height", self.initial_height,
                              self.lift.L)
         except UserError as e:
             raise LiftParameterError(prefix + str(e)) from None
         return self
+
+    def warnings(self) -> list[str]:
+        """What is legal but probably not what the user meant."""
+        notes = []
+        if not MODELS.get(self.model).is_discrete and \
+                self.simulator.integration_scheme in FIXED_STEP_SCHEMES:
+            notes.append(
+                f"simulator.integration_scheme = "
+                f"{self.simulator.integration_scheme!r} has no error control: "
+                "it takes fixed steps of max_step_size (capped at the loop's "
+                "stability limit) and ignores accuracy, so its error is not "
+                "bounded; runge_kutta5 is the default")
+        T_a = self.lift.control.actuation_time
+        if self.duration <= T_a:
+            notes.append(
+                f"duration = {self.duration:g} s ends before the motion "
+                f"(T_a = {T_a:g} s): the steady-state error and settling "
+                "time are not meaningful")
+        elif self.duration < T_a + self.settling_allowance():
+            notes.append(
+                f"duration = {self.duration:g} s ends before the lift "
+                f"settles after its motion (T_a = {T_a:g} s plus "
+                f"{self.settling_allowance():.2f} s, the 2 % settling time "
+                "of the loop's slowest pole): the steady-state error and "
+                "settling time are not meaningful")
+        return notes
+
+    def settling_allowance(self) -> float:
+        """4 / |slowest pole| (s): the 2 % settling time of the loop
+        linearized at theta_e (eqs. 68-71) with the controller's gains;
+        0 if that loop is not stable."""
+        from lift_drake.design import linearize_at
+
+        lift = self.lift
+        k, sigma = CONTROLLERS.get(self.controller).linear_gains(lift)
+        poles = linearize_at(lift, lift.theta_e, k, sigma).poles
+        if not np.all(poles.real < 0):
+            return 0.0
+        return 4.0 / float(np.min(np.abs(poles.real)))
 
     @property
     def start_height(self) -> float:

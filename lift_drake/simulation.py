@@ -28,7 +28,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from lift_drake.controllers import CONTROLLERS
 from lift_drake.design import linearize_at
 from lift_drake.diagram import LiftDiagram, build_diagram
-from lift_drake.errors import UserError
+from lift_drake.errors import RunError, UserError
 from lift_drake.io import write_text_atomic
 from lift_drake.models import MODELS
 from lift_drake.scenario import Scenario
@@ -127,11 +127,10 @@ class RunResult:
 STABILITY_FRACTION = 0.85
 """Fraction of an explicit Runge-Kutta method's stability limit that
 ``stable_step`` allows."""
-STABILITY_INTERVALS = {"runge_kutta2": 2.0, "runge_kutta3": 2.5,
+STABILITY_INTERVALS = {"explicit_euler": 2.0, "semi_explicit_euler": 2.0,
+                       "runge_kutta2": 2.0, "runge_kutta3": 2.5,
                        "runge_kutta5": 3.3, "bogacki_shampine3": 2.5}
 """Length of the real stability interval of Drake's explicit schemes."""
-
-
 def stable_step(scenario: Scenario) -> float:
     """The largest step an explicit integrator can take stably on the
     closed loop: ``STABILITY_FRACTION`` of its stability interval over the
@@ -148,6 +147,25 @@ def stable_step(scenario: Scenario) -> float:
     k_c, sigma_c = CONTROLLERS.get(scenario.controller).linear_gains(lift)
     poles = linearize_at(lift, lift.theta_e, k_c, sigma_c).poles
     return STABILITY_FRACTION * interval / np.max(np.abs(poles))
+
+
+REFERENCE_STEP = 0.0239
+"""The step cap of case B1's defaults (stable_step of RK5 on its loop):
+the step at which the models' ``expected_cost`` was measured."""
+
+
+def estimate_wall_time(scenario: Scenario) -> float:
+    """A rough wall-clock estimate of a run (s), before it starts: the
+    model's measured cost per simulated second at case B1's settings,
+    scaled by how much shorter its steps will be (the plant's time step;
+    a continuous model's step cap, from the loop's fastest pole)."""
+    model = MODELS.get(scenario.model)
+    if model.is_discrete:
+        factor = 1e-3 / scenario.plant.time_step
+    else:
+        cap = min(scenario.simulator.max_step_size, stable_step(scenario))
+        factor = max(1.0, REFERENCE_STEP / cap)
+    return model.expected_cost * factor * scenario.duration
 
 
 def output_times(scenario: Scenario) -> np.ndarray:
@@ -195,8 +213,104 @@ def _record_logged(lift_diagram: LiftDiagram, context):
     return times, signals
 
 
+CHECK_PERIOD = 0.05
+"""Wall-clock seconds between two health checks while a run goes on."""
+PROGRESS_AFTER = 2.0
+"""Wall-clock seconds after which a run reports its progress."""
+
+
+def _first_problem(scenario: Scenario, time, signals) -> str | None:
+    """The first sample at which a run stops being a normal run, as a one
+    line message naming the time, the quantity and the likely cause: a
+    non-finite value, the lift outside its reachable range (theta in
+    (0, pi/2), h in (0, L)), or a closure gap above the tolerance."""
+    lift = scenario.lift
+    checks = []
+    for name, values in signals.items():
+        bad = ~np.isfinite(values).all(axis=1)
+        checks.append((bad, f"{name} is not finite",
+                       "the integration diverged (an unstable time step or "
+                       "scheme for this loop, or gains far beyond the "
+                       "design)"))
+    state = signals["lift_state"]
+    theta, h = state[:, 0], state[:, 2]
+    with np.errstate(invalid="ignore"):
+        checks += [
+            ((theta <= 0) | (h <= 0), "the platform is at or below the "
+             "ground", "the lift collapsed: the controller does not hold it "
+             "(gains too low?)"),
+            ((theta >= math.pi / 2) | (h >= lift.L), "the platform is at or "
+             f"above its full height L = {lift.L:g} m", "the lift was driven "
+             "past its range (gains or forces too large?)")]
+        gaps = signals.get("constraint_violation")
+        if gaps is not None:
+            tolerance = scenario.closure_tolerance
+            checks.append((gaps[:, 0] > tolerance, "a loop closure is open "
+                           f"by more than closure_tolerance = {tolerance:g} m",
+                           "the time step is too long for this loop, or the "
+                           "forces too large"))
+    first = None
+    for bad, what, cause in checks:
+        index = np.flatnonzero(bad)
+        if index.size and (first is None or index[0] < first[0]):
+            first = (index[0], what, cause)
+    if first is None:
+        return None
+    k, what, cause = first
+    values = ", ".join(f"{c} = {v:.6g}" for c, v in zip(
+        ("theta", "h"), state[k, [0, 2]]))
+    return f"t = {time[k]:.4f} s: {what} ({values}): {cause}"
+
+
+class _Watch:
+    """The simulator's monitor: checks the run's health every CHECK_PERIOD
+    of wall clock, stops it at its wall budget, reports progress."""
+
+    def __init__(self, lift_diagram, scenario, max_wall, progress):
+        self.diagram = lift_diagram.diagram
+        self.lift_diagram, self.scenario = lift_diagram, scenario
+        self.max_wall, self.progress = max_wall, progress
+        self.start = self.last_check = self.last_report = time.perf_counter()
+        self.problem = None
+        model = lift_diagram.model
+        self._ports = [(s.name, s.port) for s in lift_diagram.signals
+                       if s.port.get_system() is model]
+
+    def __call__(self, context):
+        from pydrake.systems.framework import EventStatus
+
+        now = time.perf_counter()
+        if now - self.last_check < CHECK_PERIOD:
+            return EventStatus.Succeeded()
+        self.last_check = now
+        t = context.get_time()
+        signals = {}
+        for name, port in self._ports:
+            signals[name] = np.atleast_2d(port.Eval(
+                port.get_system().GetMyContextFromRoot(context)))
+        problem = _first_problem(self.scenario, np.array([t]), signals)
+        elapsed = now - self.start
+        if problem is None and self.max_wall is not None \
+                and elapsed > self.max_wall:
+            problem = (f"t = {t:.4f} s: the wall-clock budget --max-wall "
+                       f"{self.max_wall:g} s ran out after {elapsed:.1f} s "
+                       f"({t:.4g} of {self.scenario.duration:g} s simulated)")
+        if problem is not None:
+            self.problem = problem
+            return EventStatus.ReachedTermination(self.diagram, problem)
+        if self.progress is not None and elapsed > PROGRESS_AFTER \
+                and now - self.last_report > 1.0:
+            self.last_report = now
+            rate = t / elapsed
+            eta = (self.scenario.duration - t) / rate if rate > 0 else \
+                math.inf
+            self.progress(t, self.scenario.duration, elapsed, eta)
+        return EventStatus.Succeeded()
+
+
 def simulate(scenario: Scenario, meshcat=None,
-             lift_diagram: LiftDiagram | None = None) -> RunResult:
+             lift_diagram: LiftDiagram | None = None,
+             max_wall: float | None = None, progress=None) -> RunResult:
     """Runs ``scenario`` from its start state for ``scenario.duration``.
 
     The discrete plant is logged every output period as it steps. A
@@ -210,6 +324,14 @@ def simulate(scenario: Scenario, meshcat=None,
     differ from the one it was built for in ``Scenario.CONTEXT_FIELDS``
     (load mass, gains, T_a, heights, run settings), which are set in the
     context.
+
+    A run that stops being a normal run raises ``RunError`` (with the time
+    histories up to there as ``partial``): a non-finite state, the lift out
+    of its reachable range, a closure open beyond
+    ``scenario.closure_tolerance``, Drake's solver failing, or more than
+    ``max_wall`` seconds of wall clock. ``progress(t, duration, elapsed,
+    eta)`` is called about once a second once a run has taken
+    PROGRESS_AFTER seconds.
     """
     with single_blas_thread():
         start = time.perf_counter()
@@ -224,26 +346,49 @@ def simulate(scenario: Scenario, meshcat=None,
             integrator = simulator.get_mutable_integrator()
             integrator.set_maximum_step_size(
                 min(scenario.simulator.max_step_size, stable_step(scenario)))
-        simulator.Initialize()
+        watch = _Watch(lift_diagram, scenario, max_wall, progress)
+        simulator.set_monitor(watch)
+        failure = None
         start = time.perf_counter()
-        if continuous:
-            integrator.StartDenseIntegration()
+        try:
+            simulator.Initialize()
+            if continuous:
+                integrator.StartDenseIntegration()
             simulator.AdvanceTo(scenario.duration)
-            trajectory = integrator.StopDenseIntegration()
-        else:
-            simulator.AdvanceTo(scenario.duration)
+        except (RuntimeError, SystemExit) as e:
+            # Drake's solvers report a failed step as RuntimeError, and a
+            # failed C++ condition as SystemExit: both end this run.
+            lines = str(e).strip().splitlines() or [type(e).__name__]
+            failure = (f"t = {context.get_time():.4f} s: Drake's solver "
+                       f"failed: {lines[0][:300]}")
         wall_time = time.perf_counter() - start
         start = time.perf_counter()
-        if continuous:
-            times = output_times(scenario)
-            signals = _record_dense(lift_diagram, context, trajectory, times)
-        else:
-            times, signals = _record_logged(lift_diagram, context)
+        reached = context.get_time()
+        try:
+            if continuous:
+                trajectory = integrator.StopDenseIntegration()
+                times = output_times(scenario)
+                times = times[times <= reached + 1e-12]
+                signals = _record_dense(lift_diagram, context, trajectory,
+                                        times)
+            else:
+                times, signals = _record_logged(lift_diagram, context)
+        except (RuntimeError, SystemExit):
+            if failure is None and watch.problem is None:
+                raise
+            times, signals = None, None       # nothing usable to keep
         record_time = time.perf_counter() - start
-    return RunResult(
+    result = None if times is None else RunResult(
         scenario=scenario, time=times, signals=signals,
         signal_columns={s.name: s.columns for s in lift_diagram.signals},
         wall_time=wall_time, record_time=record_time, build_time=build_time)
+    problem = (None if result is None else
+               _first_problem(scenario, result.time, result.signals))
+    problem = problem or watch.problem or failure
+    if problem is not None:
+        raise RunError(f"scenario {scenario.name!r}, model "
+                       f"{scenario.model!r}: {problem}", partial=result)
+    return result
 
 
 _RESULT_FIELDS = ("time", "signals", "signal_columns", "wall_time",
@@ -279,6 +424,36 @@ def _simulate_from_yaml(text: str) -> dict:
     return {name: getattr(result, name) for name in _RESULT_FIELDS}
 
 
+PARENT_POLL = 0.2
+"""Seconds between a worker's checks that the process that started it is
+still there."""
+
+
+def _watch_parent(parent: int) -> None:
+    """Worker initializer: end this worker as soon as its parent is gone,
+    however the parent died (SIGKILL included), so no worker outlives it."""
+    import threading
+
+    def watch():
+        while True:
+            if os.getppid() != parent:
+                os._exit(1)
+            time.sleep(PARENT_POLL)
+
+    threading.Thread(target=watch, name="watch-parent", daemon=True).start()
+
+
+def _stop_pool(pool) -> None:
+    """Ends a pool at once: pending runs cancelled, running workers
+    terminated (an interrupt, a SIGTERM or a failed run ends the batch)."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in list(getattr(pool, "_processes", {}).values()):
+        if process.is_alive():
+            process.terminate()
+    for process in list(getattr(pool, "_processes", {}).values()):
+        process.join(timeout=5)
+
+
 def _expected_cost(scenario: Scenario) -> float:
     """Rough wall seconds of a run, for scheduling only."""
     return MODELS.get(scenario.model).expected_cost * scenario.duration
@@ -312,7 +487,10 @@ def simulate_many(scenarios, jobs: int | None = None, on_done=None):
     # Longest first, so that no long run starts last.
     order = sorted(range(len(scenarios)),
                    key=lambda k: -_expected_cost(scenarios[k]))
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+    pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                               initializer=_watch_parent,
+                               initargs=(os.getpid(),))
+    try:
         futures = {pool.submit(_simulate_from_yaml,
                                yaml_dump_typed(scenarios[k])): k
                    for k in order}
@@ -321,4 +499,8 @@ def simulate_many(scenarios, jobs: int | None = None, on_done=None):
             results[k] = RunResult(scenario=scenarios[k], **future.result())
             if on_done:
                 on_done(k, results[k])
+    except BaseException:
+        _stop_pool(pool)
+        raise
+    pool.shutdown()
     return results

@@ -50,7 +50,11 @@ def test_run_writes_csv_and_html(tmp_path, capsys):
     assert (tmp_path / "B1_plant.csv").is_file()
     text = html.read_text()
     assert text.startswith("<!DOCTYPE html>") or "<html" in text[:200]
-    assert "rise_time" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "rise time" in out and "maximum overshoot" in out
+    # It names the file it wrote, and no meshcat address that dies with
+    # the process.
+    assert f"wrote {html}" in out and "http://" not in out
 
 
 def test_statics_command():
@@ -66,3 +70,32 @@ def test_html_recording_of_a_continuous_model(tmp_path):
     assert main(["run", "A1", "--duration", "0.3", "--out", str(tmp_path),
                  "--html", str(html)]) == 0
     assert len(html.read_text()) > 100_000     # the geometry is embedded
+
+
+def test_a_pipe_that_closes_ends_quietly():
+    done = subprocess.run(
+        f"{sys.executable} -m lift_drake.cli scenarios | head -n 1",
+        shell=True, capture_output=True, text=True)
+    assert done.returncode == 0
+    assert done.stdout.startswith("A1")
+    assert "Traceback" not in done.stderr and "BrokenPipe" not in done.stderr
+
+
+def test_short_run_warns(tmp_path):
+    done = run_cli("run", "A1", "--duration", "0.5", "--out", str(tmp_path))
+    assert done.returncode == 0
+    assert "warning: duration = 0.5 s ends before the motion" in done.stderr
+    # A1's slowest pole is -8.4 rad/s: it settles 0.48 s after T_a = 2.5 s.
+    done = run_cli("run", "A1", "--duration", "2.8", "--out", str(tmp_path))
+    assert "ends before the lift settles" in done.stderr
+    done = run_cli("run", "A1", "--duration", "3.1", "--out", str(tmp_path))
+    assert "warning" not in done.stderr
+
+
+def test_metrics_table_digits(tmp_path):
+    done = run_cli("run", "A1", "--out", str(tmp_path))
+    lines = {line.split("  ")[1].strip(): line for line in
+             done.stdout.splitlines() if line.startswith("  ")}
+    assert "0.1789 s" in lines["rise time"]                 # Table 8
+    assert "3.699 %" in lines["maximum overshoot"]
+    assert "7.6157e+05 N" in lines["peak control force"]

@@ -75,6 +75,21 @@ def check_plant_config(config: MultibodyPlantConfig) -> None:
             "ball-constraint loop closures need 'sap'")
 
 
+def stable_time_step(scenario) -> float:
+    """The longest plant time step at which the loop stays stable: the
+    controller acts on the state sampled at each step, like an explicit
+    Euler step of the loop linearized at theta_e (eqs. 68-71), whose
+    stability limit is 2 / |fastest pole|. Beyond it the closures open by
+    decimetres or SAP's solve fails."""
+    from lift_drake.controllers import CONTROLLERS
+    from lift_drake.design import linearize_at
+
+    lift = scenario.lift
+    k_c, sigma_c = CONTROLLERS.get(scenario.controller).linear_gains(lift)
+    poles = linearize_at(lift, lift.theta_e, k_c, sigma_c).poles
+    return 2.0 / float(np.max(np.abs(poles)))
+
+
 def _roll_pitch(R) -> np.ndarray:
     """(roll, pitch) of platform rotation matrices R (..., 3, 3) relative
     to level; Table 4: the platform's local x is global X, its local y
@@ -469,6 +484,13 @@ class PlantLiftModel(Diagram, LiftModel):
     @classmethod
     def check_scenario(cls, scenario) -> None:
         check_plant_config(scenario.plant)
+        limit = stable_time_step(scenario)
+        if scenario.plant.time_step > limit:
+            raise PlantConfigError(
+                f"plant.time_step = {scenario.plant.time_step!r} s is too "
+                f"long for this loop: its fastest pole needs a step below "
+                f"{limit:.3g} s (2 / |pole| of eqs. 68-71 with the "
+                "controller's gains)")
 
     @classmethod
     def from_scenario(cls, scenario, meshcat=None) -> "PlantLiftModel":
