@@ -27,6 +27,7 @@ import shutil
 import subprocess
 import tempfile
 import time
+import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -65,6 +66,9 @@ class CampaignResults:
     agreement: dict = field(default_factory=dict)
     wall_time: float = 0.0
     tables_markdown: str = ""
+    campaign_id: str = ""
+    """A random id written into metrics.json and report.html: the files
+    of one folder come from one campaign."""
     files: list = field(default_factory=list)
     """Every file the campaign wrote, relative to ``output_dir``."""
 
@@ -187,12 +191,10 @@ RECORDING = "b1_meshcat.html"
 def _write_recording(output_dir: Path, result, progress) -> str | None:
     """The B1 run replayed on the plant's geometry as a self-contained
     meshcat page; None (and a note) if meshcat cannot start here."""
-    from pydrake.geometry import Meshcat
-
-    from lift_drake.visualization import animate
+    from lift_drake.visualization import animate, quiet_meshcat
 
     try:
-        meshcat = Meshcat()
+        meshcat = quiet_meshcat()
     except RuntimeError as e:
         progress(f"  meshcat could not start ({e}); no recording written")
         return None
@@ -205,12 +207,24 @@ def _staging_folder(output_dir: Path) -> Path:
     """A new empty folder beside ``output_dir`` that the campaign writes
     into, renamed into place only once complete (``_publish``)."""
     output_dir.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{output_dir.name}.partial-",
-                                    dir=output_dir.parent))
+    _remove_stale_partials(output_dir)
+    staging = Path(tempfile.mkdtemp(
+        prefix=f".{output_dir.name}.partial-{os.getpid()}-",
+        dir=output_dir.parent))
     mask = os.umask(0)
     os.umask(mask)
     staging.chmod(0o777 & ~mask)          # mkdtemp makes it 0700
     return staging
+
+
+def _remove_stale_partials(output_dir: Path) -> None:
+    """Removes the staging folders that campaigns killed outright (SIGKILL
+    leaves no chance to clean up) left beside ``output_dir``: those whose
+    process is gone."""
+    for folder in output_dir.parent.glob(f".{output_dir.name}.partial-*"):
+        pid = folder.name.rsplit(".partial-", 1)[1].split("-")[0]
+        if pid.isdigit() and not Path(f"/proc/{pid}").exists():
+            shutil.rmtree(folder, ignore_errors=True)
 
 
 def _publish(staging: Path, output_dir: Path) -> None:
@@ -358,7 +372,9 @@ def _run_campaign(output_dir: Path, duration, models, jobs, b_model,
         actuation_time=results.runs[case].scenario.lift.control
         .actuation_time) for case in PAPER_CASES}
     machine = machine_info()
+    results.campaign_id = uuid.uuid4().hex
     write_text_atomic(output_dir / "metrics.json", json.dumps({
+        "campaign_id": results.campaign_id,
         "runs": {label: m.as_dict() for label, m in results.metrics.items()},
         "agreement": results.agreement, "table10": table10,
         "campaign_wall_time": results.wall_time, "machine": machine,
@@ -366,7 +382,7 @@ def _run_campaign(output_dir: Path, duration, models, jobs, b_model,
     progress("writing the B1 recording and the report ...")
     recording = _write_recording(output_dir, results.runs["B1"], progress)
     write_report(output_dir, results.tables_markdown, machine,
-                 results.wall_time, recording)
+                 results.wall_time, recording, results.campaign_id)
     results.files = sorted(str(p.relative_to(output_dir))
                            for p in output_dir.rglob("*") if p.is_file())
     return results

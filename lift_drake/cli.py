@@ -160,9 +160,9 @@ def _cmd_run(args) -> None:
               file=sys.stderr)
     meshcat = None
     if args.meshcat or args.html:
-        from pydrake.geometry import Meshcat
+        from lift_drake.visualization import quiet_meshcat
 
-        meshcat = Meshcat()
+        meshcat = quiet_meshcat()
         if args.meshcat:
             print(f"meshcat (while this command runs): {meshcat.web_url()}")
     live = meshcat is not None and model_class(scenario.model).draws_itself

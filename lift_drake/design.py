@@ -144,9 +144,9 @@ class DesignSummary:
             ("s_e", self.s_e, "m", "Table 3"),
             ("F_0", self.F_0, "N", "eq. 39"),
             ("F_e", self.F_e, "N", "eq. 39"),
-            ("I_e (linearized)", lin.inertia, "kg m^2", "eq. 69"),
-            ("sigma_e (linearized)", lin.damping, "N m s/rad", "eq. 70"),
-            ("k_e (linearized)", lin.stiffness, "N m/rad", "eq. 71"),
+            ("I-bar_e closed loop", lin.inertia, "kg m^2", "eq. 69"),
+            ("sigma-bar_e closed loop", lin.damping, "N m s/rad", "eq. 70"),
+            ("k-bar_e closed loop", lin.stiffness, "N m/rad", "eq. 71"),
             ("k_c", self.k_c, "N/m", "eqs. 72, 74"),
             ("sigma_c", self.sigma_c, "N s/m", "eqs. 73, 75"),
             ("f_n (closed loop)", lin.natural_frequency, "Hz", "eq. 74"),
@@ -190,10 +190,11 @@ def statics_table(params: LiftParameters, heights) -> list[dict]:
 
 
 def statics_text(rows) -> str:
-    lines = ["   h (m)   theta (rad)    s (m)   F_c eq.39 (N)   k_e open loop"
-             " (N m/rad)   e-folding (s)"]
+    lines = ["   h (m)   theta (rad)    s (m)   F_c eq.39 (N)"
+             "   k_open, no feedback (N m/rad)   e-folding (s)"]
     for r in rows:
-        lines.append(f"{r['height']:8.3f} {r['theta']:12.4f} {r['roller_position']:9.4f}"
-                     f" {r['holding_force']:15.6g} {r['open_loop_stiffness']:24.6g}"
+        lines.append(f"{r['height']:8.3f} {r['theta']:12.4f} "
+                     f"{r['roller_position']:9.4f} {r['holding_force']:15.6g}"
+                     f" {r['open_loop_stiffness']:32.6g}"
                      f" {r['e_folding_time']:15.4f}")
     return "\n".join(lines)

@@ -93,7 +93,8 @@ FIGURE_CAPTIONS = {
 
 
 def write_report(folder: Path, tables_markdown: str, machine: dict,
-                 wall_time: float, recording: str | None) -> Path:
+                 wall_time: float, recording: str | None,
+                 campaign_id: str = "") -> Path:
     """Writes ``folder/report.html`` from the campaign outputs already in
     ``folder`` (figures/, diagram_*.png) and returns its path.
     ``recording``: the file name of the B1 meshcat recording beside it, or
@@ -106,7 +107,8 @@ def write_report(folder: Path, tables_markdown: str, machine: dict,
              f"{html.escape(str(machine.get('python')))}, "
              + ", ".join(f"{html.escape(k)} {html.escape(v)}"
                          for k, v in _versions().items())
-             + f", {html.escape(str(machine.get('date')))}.</p>",
+             + f", {html.escape(str(machine.get('date')))}. Campaign "
+             f'<span id="campaign-id">{html.escape(campaign_id)}</span>.</p>',
              "<h2>Tables 8-10 and the agreement tests</h2>",
              markdown_tables_html(tables_markdown),
              "<h2>Figures</h2>"]

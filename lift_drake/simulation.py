@@ -446,11 +446,12 @@ def _watch_parent(parent: int) -> None:
 def _stop_pool(pool) -> None:
     """Ends a pool at once: pending runs cancelled, running workers
     terminated (an interrupt, a SIGTERM or a failed run ends the batch)."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())
     pool.shutdown(wait=False, cancel_futures=True)
-    for process in list(getattr(pool, "_processes", {}).values()):
+    for process in processes:
         if process.is_alive():
             process.terminate()
-    for process in list(getattr(pool, "_processes", {}).values()):
+    for process in processes:
         process.join(timeout=5)
 
 

@@ -15,6 +15,23 @@ from pydrake.systems.framework import DiagramBuilder
 from lift_drake.models.plant import AddLiftPlant
 
 
+def quiet_meshcat():
+    """A new Meshcat server, without Drake's "listening at" log line (its
+    URL dies with the process; the command line prints it when it is of
+    use, for --meshcat)."""
+    import logging
+
+    from pydrake.geometry import Meshcat
+
+    logger = logging.getLogger("drake")
+    level = logger.level
+    logger.setLevel(logging.WARNING)
+    try:
+        return Meshcat()
+    finally:
+        logger.setLevel(level)
+
+
 def animate(result, meshcat, frame_rate: float = 30.0) -> int:
     """Records ``result`` (a RunResult) into ``meshcat`` at ``frame_rate``
     frames per second of simulated time; returns the number of frames."""
