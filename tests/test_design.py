@@ -67,9 +67,16 @@ def test_angle_outside_range(paper, theta):
 def test_summary_text(paper):
     text = design_summary(paper).to_text()
     for label in ("theta_0", "theta_e", "s_0", "s_e", "F_0", "F_e",
-                  "I_e", "k_e", "sigma_e", "k_c", "sigma_c", "poles"):
+                  "I-bar_e closed loop", "k-bar_e closed loop",
+                  "sigma-bar_e closed loop", "k_c", "sigma_c", "poles"):
         assert label in text
     assert "1.30821e+06" in text
+    # The statics table's open-loop stiffness has another name than the
+    # design's closed-loop one.
+    from lift_drake.design import statics_table, statics_text
+
+    statics = statics_text(statics_table(paper, [1.0]))
+    assert "k_open" in statics and "k-bar_e" not in statics
 
 
 def test_statics_table(paper):
