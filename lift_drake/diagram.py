@@ -18,7 +18,8 @@ controller's ``control_force`` and ``logged_outputs``:
   logger's periodic publish would cap the integrator's step at the output
   period): the diagram's ``recorded`` output port, all the signals side by
   side, is evaluated afterwards on a context set from the integrator's dense
-  output at each output time (``lift_drake.simulation``).
+  output at each output time (``lift_drake.simulation``); the outputs a
+  model batches are computed from its state, recorded the same way.
 """
 
 from dataclasses import dataclass, field
@@ -55,8 +56,8 @@ class LiftDiagram:
     loggers: dict = field(default_factory=dict)
     """Discrete models: signal name (or 'model_state') -> VectorLogSink."""
     batched: tuple = ()
-    """Discrete models: the signals computed from the model's logged
-    state by ``model.batch_outputs``."""
+    """The signals computed from the model's recorded state by
+    ``model.batch_outputs``, all samples at once."""
 
     @property
     def is_discrete(self) -> bool:
@@ -109,10 +110,10 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
     result = LiftDiagram(diagram=None, scenario=scenario, model=model,
                          controller=controller, signals=signals)
 
+    result.batched = tuple(s.name for s in signals
+                           if s.name in model.batched_outputs)
     if model.is_discrete:
         period = scenario.output_period
-        result.batched = tuple(s.name for s in signals
-                               if s.name in model.batched_outputs)
         if result.batched:
             result.loggers["model_state"] = LogVectorOutput(
                 model.GetOutputPort("state"), builder, period)
@@ -123,10 +124,15 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
         for name, logger in result.loggers.items():
             logger.set_name(f"log_{name}")
     else:
+        # Evaluated at every sample: the signals the model does not batch,
+        # then (when it batches some) the model's state.
+        ports = [s.port for s in signals if s.name not in result.batched]
+        if result.batched:
+            ports.append(model.GetOutputPort("state"))
         recorded = builder.AddNamedSystem("recorded", Multiplexer(
-            [len(s.columns) for s in signals]))
-        for k, signal in enumerate(signals):
-            builder.Connect(signal.port, recorded.get_input_port(k))
+            [port.size() for port in ports]))
+        for k, port in enumerate(ports):
+            builder.Connect(port, recorded.get_input_port(k))
         builder.ExportOutput(recorded.get_output_port(), "recorded")
     result.diagram = builder.Build()
     result.diagram.set_name(f"lift_{scenario.model}_{scenario.name}")

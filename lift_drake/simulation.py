@@ -66,6 +66,9 @@ class RunResult:
     the outputs at the samples)."""
     build_time: float = 0.0
     """Wall-clock seconds building the diagram (0 when one was reused)."""
+    statistics: dict = field(default_factory=dict)
+    """The model's ``run_statistics`` (e.g. the continuous plant's closure
+    residual of the integrator's states)."""
 
     @property
     def total_time(self) -> float:
@@ -189,10 +192,16 @@ def _record_dense(lift_diagram: LiftDiagram, context, trajectory,
         values[k] = port.Eval(context)
     signals, start = {}, 0
     for signal in lift_diagram.signals:
+        if signal.name in lift_diagram.batched:
+            continue
         width = len(signal.columns)
         signals[signal.name] = values[:, start:start + width]
         start += width
-    return signals
+    if lift_diagram.batched:
+        batch = lift_diagram.model.batch_outputs(values[:, start:])
+        signals.update({name: batch[name] for name in lift_diagram.batched})
+    return {signal.name: signals[signal.name]
+            for signal in lift_diagram.signals}
 
 
 def _record_logged(lift_diagram: LiftDiagram, context):
@@ -381,7 +390,8 @@ def simulate(scenario: Scenario, meshcat=None,
     result = None if times is None else RunResult(
         scenario=scenario, time=times, signals=signals,
         signal_columns={s.name: s.columns for s in lift_diagram.signals},
-        wall_time=wall_time, record_time=record_time, build_time=build_time)
+        wall_time=wall_time, record_time=record_time, build_time=build_time,
+        statistics=lift_diagram.model.run_statistics(context))
     problem = (None if result is None else
                _first_problem(scenario, result.time, result.signals))
     problem = problem or watch.problem or failure
@@ -392,7 +402,7 @@ def simulate(scenario: Scenario, meshcat=None,
 
 
 _RESULT_FIELDS = ("time", "signals", "signal_columns", "wall_time",
-                  "record_time", "build_time")
+                  "record_time", "build_time", "statistics")
 _DIAGRAMS: list = []
 """The diagrams this process has built for simulate_many, reused for every
 scenario that differs from theirs only in Scenario.CONTEXT_FIELDS."""

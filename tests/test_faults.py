@@ -254,6 +254,9 @@ def test_concurrent_campaigns_leave_one_complete_result(tmp_path):
     report = (out / "report.html").read_text()
     # Every file of the folder comes from the same campaign.
     assert f'campaign-id">{metrics["campaign_id"]}<' in report
-    assert len(list((out / "timeseries").glob("*.csv"))) == 12
+    from lift_drake.campaign import campaign_scenarios
+
+    assert len(list((out / "timeseries").glob("*.csv"))) == \
+        len(campaign_scenarios())
     assert not list(tmp_path.glob(".campaign.*"))
     assert sorted(os.listdir(tmp_path)) == ["campaign"]

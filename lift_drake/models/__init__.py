@@ -104,6 +104,12 @@ class LiftModel:
         loops held closed: zero at a static equilibrium (eq. 39)."""
         raise NotImplementedError
 
+    def run_statistics(self, context) -> dict:
+        """Figures of a finished run that its recorded signals do not hold
+        (e.g. the closure residual of the integrator's own states); put into
+        ``RunResult.statistics``."""
+        return {}
+
     def residual_at_rest(self, context) -> float:
         """How far ``context`` is from closing the loops (m, or the
         model's constraint units); 0 for a model without loops."""
@@ -128,6 +134,9 @@ MODELS = Registry(
           "3D MultibodyPlant from SDF, ball-constraint closures (SAP)"),
     Entry("redundant", "lift_drake.models.redundant:RedundantLiftModel",
           "redundant-coordinate model of Section 5 (Euler parameters, GCP)"),
+    Entry("continuous_plant",
+          "lift_drake.models.continuous_plant:ContinuousPlantLiftModel",
+          "the same SDF in continuous time, closures exact (KKT + GCP)"),
 )
 """The registered models (name -> a LiftModel class)."""
 

@@ -20,12 +20,12 @@ quadratic form in theta, so a body-fixed vector A u-bar has the Jacobian
 """
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from lift_drake.errors import UserError
+from lift_drake.linalg import Partition, partition
 from lift_drake.mechanism import Mechanism, paper_mechanism
 from lift_drake.models import LiftModel
 from lift_drake.rotations import (euler_parameters_from_rotation, joint_triad,
@@ -106,16 +106,8 @@ def _skews(u):
 
 # --- the formulation -----------------------------------------------------
 
-@dataclass
-class ConstraintAnalysis:
-    """Eq. (161) at a configuration."""
-
-    rank: int
-    independent_rows: np.ndarray
-    """The n_c-bar rows kept in eq. (163)."""
-    dependent_coordinates: np.ndarray
-    independent_coordinates: np.ndarray
-    """n_f = n_q - rank coordinates integrated freely (GCP)."""
+ConstraintAnalysis = Partition
+"""Eq. (161) at a configuration (``linalg.Partition``)."""
 
 
 class RedundantFormulation:
@@ -316,31 +308,11 @@ class RedundantFormulation:
     def analyse(self, q, tolerance: float = 1e-9) -> ConstraintAnalysis:
         """Rank, independent constraints and the dependent/independent
         partition of the coordinates (eq. 161), by Gaussian elimination with
-        full pivoting on C_q. The normalization rows are eliminated first,
-        so all of them are always kept (each involves only its own body)."""
-        A = self.constraint_terms(q)[1].copy()
-        rows = list(range(A.shape[0]))
-        cols = list(range(A.shape[1]))
-        pivot_rows, pivot_cols = [], []
-        scale = np.abs(A).max()
-        while rows and cols:
-            candidates = [r for r in rows if r < self.n_bodies] or rows
-            sub = np.abs(A[np.ix_(candidates, cols)])
-            r, c = np.unravel_index(np.argmax(sub), sub.shape)
-            if sub[r, c] <= tolerance * scale:
-                break
-            row, col = candidates[r], cols[c]
-            pivot_rows.append(row)
-            pivot_cols.append(col)
-            rows.remove(row)
-            cols.remove(col)
-            factors = A[rows, col] / A[row, col]
-            A[rows] -= np.outer(factors, A[row])
-        return ConstraintAnalysis(
-            rank=len(pivot_rows),
-            independent_rows=np.array(sorted(pivot_rows)),
-            dependent_coordinates=np.array(sorted(pivot_cols)),
-            independent_coordinates=np.array(sorted(cols)))
+        full pivoting on C_q (``linalg.partition``). The normalization rows
+        are eliminated first, so all of them are always kept (each involves
+        only its own body)."""
+        return partition(self.constraint_terms(q)[1], tolerance,
+                         first_rows=range(self.n_bodies))
 
     # --- dynamics --------------------------------------------------------
 

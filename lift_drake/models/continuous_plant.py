@@ -1,0 +1,513 @@
+"""The SDF plant in continuous time with exact loop closures.
+
+Drake enforces ``drake:ball_constraint`` only in a discrete SAP plant, and
+compliantly. Here the same SDF is parsed into a *continuous* MultibodyPlant,
+its ball constraints are read from the SDF itself and removed from the
+plant, and the closed chain's accelerations come from the plant's own
+quantities (mass matrix, bias, gravity, joint damping, actuation, and the
+closure points' Jacobians and bias accelerations, batched per body) and
+the closures as exact constraints:
+
+    [ M   J_r^T ] [ v' ]   [ tau_g - C v - D v + B u ]
+    [ J_r   0   ] [ -l ] = [ -(J v)'_bias, rows r    ]
+
+J stacks the 3 rows of every closure (the lift: 15 rows of rank
+n_q - 1 = 8). It is rank deficient, so the rows r are chosen once, at the
+initial configuration, by Gaussian elimination with full pivoting
+(``linalg.partition``), which also splits the coordinates into dependent
+ones (a pivot each) and independent ones (the lift: one). The choice is
+checked at every projection: the dependent block's condition number must
+stay below ``MAX_CONDITION``.
+
+Drift: after every integration step the state is projected back onto the
+closures by coordinate partitioning (Section 5's GCP on the plant's
+coordinates): the independent coordinates and speeds are kept, Newton's
+method solves the independent rows for the dependent coordinates, the
+velocity constraints for the dependent speeds. Every closure then holds to
+``PROJECTION_TOLERANCE``.
+
+``ClosedChain`` does the numerics for any SDF with ball closures;
+``ClosedChainSystem_`` is its Drake System (float and AutoDiffXd, so
+``Linearize`` runs through it); ``ContinuousPlantLiftModel`` is the lift's
+model of the contract.
+"""
+
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import (BasicVector_, Diagram, DiagramBuilder,
+                                       EventStatus, LeafSystem_)
+from pydrake.systems.primitives import AffineSystem
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from lift_drake.errors import UserError
+from lift_drake.linalg import partition, solve
+from lift_drake.models import LiftModel
+from lift_drake.models.plant import LOAD, LiftPlant, PlantOutputs
+from lift_drake.parameters import LiftParameters
+from lift_drake.sdf_model import lift_sdf_text
+
+DRAKE_NS = "{http://drake.mit.edu}"
+PROJECTION_TOLERANCE = 1e-12
+"""Largest closure gap (m) the projection leaves (round-off of the
+kinematics of a metre-sized mechanism: 1e-12 m is ~5000 ulp)."""
+CLOSING_TOLERANCE = 1e-9
+"""A closure that projection cannot bring below this gap (m) from the
+SDF's own configuration cannot close: the SDF is refused."""
+MAX_CONDITION = 1e10
+"""Largest condition number of the dependent block J_r,d the chosen
+partition may reach before it is declared degenerate."""
+
+
+class ClosureError(UserError):
+    """An SDF whose ball closures cannot all close."""
+
+
+def _floats(text: str) -> np.ndarray:
+    return np.array([float(x) for x in text.split()])
+
+
+def read_ball_constraints(sdf_text: str):
+    """(model name, body A, p_AP, body B, p_BQ) of every
+    ``drake:ball_constraint`` of the SDF, in document order: the closures
+    read from the same description the plant is parsed from."""
+    root = ET.fromstring(sdf_text)
+    found = []
+    for model in root.iter("model"):
+        for ball in model.findall(f"{DRAKE_NS}ball_constraint"):
+            def text(tag):
+                element = ball.find(f"{DRAKE_NS}ball_constraint_{tag}")
+                return element.text.strip()
+            found.append((model.get("name"), text("body_A"),
+                          _floats(text("p_AP")), text("body_B"),
+                          _floats(text("p_BQ"))))
+    return found
+
+
+class ClosedChain:
+    """A continuous MultibodyPlant from ``sdf_text`` with its ball closures
+    as exact constraints (see the module docstring). ``gravity``: the
+    vertical gravity (m/s^2), default Drake's. ``default_positions``: q of
+    the initial configuration (default: the SDF's, projected)."""
+
+    def __init__(self, sdf_text: str, gravity: float | None = None,
+                 default_positions=None):
+        plant = self.plant = MultibodyPlant(0.0)
+        Parser(plant).AddModelsFromString(sdf_text, "sdf")
+        if gravity is not None:
+            plant.mutable_gravity_field().set_gravity_vector(
+                [0, 0, -gravity])
+        self.specs = read_ball_constraints(sdf_text)
+        ids = plant.GetConstraintIds()
+        if len(ids) != len(self.specs):
+            raise UserError(
+                f"the SDF has {len(ids)} constraints but "
+                f"{len(self.specs)} ball constraints: only ball closures "
+                "can be integrated in continuous time")
+        for constraint in ids:
+            plant.RemoveConstraint(constraint)
+        plant.Finalize()
+        self.n_q, self.n_v = plant.num_positions(), plant.num_velocities()
+        if self.n_q != self.n_v:
+            raise UserError("the continuous closed chain needs q' = v "
+                            "(revolute, prismatic and weld joints only)")
+        self._closures = []
+        for model, name_A, p_AP, name_B, p_BQ in self.specs:
+            instance = plant.GetModelInstanceByName(model)
+            self._closures.append(
+                (plant.GetBodyByName(name_A, instance), p_AP,
+                 plant.GetBodyByName(name_B, instance), p_BQ))
+        # Points grouped by body: one Jacobian call per body and scalar.
+        self._groups = self._by_body = {}
+        for k, (body_A, p_AP, body_B, p_BQ) in enumerate(self._closures):
+            for body, point, sign in ((body_A, p_AP, 1.0),
+                                      (body_B, p_BQ, -1.0)):
+                group = self._groups.setdefault(int(body.index()),
+                                                (body, [], [], []))
+                group[1].append(point)
+                group[2].append(k)
+                group[3].append(sign)
+        self._groups = [(body, np.array(points).T)
+                        for body, points, _, _ in self._groups.values()]
+        # The closures' rows from the stacked point rows: one +I and one
+        # -I block per closure (S: 3 n_closures x 3 n_points).
+        n_points = sum(points.shape[1] for _, points in self._groups)
+        self._select = np.zeros((3 * len(self._closures), 3 * n_points))
+        column = 0
+        for _, points, rows, signs in [
+                (None, None, g[2], g[3]) for g in self._point_groups()]:
+            for row, sign in zip(rows, signs):
+                self._select[3 * row:3 * row + 3,
+                             3 * column:3 * column + 3] = sign * np.eye(3)
+                column += 1
+        self.actuation = plant.MakeActuationMatrix()
+        damping = np.zeros(self.n_v)
+        for index in plant.GetJointIndices():
+            joint = plant.get_joint(index)
+            if joint.num_velocities():
+                start = joint.velocity_start()
+                damping[start:start + joint.num_velocities()] = \
+                    joint.default_damping_vector()
+        self.damping = damping
+        self._contexts = {float: plant.CreateDefaultContext()}
+        self._plants = {float: plant}
+        self._frames = {}
+        self._last_masses = {}
+        n_rows = self._select.shape[1]
+        self._point_rows = np.cumsum([0] + [3 * p.shape[1]
+                                            for _, p in self._groups])
+        # Row k of the closures' stack is row plus[k] minus row minus[k]
+        # of the stacked point rows (the +I and -I blocks of _select).
+        self._plus = np.argmax(self._select > 0, axis=1)
+        self._minus = np.argmax(self._select < 0, axis=1)
+        self._stack = np.empty((n_rows, self.n_v))
+        self._bias_stack = np.empty(n_rows)
+        q = (plant.GetPositions(self._contexts[float])
+             if default_positions is None else np.array(default_positions,
+                                                        float))
+        self.partition = partition(self.jacobian(q), tolerance=1e-9)
+        size = self.n_v + self.partition.rank
+        self._kkt = np.zeros((size, size))
+        q, _ = self._check_closes(q)
+        self.default_positions = q
+
+    def _point_groups(self):
+        return list(self._by_body.values())
+
+    # --- kinematics -------------------------------------------------------
+
+    def _plant_context(self, T, x=None, q=None):
+        if T not in self._plants:
+            self._plants[T] = self.plant.ToAutoDiffXd()
+            self._contexts[T] = self._plants[T].CreateDefaultContext()
+        if T not in self._frames:
+            plant = self._plants[T]
+            self._frames[T] = [plant.get_body(body.index()).body_frame()
+                               for body, _ in self._groups]
+        plant, context = self._plants[T], self._contexts[T]
+        if x is not None:
+            plant.SetPositionsAndVelocities(context, x)
+        elif q is not None:
+            plant.SetPositions(context, q)
+        return plant, context
+
+    def gaps(self, q, T=float) -> np.ndarray:
+        """p_WP - p_WQ of every closure, stacked (3 per closure)."""
+        plant, context = self._plant_context(T, q=q)
+        world = plant.world_frame()
+        points = np.concatenate([
+            plant.CalcPointsPositions(context, frame, p, world).T.ravel()
+            for frame, (_, p) in zip(self._frames[T], self._groups)])
+        return points[self._plus] - points[self._minus]
+
+    def closure_distances(self, q) -> np.ndarray:
+        """|p_WP - p_WQ| (m) of every closure."""
+        return np.linalg.norm(self.gaps(q).reshape(-1, 3), axis=1)
+
+    def jacobian(self, q=None, T=float, with_bias=False):
+        """d(p_WP - p_WQ)/dv stacked (3 rows per closure), and with
+        ``with_bias`` the bias acceleration (J v)' - J v' at the state set
+        in the plant context by the caller (or at ``q`` at rest)."""
+        plant, context = self._plant_context(T, q=q)
+        world = plant.world_frame()
+        kV = JacobianWrtVariable.kV
+        if T is float:
+            stack, bias_stack = self._stack, self._bias_stack
+        else:
+            stack = np.empty(self._stack.shape, dtype=object)
+            bias_stack = np.empty(self._bias_stack.shape, dtype=object)
+        rows = self._point_rows
+        for k, (frame, (_, points)) in enumerate(zip(self._frames[T],
+                                                     self._groups)):
+            stack[rows[k]:rows[k + 1]] = \
+                plant.CalcJacobianTranslationalVelocity(
+                    context, kV, frame, points, world, world)
+            if with_bias:
+                bias_stack[rows[k]:rows[k + 1]] = \
+                    plant.CalcBiasTranslationalAcceleration(
+                        context, kV, frame, points, world, world).T.ravel()
+        plus, minus = self._plus, self._minus
+        J = stack[plus] - stack[minus]
+        if not with_bias:
+            return J
+        return J, bias_stack[plus] - bias_stack[minus]
+
+    def _bodies_of(self, T=float):
+        """Every body but the world, in index order, of the plant of T."""
+        plant = self._plants[T]
+        return [plant.get_body(BodyIndex(i))
+                for i in range(1, plant.num_bodies())]
+
+    def default_masses(self) -> np.ndarray:
+        """The bodies' masses as the SDF gives them (``_bodies_of``)."""
+        return np.array([b.default_mass() for b in self._bodies_of()])
+
+    def set_masses(self, masses, T=float) -> None:
+        """Writes the bodies' masses (``default_masses`` order) into the
+        plant context of scalar ``T`` where they differ."""
+        plant, context = self._plant_context(T)
+        last = self._last_masses.get(T)
+        values = np.array([m.value() if hasattr(m, "value") else m
+                           for m in masses], float)
+        if last is not None and np.array_equal(last, values):
+            return
+        for body, mass in zip(self._bodies_of(T), masses):
+            body.SetMass(context, mass)
+        self._last_masses[T] = values
+
+    # --- dynamics ---------------------------------------------------------
+
+    def accelerations(self, x, u, T=float, return_multipliers=False):
+        """v' of the closed chain at state x = [q; v] under actuation u
+        (see the module docstring); with ``return_multipliers`` also the
+        closure forces lambda on the independent rows (N)."""
+        plant, context = self._plant_context(T, x=x)
+        v = x[self.n_q:]
+        M = plant.CalcMassMatrix(context)
+        tau = (plant.CalcGravityGeneralizedForces(context)
+               - plant.CalcBiasTerm(context) - self.damping * v
+               + self.actuation @ np.asarray(u))
+        J, bias = self.jacobian(T=T, with_bias=True)
+        rows = self.partition.independent_rows
+        J_r = J[rows]
+        n, m = self.n_v, len(rows)
+        if T is float:
+            K = self._kkt                # its lower right block stays zero
+        else:
+            K = np.full((n + m, n + m), 0.0, dtype=object)
+        K[:n, :n], K[:n, n:], K[n:, :n] = M, J_r.T, J_r
+        solution = solve(K, np.concatenate([tau, -bias[rows]]))
+        if return_multipliers:
+            return solution[:n], -solution[n:]
+        return solution[:n]
+
+    def project(self, q, v, max_iterations: int = 20):
+        """Coordinate partitioning: the independent coordinates and speeds
+        kept, the dependent ones solved from the independent rows (Newton
+        with the Jacobian refreshed, then the velocity constraints).
+        Returns (q, v, largest closure gap)."""
+        part = self.partition
+        rows, dep, ind = (part.independent_rows, part.dependent_coordinates,
+                          part.independent_coordinates)
+        q, v = np.array(q, float), np.array(v, float)
+        for _ in range(max_iterations):
+            gaps = self.gaps(q)
+            if np.abs(gaps).max() <= PROJECTION_TOLERANCE:
+                break
+            J = self.jacobian(q)
+            J_rd = J[np.ix_(rows, dep)]
+            q[dep] -= np.linalg.solve(J_rd, gaps[rows])
+        J = self.jacobian(q)
+        J_rd = J[np.ix_(rows, dep)]
+        condition = np.linalg.cond(J_rd)
+        if not condition < MAX_CONDITION:
+            raise RuntimeError(
+                f"the closure partition chosen at the initial configuration "
+                f"is degenerate here (condition number {condition:.3g})")
+        v[dep] = -np.linalg.solve(J_rd, J[np.ix_(rows, ind)] @ v[ind])
+        return q, v, float(np.abs(self.gaps(q)).max())
+
+    def _check_closes(self, q):
+        before = self.closure_distances(q)
+        try:
+            q, _, _ = self.project(q, np.zeros(self.n_v))
+        except (RuntimeError, np.linalg.LinAlgError):
+            pass                     # judged by the distances below
+        distances = self.closure_distances(q)
+        worst = int(np.argmax(distances))
+        if distances[worst] > CLOSING_TOLERANCE:
+            model, name_A, _, name_B, _ = self.specs[worst]
+            before = before[worst]
+            raise ClosureError(
+                f"ball constraint {worst + 1} ({name_A} - {name_B}) cannot "
+                f"close: its points are {before:.6g} m apart in the SDF's "
+                f"configuration and still {distances[worst]:.3g} m after "
+                f"projection (tolerance {CLOSING_TOLERANCE:g} m)")
+        return q, distances
+
+
+@TemplateSystem.define("ClosedChainSystem_")
+def ClosedChainSystem_(T):
+
+    class Impl(LeafSystem_[T]):
+        """A ``ClosedChain`` as a Drake System: input ``actuation`` (the
+        plant's actuators), continuous state x = [q; v] (default: the
+        chain's default configuration at rest), output ``state``; after
+        every step the state is projected onto the closures (float).
+        ``statistics``: keep the run's closure residuals in abstract state
+        (``ClosureStatistics``); Linearize needs it False."""
+
+        def _construct(self, chain: ClosedChain, statistics: bool = True,
+                       converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.chain = chain
+            self.statistics = statistics
+            n_q, n_v = chain.n_q, chain.n_v
+            self.DeclareVectorInputPort("actuation",
+                                        chain.actuation.shape[1])
+            # The bodies' masses, in the order of plant.GetBodyIndices of
+            # the chain's bodies: parameters of this system's context,
+            # copied into the chain's plant context when they change.
+            self._masses = self.DeclareNumericParameter(
+                BasicVector_[T](chain.default_masses()))
+            # The closure statistics of a run live in abstract state;
+            # Linearize wants only continuous state: statistics=False.
+            self._residual = (self.DeclareAbstractState(
+                AbstractValue.Make(np.zeros(2))) if statistics else None)
+            self.DeclareContinuousState(BasicVector_[T](np.concatenate(
+                [chain.default_positions, np.zeros(n_v)])), n_q, n_v, 0)
+            self.DeclareVectorOutputPort(
+                "state", n_q + n_v,
+                lambda context, out: out.SetFromVector(
+                    context.get_continuous_state_vector().CopyToVector()),
+                {self.all_state_ticket()})
+            if T is float:
+                self.DeclarePerStepUnrestrictedUpdateEvent(self._project)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.chain, other.statistics,
+                            converter=converter)
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            x = context.get_continuous_state_vector().CopyToVector()
+            u = self.get_input_port().Eval(context)
+            scalar = float if T is float else AutoDiffXd
+            self.chain.set_masses(context.get_numeric_parameter(
+                self._masses).CopyToVector(), scalar)
+            vdot = self.chain.accelerations(x, u, scalar)
+            derivatives.get_mutable_vector().SetFromVector(
+                np.concatenate([x[self.chain.n_q:], vdot]))
+
+        def _project(self, context, state):
+            x = context.get_continuous_state_vector().CopyToVector()
+            n = self.chain.n_q
+            drift = float(np.abs(self.chain.gaps(x[:n])).max())
+            q, v, residual = self.chain.project(x[:n], x[n:])
+            state.get_mutable_continuous_state().SetFromVector(
+                np.concatenate([q, v]))
+            if self._residual is not None:
+                worst = context.get_abstract_state(
+                    self._residual).get_value()
+                state.get_mutable_abstract_state(self._residual).set_value(
+                    np.maximum(worst, [residual, drift]))
+            return EventStatus.Succeeded()
+
+        def ClosureStatistics(self, context) -> dict:
+            """The largest closure gap (m) the integrator's state held
+            after a step's projection, and the largest a step left before
+            it (the drift it corrected), since the context was made."""
+            if self._residual is None:
+                return {}
+            residual, drift = context.get_abstract_state(
+                self._residual).get_value()
+            return {"max_closure_residual": float(residual),
+                    "max_step_drift": float(drift)}
+
+    return Impl
+
+
+ClosedChainSystem = ClosedChainSystem_[None]
+
+
+class ContinuousPlantLiftModel(Diagram, LiftModel):
+    """The lift's SDF in continuous time with exact closures, behind the
+    model contract: input ``control_force``; outputs ``lift_state``,
+    ``actuator_state``, ``constraint_violation``, ``platform_tilt`` and
+    ``state`` (the plant's [q; v]). The bodies' masses (the load's among
+    them) are numeric parameters of the context."""
+
+    label = "3D plant, continuous (exact closures)"
+    marker = "D"
+    extra_outputs = {"constraint_violation": ("constraint_violation",),
+                     "platform_tilt": ("platform_tilt",)}
+    batched_outputs = ("lift_state", "actuator_state",
+                       "constraint_violation", "platform_tilt")
+    expected_cost = 0.05
+    agreement_tolerance = 1e-6
+    """Integrated with error control at Table 7's accuracy like the minimal
+    model, with the closures exact to 1e-12 m: the two agree to the
+    integrators' error (the minimal model's own is 1e-7 m at 1e-8)."""
+    rest_tolerance = 1e-12
+    """Projected onto the closures to PROJECTION_TOLERANCE."""
+
+    def __init__(self, params: LiftParameters):
+        Diagram.__init__(self)
+        self.params = params
+        sdf = lift_sdf_text(params)
+        probe = MultibodyPlant(1e-3)
+        Parser(probe).AddModelsFromString(sdf, "sdf")
+        probe.Finalize()
+        lift_probe = LiftPlant(probe, None, params)
+        q0 = lift_probe.consistent_positions(params.physical.initial_height)
+        chain = self.chain = ClosedChain(sdf, params.g, q0)
+        self.lift = LiftPlant(chain.plant, None, params)
+        builder = DiagramBuilder()
+        dynamics = self._dynamics = builder.AddNamedSystem(
+            "closed_chain", ClosedChainSystem(chain))
+        D, y0 = self.lift.actuator_state_gain()
+        n = chain.n_q + chain.n_v
+        actuator = builder.AddNamedSystem("actuator_state", AffineSystem(
+            A=np.zeros((0, 0)), B=np.zeros((0, n)), f0=np.zeros(0),
+            C=np.zeros((2, 0)), D=D, y0=y0))
+        outputs = builder.AddNamedSystem("outputs", PlantOutputs(self.lift))
+        for system in (actuator, outputs):
+            builder.Connect(dynamics.GetOutputPort("state"),
+                            system.get_input_port())
+        builder.ExportInput(dynamics.GetInputPort("actuation"),
+                            "control_force")
+        builder.ExportOutput(outputs.GetOutputPort("lift_state"),
+                             "lift_state")
+        builder.ExportOutput(actuator.get_output_port(), "actuator_state")
+        for name in self.extra_outputs:
+            builder.ExportOutput(outputs.GetOutputPort(name), name)
+        builder.ExportOutput(dynamics.GetOutputPort("state"), "state")
+        builder.BuildInto(self)
+        self.set_name("continuous_plant_model")
+        load = chain.plant.GetBodyByName(LOAD)
+        self._load_index = [b.index() for b in chain._bodies_of()].index(
+            load.index())
+
+    @classmethod
+    def from_scenario(cls, scenario, meshcat=None):
+        return cls(scenario.lift)
+
+    def SetRestState(self, context, height: float) -> None:
+        q = self.lift.consistent_positions(height)
+        q, _, _ = self.chain.project(q, np.zeros(self.chain.n_v))
+        self._dynamics.GetMyMutableContextFromRoot(context) \
+            .SetContinuousState(np.concatenate([q, np.zeros(self.chain.n_v)]))
+
+    def SetLiftParameters(self, context, lift: LiftParameters) -> None:
+        own = self._dynamics.GetMyMutableContextFromRoot(context)
+        masses = own.get_numeric_parameter(0).CopyToVector()
+        masses[self._load_index] = lift.inertia.load_mass
+        own.get_mutable_numeric_parameter(0).SetFromVector(masses)
+
+    def run_statistics(self, context) -> dict:
+        return self._dynamics.ClosureStatistics(
+            self._dynamics.GetMyContextFromRoot(context))
+
+    def RestAccelerations(self, context) -> np.ndarray:
+        own = self._dynamics.GetMyContextFromRoot(context)
+        x = own.get_continuous_state_vector().CopyToVector()
+        x[self.chain.n_q:] = 0.0
+        u = self._dynamics.get_input_port().Eval(own)
+        self.chain.set_masses(own.get_numeric_parameter(0).CopyToVector())
+        return self.chain.accelerations(x, u)
+
+    def residual_at_rest(self, context) -> float:
+        own = self._dynamics.GetMyContextFromRoot(context)
+        q = own.get_continuous_state_vector().CopyToVector()[:self.chain.n_q]
+        return float(self.chain.closure_distances(q).max())
+
+    def batch_outputs(self, states: np.ndarray) -> dict:
+        outputs = self.lift.outputs_from_states(states)
+        D, y0 = self.lift.actuator_state_gain()
+        outputs["actuator_state"] = states @ D.T + y0
+        return outputs
