@@ -6,8 +6,10 @@
    wall time over ``--repeats`` runs after a warm-up (each configuration in
    a fresh process, which also gives its peak memory), real-time factor,
    and accuracy against a tight-tolerance minimal-model reference.
-2. Work-precision: the SDF plant over its time step, the minimal model over
-   its accuracy setting (table and PNG).
+2. Work-precision: the SAP plant over its time step, the minimal, the
+   continuous plant and the redundant models over their accuracy setting,
+   with the derivative evaluations and their cost (table and PNG); what one
+   evaluation of the continuous plant costs, and of what.
 3. The whole campaign command, and a 3 x 3 sweep over k_c and sigma_c
    multipliers on the plant run serially and on every core (one diagram
    per process, the gains set in its context).
@@ -50,6 +52,11 @@ CONFIGURATIONS = [
     ("redundant partitioned, primitive controller, accuracy 1e-7",
      "redundant", {"controller_blocks": "primitives",
                    "redundant_method": "partitioned", "accuracy": 1e-7}),
+    ("continuous plant, primitive controller", "continuous_plant",
+     {"controller_blocks": "primitives"}),
+    ("continuous plant, primitive controller, accuracy 1e-7",
+     "continuous_plant", {"controller_blocks": "primitives",
+                          "accuracy": 1e-7}),
 ]
 
 
@@ -93,6 +100,7 @@ def _timed_runs(model: str, changes: dict, repeats: int,
     peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return {"walls": walls, "wholes": wholes, "built_runs": built_runs,
             "h": result["h"], "time": result.time,
+            "statistics": getattr(result, "statistics", {}),
             "violation": (None if result.constraint_violation is None
                           else float(result.constraint_violation.max())),
             "duration": scenario.duration, "peak_rss_mib": peak_kib / 1024}
@@ -140,10 +148,17 @@ def model_speed(repeats: int, ref, progress, baseline=None) -> list:
                "real_time_factor": run["duration"] / median,
                "peak_rss_mib": run["peak_rss_mib"],
                "max_constraint_violation": run["violation"],
+               "statistics": run["statistics"],
                **accuracy_figures(run["h"], run["time"], *ref)}
         if baseline is not None:
-            before = in_fresh_process(_timed_runs, model, changes, repeats,
-                                      baseline)
+            try:
+                before = in_fresh_process(_timed_runs, model, changes,
+                                          repeats, baseline)
+            except Exception as e:    # e.g. a model the baseline lacks
+                progress(f"    (baseline: {type(e).__name__}: "
+                         f"{str(e).splitlines()[0][:100]})")
+                rows.append(row)
+                continue
             row["before"] = {
                 "median_wall_s": statistics.median(before["walls"]),
                 "median_simulate_s": statistics.median(before["wholes"]),
@@ -159,20 +174,65 @@ def work_precision(ref, progress) -> dict:
     plant, minimal = [], []
     for dt in (5e-3, 2e-3, 1e-3, 5e-4):
         progress(f"  plant dt = {dt * 1e3:g} ms ...")
+        # At 5 ms SAP's closures open by 1.4 mm at the force peak: beyond
+        # the default closure_tolerance (1 mm) that stops a normal run,
+        # but this sweep measures exactly that error.
         r = simulate(b1_scenario("plant", {"time_step": dt,
-                                           "controller_blocks": "primitives"}))
+                                           "controller_blocks": "primitives",
+                                           "closure_tolerance": 0.05}))
         plant.append({"time_step": dt, "wall_s": r.wall_time,
                       **accuracy_figures(r["h"], r.time, *ref)})
-    for accuracy in (1e-4, 1e-6, 1e-8, 1e-10):
-        progress(f"  minimal accuracy = {accuracy:g} ...")
-        scenario = b1_scenario("minimal", {"accuracy": accuracy,
+    continuous = {}
+    for model, accuracies, repeats in (
+            ("minimal", (1e-4, 1e-6, 1e-8, 1e-10), 3),
+            ("continuous_plant", (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-10), 3),
+            ("redundant", (1e-6, 1e-7, 1e-8), 1)):
+        rows = continuous[model] = []
+        for accuracy in accuracies:
+            progress(f"  {model} accuracy = {accuracy:g} ...")
+            scenario = b1_scenario(model, {"accuracy": accuracy,
                                            "controller_blocks": "primitives"})
-        walls = [simulate(scenario).wall_time for _ in range(3)]
-        r = simulate(scenario)
-        minimal.append({"accuracy": accuracy,
-                        "wall_s": statistics.median(walls),
-                        **accuracy_figures(r["h"], r.time, *ref)})
-    return {"plant": plant, "minimal": minimal}
+            simulate(scenario.replace(duration=0.5))         # warm-up
+            runs = [simulate(scenario) for _ in range(repeats)]
+            r = runs[-1]
+            wall = statistics.median(run.wall_time for run in runs)
+            evaluations = r.statistics["derivative_evaluations"]
+            rows.append({"accuracy": accuracy, "wall_s": wall,
+                         "derivative_evaluations": evaluations,
+                         "steps": r.statistics["steps"],
+                         "us_per_evaluation": 1e6 * wall / evaluations,
+                         **accuracy_figures(r["h"], r.time, *ref)})
+    return {"plant": plant, **continuous}
+
+
+def closed_chain_costs(progress) -> dict:
+    """What one derivative evaluation and one projection of the continuous
+    plant cost, and the Drake calls inside (median of 2000, microseconds)."""
+    from lift_drake.models.continuous_plant import ContinuousPlantLiftModel
+    from lift_drake.parameters import LiftParameters
+
+    progress("  continuous plant: cost per evaluation ...")
+    chain = ContinuousPlantLiftModel(LiftParameters()).chain
+    x = np.concatenate([chain.default_positions, np.full(chain.n_v, 0.1)])
+    u = np.array([-1e5])
+    plant, context = chain._plant_context(float, x=x)
+
+    def per_call(function, n=2000):
+        function()
+        start = time.perf_counter()
+        for _ in range(n):
+            function()
+        return 1e6 * (time.perf_counter() - start) / n
+
+    return {
+        "accelerations_us": per_call(lambda: chain.accelerations(x, u)),
+        "projection_us": per_call(lambda: chain.project(x[:chain.n_q],
+                                                        x[chain.n_q:])),
+        "closure_jacobians_and_bias_us": per_call(
+            lambda: chain.jacobian(with_bias=True)),
+        "mass_matrix_us": per_call(lambda: plant.CalcMassMatrix(context)),
+        "bodies_with_closure_points": len(chain._groups),
+    }
 
 
 def campaign_time(progress) -> dict:
@@ -265,10 +325,22 @@ def markdown(results: dict) -> str:
         lines.append(f"| plant | time step {r['time_step'] * 1e3:g} ms | "
                      f"{r['wall_s']:.3f} | {r['max_abs_dh']:.2e} | "
                      f"{r['steady_state_error']:.2e} |")
-    for r in wp["minimal"]:
-        lines.append(f"| minimal | accuracy {r['accuracy']:g} | "
-                     f"{r['wall_s']:.4f} | {r['max_abs_dh']:.2e} | "
-                     f"{r['steady_state_error']:.2e} |")
+    for model in ("minimal", "continuous_plant", "redundant"):
+        for r in wp[model]:
+            lines.append(
+                f"| {model} | accuracy {r['accuracy']:g} "
+                f"({r['derivative_evaluations']} evaluations, "
+                f"{r['us_per_evaluation']:.0f} us each) | "
+                f"{r['wall_s']:.4f} | {r['max_abs_dh']:.2e} | "
+                f"{r['steady_state_error']:.2e} |")
+    k = results["closed_chain_costs"]
+    lines += ["", "**Continuous plant, one evaluation** (median of 2000): "
+              f"accelerations {k['accelerations_us']:.0f} us, of which the "
+              f"closure Jacobians and bias accelerations "
+              f"{k['closure_jacobians_and_bias_us']:.0f} us "
+              f"({k['bodies_with_closure_points']} bodies, 2 Drake calls "
+              f"each) and the mass matrix {k['mass_matrix_us']:.1f} us; one "
+              f"projection after a step {k['projection_us']:.0f} us."]
     c, s = results["campaign"], results["sweep"]
     lines += ["", f"**Campaign**: `lift-drake campaign` {c['command_wall_s']:.1f}"
               f" s wall ({c['campaign_wall_s']:.1f} s inside the command).",
@@ -289,15 +361,14 @@ def work_precision_png(results: dict, filename: Path) -> None:
 
     figure, axis = plt.subplots(figsize=(6, 4))
     wp = results["work_precision"]
-    for key, marker, label in (("plant", "o-", "3D plant (time step)"),
-                               ("minimal", "^-", "minimal (accuracy)")):
+    for key, marker, label in (
+            ("plant", "o-", "SAP plant (time step)"),
+            ("minimal", "^-", "minimal (accuracy)"),
+            ("continuous_plant", "D-", "continuous plant (accuracy)"),
+            ("redundant", "s-", "redundant (accuracy)")):
         axis.loglog([r["wall_s"] for r in wp[key]],
                     [max(r["max_abs_dh"], 1e-16) for r in wp[key]],
                     marker, label=label)
-    for r in results["models"]:
-        if r["model"] == "redundant":
-            axis.loglog(r["median_wall_s"], max(r["max_abs_dh"], 1e-16), "s",
-                        label=r["configuration"])
     axis.set_xlabel("wall time of 10 s of case B1 (s)")
     axis.set_ylabel("max |h - h_ref| (m)")
     axis.grid(True, which="both", alpha=0.3)
@@ -336,6 +407,7 @@ def main() -> None:
                                     args.baseline and baseline)
     progress("work-precision:")
     results["work_precision"] = work_precision(ref, progress)
+    results["closed_chain_costs"] = closed_chain_costs(progress)
     progress("campaign and sweep:")
     results["campaign"] = campaign_time(progress)
     results["sweep"] = sweep(progress)

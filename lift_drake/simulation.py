@@ -68,7 +68,8 @@ class RunResult:
     """Wall-clock seconds building the diagram (0 when one was reused)."""
     statistics: dict = field(default_factory=dict)
     """The model's ``run_statistics`` (e.g. the continuous plant's closure
-    residual of the integrator's states)."""
+    residual of the integrator's states) and, for the continuous models,
+    the integrator's ``derivative_evaluations`` and ``steps``."""
 
     @property
     def total_time(self) -> float:
@@ -387,11 +388,16 @@ def simulate(scenario: Scenario, meshcat=None,
                 raise
             times, signals = None, None       # nothing usable to keep
         record_time = time.perf_counter() - start
+    statistics = lift_diagram.model.run_statistics(context)
+    if continuous:
+        statistics.update(
+            derivative_evaluations=integrator.get_num_derivative_evaluations(),
+            steps=integrator.get_num_steps_taken())
     result = None if times is None else RunResult(
         scenario=scenario, time=times, signals=signals,
         signal_columns={s.name: s.columns for s in lift_diagram.signals},
         wall_time=wall_time, record_time=record_time, build_time=build_time,
-        statistics=lift_diagram.model.run_statistics(context))
+        statistics=statistics)
     problem = (None if result is None else
                _first_problem(scenario, result.time, result.signals))
     problem = problem or watch.problem or failure

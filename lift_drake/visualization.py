@@ -1,11 +1,11 @@
 """Meshcat pictures of any model's run.
 
-The SDF plant draws itself live (``build_diagram(scenario, meshcat)``). The
-models without geometry (``LiftModel.draws_itself`` False) ``animate(result, meshcat)`` replays
-their motion on the plant's geometry: at each frame the plant is put in the
-consistent configuration of the run's platform height h(t) and published,
-so a meshcat recording (``Meshcat.StaticHtml()``) can be saved for every
-model.
+The SDF plant draws itself live (``build_diagram(scenario, meshcat)``).
+``animate(result, meshcat)`` replays any run on the plant's geometry: a run
+that recorded ``plant_positions`` (the SAP and the continuous plant) with
+its own coordinates, the others in the consistent configuration of the
+run's platform height h(t); so a meshcat recording
+(``Meshcat.StaticHtml()``) can be saved for every model.
 """
 
 import numpy as np
@@ -48,12 +48,19 @@ def animate(result, meshcat, frame_rate: float = 30.0) -> int:
     plant_context = lift.plant.GetMyContextFromRoot(context)
     times = np.arange(result.time[0], result.time[-1] + 1e-12,
                       1.0 / frame_rate)
-    heights = np.interp(times, result.time, result["h"])
+    recorded = result.signal("plant_positions")
+    if recorded is not None:
+        # The plant models' own coordinates: the run exactly as it went.
+        frames = [recorded[k] for k in np.searchsorted(
+            result.time, times - 1e-12).clip(0, len(result.time) - 1)]
+    else:
+        frames = [lift.consistent_positions(h)
+                  for h in np.interp(times, result.time, result["h"])]
     meshcat.StartRecording(frames_per_second=frame_rate,
                            set_visualizations_while_recording=False)
-    for t, h in zip(times, heights):
+    for t, q in zip(times, frames):
         context.SetTime(t)
-        lift.plant.SetPositions(plant_context, lift.consistent_positions(h))
+        lift.plant.SetPositions(plant_context, q)
         diagram.ForcedPublish(context)
     meshcat.StopRecording()
     meshcat.PublishRecording()

@@ -49,7 +49,8 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from lift_drake.errors import UserError
 from lift_drake.linalg import partition, solve
 from lift_drake.models import LiftModel
-from lift_drake.models.plant import LOAD, LiftPlant, PlantOutputs
+from lift_drake.models.plant import (LOAD, LiftPlant, PlantOutputs,
+                                     plant_batch_outputs)
 from lift_drake.parameters import LiftParameters
 from lift_drake.sdf_model import lift_sdf_text
 
@@ -427,8 +428,9 @@ class ContinuousPlantLiftModel(Diagram, LiftModel):
     extra_outputs = {"constraint_violation": ("constraint_violation",),
                      "platform_tilt": ("platform_tilt",)}
     batched_outputs = ("lift_state", "actuator_state",
-                       "constraint_violation", "platform_tilt")
-    expected_cost = 0.05
+                       "constraint_violation", "platform_tilt",
+                       "plant_positions")
+    expected_cost = 0.1
     agreement_tolerance = 1e-6
     """Integrated with error control at Table 7's accuracy like the minimal
     model, with the closures exact to 1e-12 m: the two agree to the
@@ -447,6 +449,8 @@ class ContinuousPlantLiftModel(Diagram, LiftModel):
         q0 = lift_probe.consistent_positions(params.physical.initial_height)
         chain = self.chain = ClosedChain(sdf, params.g, q0)
         self.lift = LiftPlant(chain.plant, None, params)
+        self.extra_outputs = {**type(self).extra_outputs,
+                              "plant_positions": self.lift.position_names()}
         builder = DiagramBuilder()
         dynamics = self._dynamics = builder.AddNamedSystem(
             "closed_chain", ClosedChainSystem(chain))
@@ -464,8 +468,10 @@ class ContinuousPlantLiftModel(Diagram, LiftModel):
         builder.ExportOutput(outputs.GetOutputPort("lift_state"),
                              "lift_state")
         builder.ExportOutput(actuator.get_output_port(), "actuator_state")
-        for name in self.extra_outputs:
+        for name in type(self).extra_outputs:     # from PlantOutputs
             builder.ExportOutput(outputs.GetOutputPort(name), name)
+        builder.ExportOutput(self.lift.add_position_output(
+            builder, dynamics.GetOutputPort("state")), "plant_positions")
         builder.ExportOutput(dynamics.GetOutputPort("state"), "state")
         builder.BuildInto(self)
         self.set_name("continuous_plant_model")
@@ -507,7 +513,4 @@ class ContinuousPlantLiftModel(Diagram, LiftModel):
         return float(self.chain.closure_distances(q).max())
 
     def batch_outputs(self, states: np.ndarray) -> dict:
-        outputs = self.lift.outputs_from_states(states)
-        D, y0 = self.lift.actuator_state_gain()
-        outputs["actuator_state"] = states @ D.T + y0
-        return outputs
+        return plant_batch_outputs(self.lift, states)

@@ -30,7 +30,7 @@ from pydrake.multibody.plant import (AddMultibodyPlant, MultibodyPlant,
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, \
     LeafSystem
-from pydrake.systems.primitives import AffineSystem
+from pydrake.systems.primitives import AffineSystem, MatrixGain
 from pydrake.visualization import ApplyVisualizationConfig, \
     VisualizationConfig
 
@@ -363,6 +363,24 @@ class LiftPlant:
                 "constraint_violation": gaps.max(axis=1)[:, None],
                 "platform_tilt": tilt[:, None]}
 
+    def position_names(self) -> tuple:
+        """``q_<joint>`` for each coordinate of the plant's q, in order."""
+        names = [""] * self.plant.num_positions()
+        for index in self.plant.GetJointIndices():
+            joint = self.plant.get_joint(index)
+            for k in range(joint.num_positions()):
+                names[joint.position_start() + k] = f"q_{joint.name()}"
+        return tuple(names)
+
+    def add_position_output(self, builder, state_port) -> object:
+        """A MatrixGain selecting q from [q; v]: the ``plant_positions``
+        output that replays a run on the plant's geometry exactly."""
+        n_q = self.plant.num_positions()
+        select = builder.AddNamedSystem("select_positions", MatrixGain(
+            np.eye(n_q, 2 * n_q)))
+        builder.Connect(state_port, select.get_input_port())
+        return select.get_output_port()
+
     def actuator_state_gain(self) -> tuple[np.ndarray, np.ndarray]:
         """(D, y0) with [s, s'] = D x + y0 for the plant state x = [q; v]."""
         i_q, i_v = self.state_index(ACTUATED_JOINT)
@@ -381,6 +399,15 @@ def _body_poses(mechanism) -> dict:
     platform = poses[PLATFORM]
     poses[LOAD] = (np.eye(3), platform[1])
     return poses
+
+
+def plant_batch_outputs(lift: LiftPlant, states: np.ndarray) -> dict:
+    """The plant models' state-only outputs for plant states as rows."""
+    outputs = lift.outputs_from_states(states)
+    D, y0 = lift.actuator_state_gain()
+    outputs["actuator_state"] = states @ D.T + y0
+    outputs["plant_positions"] = states[:, :lift.plant.num_positions()]
+    return outputs
 
 
 def AddLiftPlant(builder, params: LiftParameters,
@@ -443,7 +470,8 @@ class PlantLiftModel(Diagram, LiftModel):
     draws_itself = True
     expected_cost = 0.15
     batched_outputs = ("lift_state", "actuator_state",
-                       "constraint_violation", "platform_tilt")
+                       "constraint_violation", "platform_tilt",
+                       "plant_positions")
 
     def __init__(self, params: LiftParameters,
                  plant_config: MultibodyPlantConfig | None = None,
@@ -452,6 +480,8 @@ class PlantLiftModel(Diagram, LiftModel):
         Diagram.__init__(self)
         builder = DiagramBuilder()
         lift = self.lift = AddLiftPlant(builder, params, plant_config)
+        self.extra_outputs = {**type(self).extra_outputs,
+                              "plant_positions": lift.position_names()}
         plant = lift.plant
         D, y0 = lift.actuator_state_gain()
         n = plant.num_multibody_states()
@@ -467,8 +497,10 @@ class PlantLiftModel(Diagram, LiftModel):
         builder.ExportOutput(outputs.GetOutputPort("lift_state"),
                              "lift_state")
         builder.ExportOutput(actuator.get_output_port(), "actuator_state")
-        for name in self.extra_outputs:
+        for name in type(self).extra_outputs:     # from PlantOutputs
             builder.ExportOutput(outputs.GetOutputPort(name), name)
+        builder.ExportOutput(lift.add_position_output(
+            builder, plant.get_state_output_port()), "plant_positions")
         builder.ExportOutput(plant.get_state_output_port(), "state")
         self.lcm = None
         if meshcat is not None or visualization is not None:
@@ -508,10 +540,7 @@ class PlantLiftModel(Diagram, LiftModel):
             lift.inertia.load_mass)
 
     def batch_outputs(self, states: np.ndarray) -> dict:
-        outputs = self.lift.outputs_from_states(states)
-        D, y0 = self.lift.actuator_state_gain()
-        outputs["actuator_state"] = states @ D.T + y0
-        return outputs
+        return plant_batch_outputs(self.lift, states)
 
     agreement_tolerance = 5e-3
     """SAP's time stepping is first order and its loop closures compliant:
