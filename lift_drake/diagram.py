@@ -28,6 +28,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, Multiplexer
 
 from lift_drake.controllers import LiftController, make_controller
+from lift_drake.controllers.actuator import ActuatorModel
 from lift_drake.errors import UserError
 from lift_drake.models import (ACTUATOR_STATE_NAMES, LIFT_STATE_NAMES,
                                LiftModel, make_model)
@@ -96,8 +97,16 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
     model = builder.AddSystem(make_model(scenario, meshcat))
     builder.Connect(model.GetOutputPort("actuator_state"),
                     controller.GetInputPort("actuator_state"))
-    builder.Connect(controller.GetOutputPort("control_force"),
-                    model.GetInputPort("control_force"))
+    applied = limited = controller.GetOutputPort("control_force")
+    if scenario.actuator is not None:
+        actuator = builder.AddNamedSystem(
+            "actuator", ActuatorModel(scenario.actuator))
+        builder.Connect(applied, actuator.get_input_port())
+        applied = actuator.GetOutputPort("applied_force")
+        limited = actuator.GetOutputPort("limited_command")
+    builder.Connect(applied, model.GetInputPort("control_force"))
+    if "limited_command" in controller.feedback_inputs:
+        builder.Connect(limited, controller.GetInputPort("limited_command"))
 
     signals = [Signal("lift_state", model.GetOutputPort("lift_state"),
                       LIFT_STATE_NAMES),
@@ -107,6 +116,8 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
                 for name, columns in model.extra_outputs.items()]
     signals += [Signal(name, controller.GetOutputPort(name), (name,))
                 for name in (*controller.logged_outputs, "control_force")]
+    if scenario.actuator is not None:
+        signals.append(Signal("applied_force", applied, ("applied_force",)))
     result = LiftDiagram(diagram=None, scenario=scenario, model=model,
                          controller=controller, signals=signals)
 

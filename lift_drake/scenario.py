@@ -22,6 +22,8 @@ from pydrake.systems.analysis import SimulatorConfig
 from pydrake.visualization import VisualizationConfig
 
 from lift_drake.controllers import CONTROLLERS
+from lift_drake.controllers.actuator import ActuatorConfig
+from lift_drake.controllers.tracking import TrackingConfig
 from lift_drake.errors import UserError
 from lift_drake.io import ConfigError, load_yaml_typed
 from lift_drake.models import MODELS, check_mechanism_file
@@ -136,6 +138,12 @@ class Scenario:
     capped at the loop's stability limit (``simulation.stable_step``)."""
     visualization: typing.Optional[VisualizationConfig] = None
     """Meshcat visualization of the plant; None: none."""
+    tracking: TrackingConfig = field(default_factory=TrackingConfig)
+    """For the ``tracking`` controller: the plan and the integral term."""
+    actuator: typing.Optional[ActuatorConfig] = None
+    """An actuator model between controller and lift (force saturation,
+    rate limit, lag; ``controllers.actuator``); None: the controller's
+    force is applied as it is, as in the paper."""
     closure_tolerance: float = 1e-3
     """The largest loop-closure gap (m) a run of a model with closures may
     reach before it is stopped as failed: 18 times the SAP plant's gap at
@@ -154,6 +162,8 @@ class Scenario:
                 self.load_mechanism()
             model.check_scenario(self)
             controller.check_scenario(self)
+            if self.actuator is not None:
+                self.actuator.validate()
             self.lift.validate()
             for name in ("duration", "output_period", "closure_tolerance"):
                 check_positive(name, getattr(self, name))

@@ -149,8 +149,11 @@ def stable_step(scenario: Scenario) -> float:
         return math.inf
     lift = scenario.lift
     k_c, sigma_c = CONTROLLERS.get(scenario.controller).linear_gains(lift)
-    poles = linearize_at(lift, lift.theta_e, k_c, sigma_c).poles
-    return STABILITY_FRACTION * interval / np.max(np.abs(poles))
+    fastest = np.max(np.abs(linearize_at(lift, lift.theta_e, k_c,
+                                         sigma_c).poles))
+    if scenario.actuator is not None:      # the actuator's lag, -1/tau
+        fastest = max(fastest, 1.0 / scenario.actuator.time_constant)
+    return STABILITY_FRACTION * interval / fastest
 
 
 REFERENCE_STEP = 0.0239
@@ -351,7 +354,9 @@ def simulate(scenario: Scenario, meshcat=None,
         context = lift_diagram.create_context(scenario)
         simulator = Simulator(lift_diagram.diagram, context)
         continuous = not lift_diagram.is_discrete
-        if continuous:
+        integrator = simulator.get_mutable_integrator()
+        if context.num_continuous_states():
+            # The continuous models, and a discrete plant's actuator lag.
             ApplySimulatorConfig(scenario.simulator, simulator)
             integrator = simulator.get_mutable_integrator()
             integrator.set_maximum_step_size(

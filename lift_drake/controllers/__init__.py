@@ -27,6 +27,11 @@ class LiftController:
 
     logged_outputs: tuple = ()
     """Output port names recorded with every run (besides control_force)."""
+    feedback_inputs: tuple = ()
+    """Input ports besides actuator_state: ``limited_command``, the
+    command through the actuator's saturation (an anti-windup needs it),
+    wired by ``build_diagram`` to the actuator model, or to the
+    controller's own command when the scenario has no actuator."""
 
     @classmethod
     def from_scenario(cls, scenario) -> "LiftController":
@@ -61,6 +66,9 @@ CONTROLLERS = Registry(
     Entry("feedforward_feedback",
           "lift_drake.controllers.paper:PaperController",
           "the paper's smoothstep feedforward + PD feedback (eq. 60)"),
+    Entry("tracking", "lift_drake.controllers.tracking:TrackingController",
+          "PD(+I) on the error from a planned motion, plus the minimal "
+          "model's inverse dynamics along it"),
     Entry("equilibrium_force",
           "lift_drake.controllers.paper:EquilibriumForceController",
           "the paper's controller switched off at F_e (Section 6.4 static "

@@ -1,0 +1,164 @@
+"""A controller that follows a planned motion: PD (optionally PID) on the
+error from the plan, plus the minimal model's inverse dynamics along it.
+
+    F_c = F_ff(t) - k_p (s - s_ref(t)) - k_d (s' - s_ref'(t)) - k_i xi
+
+F_ff is the force the minimal model (eqs. 47-59) needs to follow the plan
+exactly, s_ref the plan through the kinematics, both computed from the
+plan's h, h', h'' at each evaluation (``plans.PlanReference_``).
+Unlike the paper's PD on the error from the *final* position, the feedback
+only corrects deviations from the motion, so the force stays near what
+the motion itself needs. The gains default to the paper's pole placement
+(eqs. 72-75) about theta_e; xi integrates s - s_ref with back-calculation
+anti-windup (``actuator.AntiWindupIntegrator_``) against the actuator's
+limits.
+
+Blocks: the plan a LeafSystem (its trajectory lives in the system, which
+``SetParameters`` replaces; the feedforward's load mass is in the
+context), the PD a one-layer linear ``MultilayerPerceptron`` (gains in the
+context), the integrator a LeafSystem with its gains in the context.
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import (Adder, Gain, MatrixGain,
+                                        MultilayerPerceptron,
+                                        PerceptronActivationType)
+
+from lift_drake.controllers import LiftController
+from lift_drake.controllers.actuator import AntiWindupIntegrator
+from lift_drake.controllers.plans import (PlanReference, SCurveLimits,
+                                          s_curve_plan, smoothstep_plan)
+from lift_drake.design import feedback_gains
+from lift_drake.errors import UserError
+from lift_drake.parameters import LiftParameters
+
+PLANS = ("s_curve", "smoothstep")
+
+
+@dataclass
+class TrackingConfig:
+    """The tracking controller's settings (scenario field ``tracking``)."""
+
+    plan: str = "s_curve"
+    """'s_curve' (jerk-limited, from ``limits``) or 'smoothstep' (the
+    paper's eq. 8 shape over T_a = lift.control.actuation_time)."""
+    limits: SCurveLimits = field(default_factory=SCurveLimits)
+    """The platform's speed, acceleration and jerk limits (s_curve)."""
+    integral_gain: float = 0.0
+    """k_i (N/(m s)); 0: PD only."""
+    back_calculation_time: float = math.inf
+    """T_t (s) of the anti-windup; inf: no anti-windup."""
+
+    def validate(self, prefix: str = "tracking") -> "TrackingConfig":
+        if self.plan not in PLANS:
+            raise UserError(f"{prefix}.plan = {self.plan!r} is invalid: "
+                            f"must be one of {', '.join(PLANS)}")
+        self.limits.validate(f"{prefix}.limits")
+        if not self.integral_gain >= 0:
+            raise UserError(f"{prefix}.integral_gain = "
+                            f"{self.integral_gain!r} is invalid: must be >= 0")
+        if not self.back_calculation_time > 0:
+            raise UserError(
+                f"{prefix}.back_calculation_time = "
+                f"{self.back_calculation_time!r} is invalid: must be > 0 "
+                "(inf for no anti-windup)")
+        return self
+
+
+def platform_plan(lift: LiftParameters, config: TrackingConfig):
+    """The platform's planned h(t) from h_0 to h_e."""
+    h_0, h_e = lift.physical.initial_height, lift.physical.final_height
+    if config.plan == "smoothstep":
+        return smoothstep_plan(h_0, h_e, lift.control.actuation_time)
+    return s_curve_plan(h_0, h_e, config.limits)
+
+
+class TrackingController(Diagram, LiftController):
+    """See the module docstring. Ports: inputs ``actuator_state`` and
+    ``limited_command`` (the command through the actuator's saturation,
+    for the anti-windup; wire the controller's own ``control_force`` when
+    there is no actuator model); outputs ``control_force`` and the logged
+    ``feedforward_force``, ``feedback_force``, ``integral_force``,
+    ``reference_position``."""
+
+    logged_outputs = ("feedforward_force", "feedback_force",
+                      "integral_force", "reference_position")
+    feedback_inputs = ("limited_command",)
+
+    def __init__(self, lift: LiftParameters, config: TrackingConfig):
+        Diagram.__init__(self)
+        self.config = config.validate()
+        builder = DiagramBuilder()
+        self._plan = builder.AddNamedSystem(
+            "plan", PlanReference(lift, platform_plan(lift, config)))
+        negate = builder.AddNamedSystem("negate_reference", Gain(-1.0, 2))
+        error = builder.AddNamedSystem("error", Adder(2, 2))
+        self._pd = builder.AddNamedSystem("pd_law", MultilayerPerceptron(
+            [2, 1], PerceptronActivationType.kIdentity))
+        position_error = builder.AddNamedSystem(
+            "position_error", MatrixGain(np.array([[1.0, 0.0]])))
+        reference_position = builder.AddNamedSystem(
+            "reference_position", MatrixGain(np.array([[1.0, 0.0]])))
+        self._integral = builder.AddNamedSystem(
+            "integral", AntiWindupIntegrator(config.integral_gain,
+                                             config.back_calculation_time))
+        total = builder.AddNamedSystem("control_sum", Adder(3, 1))
+        reference = self._plan.GetOutputPort("reference_state")
+        feedforward = self._plan.GetOutputPort("feedforward_force")
+        builder.Connect(reference, negate.get_input_port())
+        builder.Connect(negate.get_output_port(), error.get_input_port(1))
+        builder.Connect(reference, reference_position.get_input_port())
+        builder.Connect(error.get_output_port(), self._pd.get_input_port())
+        builder.Connect(error.get_output_port(),
+                        position_error.get_input_port())
+        builder.Connect(position_error.get_output_port(),
+                        self._integral.GetInputPort("error"))
+        builder.Connect(total.get_output_port(),
+                        self._integral.GetInputPort("command"))
+        for k, source in enumerate((feedforward,
+                                    self._pd.get_output_port(),
+                                    self._integral.get_output_port())):
+            builder.Connect(source, total.get_input_port(k))
+        builder.ExportInput(error.get_input_port(0), "actuator_state")
+        builder.ExportInput(self._integral.GetInputPort("limited_command"),
+                            "limited_command")
+        builder.ExportOutput(total.get_output_port(), "control_force")
+        builder.ExportOutput(feedforward, "feedforward_force")
+        builder.ExportOutput(self._pd.get_output_port(), "feedback_force")
+        builder.ExportOutput(self._integral.get_output_port(),
+                             "integral_force")
+        builder.ExportOutput(reference_position.get_output_port(),
+                             "reference_position")
+        builder.BuildInto(self)
+        self.set_name("tracking_controller")
+
+    @classmethod
+    def check_scenario(cls, scenario) -> None:
+        scenario.tracking.validate()
+
+    @classmethod
+    def from_scenario(cls, scenario) -> "TrackingController":
+        return cls(scenario.lift, scenario.tracking)
+
+    @classmethod
+    def linear_gains(cls, lift: LiftParameters) -> tuple[float, float]:
+        return feedback_gains(lift)
+
+    def SetParameters(self, context, lift: LiftParameters) -> None:
+        # The plan (a trajectory of the system) follows the lift's heights
+        # and T_a; the feedforward's load mass is in the context.
+        self._plan.platform = platform_plan(lift, self.config)
+        self._plan.GetMyMutableContextFromRoot(context) \
+            .get_mutable_numeric_parameter(0).SetFromVector(
+                [lift.inertia.load_mass])
+        k_p, k_d = self.linear_gains(lift)
+        own = self._pd.GetMyMutableContextFromRoot(context)
+        self._pd.SetWeights(own, 0, np.array([[-k_p, -k_d]]))
+        self._pd.SetBiases(own, 0, np.array([0.0]))
+        integral = self._integral.GetMyMutableContextFromRoot(context)
+        integral.get_mutable_numeric_parameter(0).SetFromVector(
+            [self.config.integral_gain, self.config.back_calculation_time])

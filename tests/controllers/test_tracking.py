@@ -1,0 +1,167 @@
+"""Motion plans, the tracking controller, the actuator model and its
+anti-windup."""
+
+import math
+
+import numpy as np
+import pytest
+
+from lift_drake.controllers import CONTROLLERS
+from lift_drake.controllers.actuator import (ActuatorConfig, ActuatorModel,
+                                             AntiWindupIntegrator)
+from lift_drake.controllers.plans import (ActuatorPlan, SCurveLimits,
+                                          s_curve_plan, smoothstep_plan)
+from lift_drake.design import final_force, initial_force
+from lift_drake.errors import UserError
+from lift_drake.scenario import load_scenario
+from lift_drake.simulation import simulate
+
+
+def sampled(plan, order, n=20001):
+    times = np.linspace(plan.start_time(), plan.end_time(), n)
+    return np.array([plan.EvalDerivative(t, order)[0, 0] if order
+                     else plan.value(t)[0, 0] for t in times])
+
+
+@pytest.mark.parametrize("h_0, h_e, limits", [
+    (0.3, 1.0, SCurveLimits(0.5, 1.0, 5.0)),      # every limit reached
+    (0.3, 0.35, SCurveLimits(0.5, 1.0, 5.0)),     # speed not reached
+    (0.3, 0.31, SCurveLimits(0.5, 1.0, 5.0)),     # acceleration not either
+    (1.0, 0.3, SCurveLimits(0.2, 2.0, 50.0)),     # lowering
+])
+def test_s_curve_respects_its_limits(h_0, h_e, limits):
+    plan = s_curve_plan(h_0, h_e, limits)
+    h, v, a, j = (sampled(plan, order) for order in range(4))
+    # Piecewise cubic: the limits hold to round-off (1e-9 relative).
+    assert np.abs(v).max() <= limits.max_speed * (1 + 1e-9)
+    assert np.abs(a).max() <= limits.max_acceleration * (1 + 1e-9)
+    assert np.abs(j).max() <= limits.max_jerk * (1 + 1e-9)
+    assert h[0] == pytest.approx(h_0, abs=1e-15)
+    assert h[-1] == pytest.approx(h_e, abs=1e-12)
+    assert abs(v[0]) < 1e-12 and abs(v[-1]) < 1e-12
+    assert np.all(np.diff(h) * np.sign(h_e - h_0) >= -1e-15)   # monotonic
+
+
+def test_the_s_curve_is_time_optimal_when_the_limits_bind():
+    """0.7 m at v 0.5, a 1, j 5: ramps of 0.5/1 + 1/5 = 0.7 s each cover
+    0.35 m; 0.35 m of cruise at 0.5 m/s: 0.7 s; 2.1 s in all."""
+    plan = s_curve_plan(0.3, 1.0, SCurveLimits(0.5, 1.0, 5.0))
+    assert plan.end_time() == pytest.approx(2.1, abs=1e-12)
+    with pytest.raises(UserError, match="no motion"):
+        s_curve_plan(0.5, 0.5, SCurveLimits())
+
+
+def test_inverse_dynamics_at_rest_is_eq_39(paper):
+    """The S-curve starts and ends at rest with zero acceleration, so the
+    inverse dynamics there are the statics of eq. (39); the smoothstep
+    starts with h'' = 6 (h_e - h_0) / T_a^2, and asks for more."""
+    plan = ActuatorPlan(paper, s_curve_plan(0.3, 1.0, SCurveLimits()))
+    end = plan.times[-1]
+    assert plan.force.value(0.0)[0, 0] == pytest.approx(
+        initial_force(paper), rel=1e-12)
+    assert plan.force.value(end)[0, 0] == pytest.approx(
+        final_force(paper), rel=1e-12)
+    # s follows the kinematics of Section 4.1 at the ends.
+    assert plan.actuator.value(0.0)[0, 0] == pytest.approx(paper.s_0)
+    assert plan.actuator.value(end)[0, 0] == pytest.approx(paper.s_e)
+    smooth = ActuatorPlan(paper, smoothstep_plan(0.3, 1.0, 2.5))
+    assert abs(smooth.force.value(0.0)[0, 0]) > abs(initial_force(paper))
+
+
+@pytest.fixture(scope="module")
+def a1_tracking():
+    return load_scenario("A1").replace(controller="tracking")
+
+
+def test_tracking_follows_its_plan(a1_tracking):
+    """No actuator limit, the minimal model: the inverse dynamics are the
+    model's own, so the PD only corrects the plan's sampling (2 ms cubic
+    Hermite) and the integration: RMS error 3e-8 m measured, bound 1e-4 m
+    (the issue's)."""
+    run = simulate(a1_tracking)
+    error = run["s"] - run["reference_position"]
+    assert np.sqrt(np.mean(error**2)) < 1e-4
+    assert abs(run["h"][-1] - 1.0) < 1e-9
+    # It asks for about what the motion needs: near eq. 39's F_0, not the
+    # paper's 7.6e5 N.
+    assert np.abs(run["control_force"]).max() < 1.2 * abs(
+        initial_force(a1_tracking.lift))
+    assert (run["h"].max() - 1.0) * 100 < 1e-3      # no overshoot to speak of
+
+
+def _limited(scenario, back_calculation_time):
+    case = scenario.replace(actuator=ActuatorConfig(max_force=1.12e5,
+                                                    time_constant=0.002))
+    case.tracking.integral_gain = 2e6
+    case.tracking.back_calculation_time = back_calculation_time
+    return simulate(case)
+
+
+def test_force_limit_and_anti_windup(a1_tracking):
+    """|F| <= 1.12e5 N, below the 1.19e5 N the motion needs: the actuator
+    saturates, and the integral term winds up unless the back-calculation
+    unwinds it (same run, T_t = inf against T_t = 0.05 s)."""
+    wound = _limited(a1_tracking, math.inf)
+    guarded = _limited(a1_tracking, 0.05)
+    for run in (wound, guarded):
+        assert np.abs(run["applied_force"]).max() <= 1.12e5 * (1 + 1e-9)
+    # The command itself asks for far more without anti-windup.
+    assert np.abs(wound["control_force"]).max() > 1.3e5
+    assert np.abs(guarded["control_force"]).max() < 1.17e5
+    assert np.abs(guarded["integral_force"]).max() < 0.8 * np.abs(
+        wound["integral_force"]).max()
+    # The wound-up integral overshoots the target (0.15 % measured).
+    assert wound["h"].max() - 1.0 > 3 * (guarded["h"].max() - 1.0)
+
+
+def test_actuator_model_limits():
+    actuator = ActuatorModel(ActuatorConfig(max_force=100.0,
+                                            max_force_rate=1e3,
+                                            time_constant=0.1))
+    context = actuator.CreateDefaultContext()
+    derivative = actuator.AllocateTimeDerivatives()
+    for command, force, expected in (
+            (50.0, 0.0, 500.0),       # lag: (50 - 0) / 0.1
+            (500.0, 0.0, 1000.0),     # saturated at 100, rate-limited
+            (-500.0, 0.0, -1000.0),
+            (80.0, 90.0, -100.0)):    # lag back
+        actuator.get_input_port().FixValue(context, [command])
+        context.SetContinuousState([force / 100.0])     # units of F_max
+        assert actuator.GetOutputPort("applied_force").Eval(context)[0] \
+            == pytest.approx(force)
+        actuator.CalcTimeDerivatives(context, derivative)
+        assert 100.0 * derivative.CopyToVector()[0] == pytest.approx(
+            expected)
+        assert actuator.GetOutputPort("limited_command").Eval(context)[0] \
+            == pytest.approx(max(-100.0, min(100.0, command)))
+    assert actuator.ToAutoDiffXd() is not None
+    with pytest.raises(UserError, match="actuator.max_force = -1"):
+        ActuatorModel(ActuatorConfig(max_force=-1.0))
+
+
+def test_anti_windup_integrator():
+    integrator = AntiWindupIntegrator(2.0, 0.5)
+    context = integrator.CreateDefaultContext()
+    derivative = integrator.AllocateTimeDerivatives()
+    integrator.GetInputPort("error").FixValue(context, [0.1])
+    integrator.GetInputPort("command").FixValue(context, [10.0])
+    integrator.GetInputPort("limited_command").FixValue(context, [4.0])
+    integrator.CalcTimeDerivatives(context, derivative)
+    # xi' = e - (F_limited - F_cmd) / (k_i T_t) = 0.1 + 6 / 1.
+    assert derivative.CopyToVector()[0] == pytest.approx(6.1)
+    context.SetContinuousState([0.25])
+    assert integrator.get_output_port().Eval(context)[0] == -0.5
+
+
+@pytest.mark.parametrize("name", CONTROLLERS.names())
+def test_every_controller_has_the_contract_ports(name):
+    scenario = load_scenario("A1").replace(controller=name)
+    controller = CONTROLLERS.get(name).from_scenario(scenario)
+    assert controller.GetInputPort("actuator_state").size() == 2
+    assert controller.GetOutputPort("control_force").size() == 1
+    for port in controller.logged_outputs:
+        assert controller.GetOutputPort(port).size() == 1
+    for port in controller.feedback_inputs:
+        assert controller.GetInputPort(port).size() == 1
+    run = simulate(scenario.replace(duration=0.2))
+    assert np.all(np.isfinite(run["control_force"]))
