@@ -230,9 +230,14 @@ CHECK_PERIOD = 0.05
 """Wall-clock seconds between two health checks while a run goes on."""
 PROGRESS_AFTER = 2.0
 """Wall-clock seconds after which a run reports its progress."""
+WATCH_AFTER = 1.0
+"""Estimated wall seconds above which a continuous run is watched while
+it runs (shorter ones are checked from their samples afterwards)."""
+CHUNK = 0.1
+"""Simulated seconds a discrete plant advances between two checks."""
 
 
-def _first_problem(scenario: Scenario, time, signals) -> str | None:
+def _first_problem(scenario: Scenario, time, signals):
     """The first sample at which a run stops being a normal run, as a one
     line message naming the time, the quantity and the likely cause: a
     non-finite value, the lift outside its reachable range (theta in
@@ -272,7 +277,16 @@ def _first_problem(scenario: Scenario, time, signals) -> str | None:
     k, what, cause = first
     values = ", ".join(f"{c} = {v:.6g}" for c, v in zip(
         ("theta", "h"), state[k, [0, 2]]))
-    return f"t = {time[k]:.4f} s: {what} ({values}): {cause}"
+    return _Problem(f"t = {time[k]:.4f} s: {what} ({values}): {cause}", k)
+
+
+class _Problem(str):
+    """A problem's one-line message, and the first bad sample's index."""
+
+    def __new__(cls, message: str, index: int):
+        problem = super().__new__(cls, message)
+        problem.index = index
+        return problem
 
 
 class _Watch:
@@ -280,6 +294,10 @@ class _Watch:
     of wall clock, stops it at its wall budget, reports progress."""
 
     def __init__(self, lift_diagram, scenario, max_wall, progress):
+        from pydrake.systems.framework import EventStatus
+
+        self._succeeded = EventStatus.Succeeded()     # returned every step
+        self._terminate = EventStatus.ReachedTermination
         self.diagram = lift_diagram.diagram
         self.lift_diagram, self.scenario = lift_diagram, scenario
         self.max_wall, self.progress = max_wall, progress
@@ -290,11 +308,18 @@ class _Watch:
                        if s.port.get_system() is model]
 
     def __call__(self, context):
-        from pydrake.systems.framework import EventStatus
+        """The simulator's monitor (continuous models)."""
+        problem = self.check(context)
+        if problem is not None:
+            return self._terminate(self.diagram, problem)
+        return self._succeeded
 
+    def check(self, context) -> str | None:
+        """The run's problem, if it has one now (at most every
+        CHECK_PERIOD of wall clock); reports progress."""
         now = time.perf_counter()
         if now - self.last_check < CHECK_PERIOD:
-            return EventStatus.Succeeded()
+            return None
         self.last_check = now
         t = context.get_time()
         signals = {}
@@ -310,7 +335,7 @@ class _Watch:
                        f"({t:.4g} of {self.scenario.duration:g} s simulated)")
         if problem is not None:
             self.problem = problem
-            return EventStatus.ReachedTermination(self.diagram, problem)
+            return problem
         if self.progress is not None and elapsed > PROGRESS_AFTER \
                 and now - self.last_report > 1.0:
             self.last_report = now
@@ -318,7 +343,7 @@ class _Watch:
             eta = (self.scenario.duration - t) / rate if rate > 0 else \
                 math.inf
             self.progress(t, self.scenario.duration, elapsed, eta)
-        return EventStatus.Succeeded()
+        return None
 
 
 def simulate(scenario: Scenario, meshcat=None,
@@ -362,14 +387,26 @@ def simulate(scenario: Scenario, meshcat=None,
             integrator.set_maximum_step_size(
                 min(scenario.simulator.max_step_size, stable_step(scenario)))
         watch = _Watch(lift_diagram, scenario, max_wall, progress)
-        simulator.set_monitor(watch)
+        # A monitor costs a Python call (6 us) per step: the continuous
+        # models get one only when a run may be long; the discrete plant,
+        # whose steps are fixed, is advanced in chunks checked in between
+        # (the same steps either way).
+        if continuous and (max_wall is not None
+                           or estimate_wall_time(scenario) > WATCH_AFTER):
+            simulator.set_monitor(watch)
         failure = None
         start = time.perf_counter()
         try:
             simulator.Initialize()
             if continuous:
                 integrator.StartDenseIntegration()
-            simulator.AdvanceTo(scenario.duration)
+                simulator.AdvanceTo(scenario.duration)
+            else:
+                chunk = max(CHUNK, scenario.plant.time_step)
+                while context.get_time() < scenario.duration and \
+                        watch.check(context) is None:
+                    simulator.AdvanceTo(min(scenario.duration,
+                                            context.get_time() + chunk))
         except (RuntimeError, SystemExit) as e:
             # Drake's solvers report a failed step as RuntimeError, and a
             # failed C++ condition as SystemExit: both end this run.
@@ -405,6 +442,12 @@ def simulate(scenario: Scenario, meshcat=None,
         statistics=statistics)
     problem = (None if result is None else
                _first_problem(scenario, result.time, result.signals))
+    if problem is not None:
+        # The histories up to the first bad sample, not what came after.
+        end = problem.index + 1
+        result.time = result.time[:end]
+        result.signals = {name: values[:end]
+                          for name, values in result.signals.items()}
     problem = problem or watch.problem or failure
     if problem is not None:
         raise RunError(f"scenario {scenario.name!r}, model "

@@ -125,28 +125,25 @@ class ClosedChain:
                 (plant.GetBodyByName(name_A, instance), p_AP,
                  plant.GetBodyByName(name_B, instance), p_BQ))
         # Points grouped by body: one Jacobian call per body and scalar.
-        self._groups = self._by_body = {}
+        by_body = {}
         for k, (body_A, p_AP, body_B, p_BQ) in enumerate(self._closures):
-            for body, point, sign in ((body_A, p_AP, 1.0),
-                                      (body_B, p_BQ, -1.0)):
-                group = self._groups.setdefault(int(body.index()),
-                                                (body, [], [], []))
-                group[1].append(point)
-                group[2].append(k)
-                group[3].append(sign)
-        self._groups = [(body, np.array(points).T)
-                        for body, points, _, _ in self._groups.values()]
-        # The closures' rows from the stacked point rows: one +I and one
-        # -I block per closure (S: 3 n_closures x 3 n_points).
-        n_points = sum(points.shape[1] for _, points in self._groups)
-        self._select = np.zeros((3 * len(self._closures), 3 * n_points))
-        column = 0
-        for _, points, rows, signs in [
-                (None, None, g[2], g[3]) for g in self._point_groups()]:
-            for row, sign in zip(rows, signs):
-                self._select[3 * row:3 * row + 3,
-                             3 * column:3 * column + 3] = sign * np.eye(3)
-                column += 1
+            for body, point, side in ((body_A, p_AP, 0), (body_B, p_BQ, 1)):
+                by_body.setdefault(int(body.index()), (body, []))[1].append(
+                    (point, k, side))
+        self._groups, stacked = [], {}
+        for body, entries in by_body.values():
+            for _, k, side in entries:
+                stacked[k, side] = len(stacked)
+            self._groups.append((body, np.array([e[0] for e in entries]).T))
+        # Row 3 k + i of the closures' stack is row 3 a + i minus row
+        # 3 b + i of the stacked point rows (a, b: closure k's points).
+        self._plus, self._minus = (
+            np.array([3 * stacked[k, side] + i
+                      for k in range(len(self._closures)) for i in range(3)])
+            for side in (0, 1))
+        n_rows = 3 * len(stacked)
+        self._point_rows = np.cumsum([0] + [3 * points.shape[1]
+                                            for _, points in self._groups])
         self.actuation = plant.MakeActuationMatrix()
         damping = np.zeros(self.n_v)
         for index in plant.GetJointIndices():
@@ -160,13 +157,6 @@ class ClosedChain:
         self._plants = {float: plant}
         self._frames = {}
         self._last_masses = {}
-        n_rows = self._select.shape[1]
-        self._point_rows = np.cumsum([0] + [3 * p.shape[1]
-                                            for _, p in self._groups])
-        # Row k of the closures' stack is row plus[k] minus row minus[k]
-        # of the stacked point rows (the +I and -I blocks of _select).
-        self._plus = np.argmax(self._select > 0, axis=1)
-        self._minus = np.argmax(self._select < 0, axis=1)
         self._stack = np.empty((n_rows, self.n_v))
         self._bias_stack = np.empty(n_rows)
         q = (plant.GetPositions(self._contexts[float])
@@ -177,9 +167,6 @@ class ClosedChain:
         self._kkt = np.zeros((size, size))
         q, _ = self._check_closes(q)
         self.default_positions = q
-
-    def _point_groups(self):
-        return list(self._by_body.values())
 
     # --- kinematics -------------------------------------------------------
 
