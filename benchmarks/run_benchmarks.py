@@ -171,7 +171,7 @@ def model_speed(repeats: int, ref, progress, baseline=None) -> list:
 def work_precision(ref, progress) -> dict:
     from lift_drake.simulation import simulate
 
-    plant, minimal = [], []
+    plant = []
     for dt in (5e-3, 2e-3, 1e-3, 5e-4):
         progress(f"  plant dt = {dt * 1e3:g} ms ...")
         # At 5 ms SAP's closures open by 1.4 mm at the force peak: beyond

@@ -12,6 +12,13 @@ class UserError(ValueError):
     names the offending value and the allowed range."""
 
 
+def check_choice(field: str, value, choices) -> None:
+    """Raises a one-line UserError unless ``value`` is one of ``choices``."""
+    if value not in choices:
+        raise UserError(f"{field} = {value!r} is invalid: must be one of "
+                        f"{', '.join(choices)}")
+
+
 class RunError(Exception):
     """A run that could not finish as a normal run: it diverged, left the
     lift's reachable range, opened its loop closures beyond the tolerance,

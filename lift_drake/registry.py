@@ -7,7 +7,7 @@ when used, so listing the names costs nothing and a new entry is one line.
 import importlib
 from dataclasses import dataclass
 
-from lift_drake.errors import UserError
+from lift_drake.errors import check_choice
 
 
 @dataclass(frozen=True)
@@ -37,9 +37,7 @@ class Registry:
         return name in self._entries
 
     def entry(self, name: str) -> Entry:
-        if name not in self._entries:
-            raise UserError(f"{self.kind} = {name!r} is invalid: must be one "
-                            f"of {', '.join(self._entries)}")
+        check_choice(self.kind, name, self._entries)
         return self._entries[name]
 
     def get(self, name: str):

@@ -100,7 +100,7 @@ def write_report(folder: Path, tables_markdown: str, machine: dict,
     ``recording``: the file name of the B1 meshcat recording beside it, or
     None if none was written."""
     folder = Path(folder)
-    parts = [f"<h1>lift_drake: the paper's campaign (Section 6)</h1>",
+    parts = ["<h1>lift_drake: the paper's campaign (Section 6)</h1>",
              f'<p class="note">Written by <code>lift-drake campaign</code> in '
              f"{wall_time:.1f} s on {html.escape(str(machine.get('cpu')))}, "
              f"{machine.get('cores')} cores, Python "

@@ -38,7 +38,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from lift_drake.controllers import LiftController
 from lift_drake.design import feedback_gains, final_force, initial_force
-from lift_drake.errors import UserError
+from lift_drake.errors import check_choice
 from lift_drake.parameters import LiftParameters, check_nonnegative, \
     check_positive
 
@@ -90,6 +90,10 @@ def _parameters(context):
 class _ParameterizedBlock:
     """``SetValues`` of a block whose parameters are one numeric vector."""
 
+    def _parameter_vector(self, context):
+        return self.GetMyMutableContextFromRoot(
+            context).get_mutable_numeric_parameter(0)
+
     def SetValues(self, context, values) -> None:
         """Writes the block's parameter vector into ``context`` (a root
         context of a diagram holding the block, or the block's own)."""
@@ -118,10 +122,6 @@ def SmoothstepFeedforward_(T):
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, *other.defaults, converter=converter)
-
-        def _parameter_vector(self, context):
-            return self.GetMyMutableContextFromRoot(
-                context).get_mutable_numeric_parameter(0)
 
         def _calc(self, context, output):
             F_0, F_e, T_a = _parameters(context)
@@ -155,10 +155,6 @@ def PdFeedback_(T):
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, *other.defaults, converter=converter)
-
-        def _parameter_vector(self, context):
-            return self.GetMyMutableContextFromRoot(
-                context).get_mutable_numeric_parameter(0)
 
         def _calc(self, context, output):
             s, s_dot = self.get_input_port().Eval(context)
@@ -266,10 +262,7 @@ class PaperController(Diagram, LiftController):
     def __init__(self, lift: LiftParameters,
                  implementation: str = "leaf_systems"):
         Diagram.__init__(self)
-        if implementation not in IMPLEMENTATIONS:
-            raise UserError(
-                f"controller_blocks = {implementation!r} is invalid: must be "
-                f"one of {', '.join(IMPLEMENTATIONS)}")
+        check_choice("controller_blocks", implementation, IMPLEMENTATIONS)
         feedforward_block, feedback_block = IMPLEMENTATIONS[implementation]
         ff_values, fb_values = self.parameter_values(lift)
         builder = DiagramBuilder()
@@ -295,10 +288,8 @@ class PaperController(Diagram, LiftController):
 
     @classmethod
     def check_scenario(cls, scenario) -> None:
-        if scenario.controller_blocks not in IMPLEMENTATIONS:
-            raise UserError(
-                f"controller_blocks = {scenario.controller_blocks!r} is "
-                f"invalid: must be one of {', '.join(IMPLEMENTATIONS)}")
+        check_choice("controller_blocks", scenario.controller_blocks,
+                     IMPLEMENTATIONS)
 
     @classmethod
     def from_scenario(cls, scenario) -> "PaperController":

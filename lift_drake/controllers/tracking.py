@@ -33,7 +33,7 @@ from lift_drake.controllers.actuator import AntiWindupIntegrator
 from lift_drake.controllers.plans import (PlanReference, SCurveLimits,
                                           s_curve_plan, smoothstep_plan)
 from lift_drake.design import feedback_gains
-from lift_drake.errors import UserError
+from lift_drake.errors import UserError, check_choice
 from lift_drake.parameters import LiftParameters
 
 PLANS = ("s_curve", "smoothstep")
@@ -54,9 +54,7 @@ class TrackingConfig:
     """T_t (s) of the anti-windup; inf: no anti-windup."""
 
     def validate(self, prefix: str = "tracking") -> "TrackingConfig":
-        if self.plan not in PLANS:
-            raise UserError(f"{prefix}.plan = {self.plan!r} is invalid: "
-                            f"must be one of {', '.join(PLANS)}")
+        check_choice(f"{prefix}.plan", self.plan, PLANS)
         self.limits.validate(f"{prefix}.limits")
         if not self.integral_gain >= 0:
             raise UserError(f"{prefix}.integral_gain = "

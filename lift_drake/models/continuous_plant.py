@@ -32,7 +32,6 @@ velocity constraints for the dependent speeds. Every closure then holds to
 model of the contract.
 """
 
-import math
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -43,13 +42,12 @@ from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import (BasicVector_, Diagram, DiagramBuilder,
                                        EventStatus, LeafSystem_)
-from pydrake.systems.primitives import AffineSystem
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.errors import UserError
 from lift_drake.linalg import partition, solve
 from lift_drake.models import LiftModel
-from lift_drake.models.plant import (LOAD, LiftPlant, PlantOutputs,
+from lift_drake.models.plant import (LOAD, LiftPlant, export_plant_outputs,
                                      plant_batch_outputs)
 from lift_drake.parameters import LiftParameters
 from lift_drake.sdf_model import lift_sdf_text
@@ -441,25 +439,9 @@ class ContinuousPlantLiftModel(Diagram, LiftModel):
         builder = DiagramBuilder()
         dynamics = self._dynamics = builder.AddNamedSystem(
             "closed_chain", ClosedChainSystem(chain))
-        D, y0 = self.lift.actuator_state_gain()
-        n = chain.n_q + chain.n_v
-        actuator = builder.AddNamedSystem("actuator_state", AffineSystem(
-            A=np.zeros((0, 0)), B=np.zeros((0, n)), f0=np.zeros(0),
-            C=np.zeros((2, 0)), D=D, y0=y0))
-        outputs = builder.AddNamedSystem("outputs", PlantOutputs(self.lift))
-        for system in (actuator, outputs):
-            builder.Connect(dynamics.GetOutputPort("state"),
-                            system.get_input_port())
-        builder.ExportInput(dynamics.GetInputPort("actuation"),
-                            "control_force")
-        builder.ExportOutput(outputs.GetOutputPort("lift_state"),
-                             "lift_state")
-        builder.ExportOutput(actuator.get_output_port(), "actuator_state")
-        for name in type(self).extra_outputs:     # from PlantOutputs
-            builder.ExportOutput(outputs.GetOutputPort(name), name)
-        builder.ExportOutput(self.lift.add_position_output(
-            builder, dynamics.GetOutputPort("state")), "plant_positions")
-        builder.ExportOutput(dynamics.GetOutputPort("state"), "state")
+        export_plant_outputs(builder, self.lift,
+                             dynamics.GetOutputPort("state"),
+                             dynamics.GetInputPort("actuation"))
         builder.BuildInto(self)
         self.set_name("continuous_plant_model")
         load = chain.plant.GetBodyByName(LOAD)

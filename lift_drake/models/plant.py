@@ -401,6 +401,30 @@ def _body_poses(mechanism) -> dict:
     return poses
 
 
+def export_plant_outputs(builder, lift: LiftPlant, state_port,
+                         actuation_port) -> None:
+    """The plant models' ports on ``builder``: input ``control_force``
+    (``actuation_port``); outputs ``lift_state``, ``actuator_state`` (an
+    AffineSystem of the state), ``constraint_violation``,
+    ``platform_tilt`` (``PlantOutputs``), ``plant_positions`` and
+    ``state`` (``state_port``, the plant's [q; v])."""
+    D, y0 = lift.actuator_state_gain()
+    n = lift.plant.num_multibody_states()
+    actuator = builder.AddNamedSystem("actuator_state", AffineSystem(
+        A=np.zeros((0, 0)), B=np.zeros((0, n)), f0=np.zeros(0),
+        C=np.zeros((2, 0)), D=D, y0=y0))
+    outputs = builder.AddNamedSystem("outputs", PlantOutputs(lift))
+    for system in (actuator, outputs):
+        builder.Connect(state_port, system.get_input_port())
+    builder.ExportInput(actuation_port, "control_force")
+    builder.ExportOutput(actuator.get_output_port(), "actuator_state")
+    for name in PlantOutputs.NAMES:
+        builder.ExportOutput(outputs.GetOutputPort(name), name)
+    builder.ExportOutput(lift.add_position_output(builder, state_port),
+                         "plant_positions")
+    builder.ExportOutput(state_port, "state")
+
+
 def plant_batch_outputs(lift: LiftPlant, states: np.ndarray) -> dict:
     """The plant models' state-only outputs for plant states as rows."""
     outputs = lift.outputs_from_states(states)
@@ -483,25 +507,8 @@ class PlantLiftModel(Diagram, LiftModel):
         self.extra_outputs = {**type(self).extra_outputs,
                               "plant_positions": lift.position_names()}
         plant = lift.plant
-        D, y0 = lift.actuator_state_gain()
-        n = plant.num_multibody_states()
-        actuator = builder.AddNamedSystem("actuator_state", AffineSystem(
-            A=np.zeros((0, 0)), B=np.zeros((0, n)), f0=np.zeros(0),
-            C=np.zeros((2, 0)), D=D, y0=y0))
-        outputs = builder.AddNamedSystem("outputs", PlantOutputs(lift))
-        for system in (actuator, outputs):
-            builder.Connect(plant.get_state_output_port(),
-                            system.get_input_port())
-        builder.ExportInput(plant.get_actuation_input_port(),
-                            "control_force")
-        builder.ExportOutput(outputs.GetOutputPort("lift_state"),
-                             "lift_state")
-        builder.ExportOutput(actuator.get_output_port(), "actuator_state")
-        for name in type(self).extra_outputs:     # from PlantOutputs
-            builder.ExportOutput(outputs.GetOutputPort(name), name)
-        builder.ExportOutput(lift.add_position_output(
-            builder, plant.get_state_output_port()), "plant_positions")
-        builder.ExportOutput(plant.get_state_output_port(), "state")
+        export_plant_outputs(builder, lift, plant.get_state_output_port(),
+                             plant.get_actuation_input_port())
         self.lcm = None
         if meshcat is not None or visualization is not None:
             # The diagram keeps a raw pointer to the LCM: it lives here.

@@ -24,7 +24,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from lift_drake.errors import UserError
+from lift_drake.errors import UserError, check_choice
 from lift_drake.linalg import Partition, partition
 from lift_drake.mechanism import Mechanism, paper_mechanism
 from lift_drake.models import LiftModel
@@ -385,9 +385,7 @@ class RedundantFormulation:
             Ma[:n, :n] = M
             Ma[:n, n:], Ma[n:, :n] = Cq.T, Cq
             return np.linalg.solve(Ma, np.concatenate([Q, Qd]))[:n]
-        if method != "partitioned":
-            raise UserError(f"method = {method!r} is invalid: must be one "
-                            f"of {', '.join(ACCELERATION_METHODS)}")
+        check_choice("method", method, ACCELERATION_METHODS)
         dep, ind = analysis.dependent_coordinates, \
             analysis.independent_coordinates
         solved = np.linalg.solve(Cq[:, dep],
@@ -466,10 +464,7 @@ class RedundantLiftModel(LeafSystem, LiftModel):
                  platform="platform", roller="front_bottom_roller",
                  method: str = "augmented", rest_positions=None):
         LeafSystem.__init__(self)
-        if method not in ACCELERATION_METHODS:
-            raise UserError(f"redundant_method = {method!r} is invalid: "
-                            "must be one of "
-                            f"{', '.join(ACCELERATION_METHODS)}")
+        check_choice("redundant_method", method, ACCELERATION_METHODS)
         self.method = method
         self.formulation = f = RedundantFormulation(mechanism)
         self._rest_positions = rest_positions
@@ -499,10 +494,8 @@ class RedundantLiftModel(LeafSystem, LiftModel):
 
     @classmethod
     def check_scenario(cls, scenario) -> None:
-        if scenario.redundant_method not in ACCELERATION_METHODS:
-            raise UserError(
-                f"redundant_method = {scenario.redundant_method!r} is "
-                f"invalid: must be one of {', '.join(ACCELERATION_METHODS)}")
+        check_choice("redundant_method", scenario.redundant_method,
+                     ACCELERATION_METHODS)
 
     @classmethod
     def from_scenario(cls, scenario, meshcat=None) -> "RedundantLiftModel":

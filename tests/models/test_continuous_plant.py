@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.math import RigidTransform
 from pydrake.symbolic import Variable, cos
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
