@@ -239,10 +239,11 @@ class ClosedChain:
         plant context of scalar ``T`` where they differ."""
         plant, context = self._plant_context(T)
         last = self._last_masses.get(T)
-        values = np.array([m.value() if hasattr(m, "value") else m
-                           for m in masses], float)
+        values = (masses if T is float else np.array(
+            [m.value() if hasattr(m, "value") else m for m in masses],
+            float))
         if last is not None and np.array_equal(last, values):
-            return
+            return                       # the usual case: nothing changed
         for body, mass in zip(self._bodies_of(T), masses):
             body.SetMass(context, mass)
         self._last_masses[T] = values
@@ -282,6 +283,7 @@ class ClosedChain:
         rows, dep, ind = (part.independent_rows, part.dependent_coordinates,
                           part.independent_coordinates)
         q, v = np.array(q, float), np.array(v, float)
+        J = None
         for _ in range(max_iterations):
             gaps = self.gaps(q)
             if np.abs(gaps).max() <= PROJECTION_TOLERANCE:
@@ -289,7 +291,13 @@ class ClosedChain:
             J = self.jacobian(q)
             J_rd = J[np.ix_(rows, dep)]
             q[dep] -= np.linalg.solve(J_rd, gaps[rows])
-        J = self.jacobian(q)
+        else:
+            gaps = self.gaps(q)
+        if J is None:
+            J = self.jacobian(q)
+        # The last Newton Jacobian, at most one correction (1e-11 m after a
+        # step) away from q: the velocity constraints to that relative
+        # error, far below the integrator's.
         J_rd = J[np.ix_(rows, dep)]
         condition = np.linalg.cond(J_rd)
         if not condition < MAX_CONDITION:
@@ -297,7 +305,7 @@ class ClosedChain:
                 f"the closure partition chosen at the initial configuration "
                 f"is degenerate here (condition number {condition:.3g})")
         v[dep] = -np.linalg.solve(J_rd, J[np.ix_(rows, ind)] @ v[ind])
-        return q, v, float(np.abs(self.gaps(q)).max())
+        return q, v, float(np.abs(gaps).max())
 
     def _check_closes(self, q):
         before = self.closure_distances(q)
