@@ -196,10 +196,11 @@ class ClosedChain:
         """|p_WP - p_WQ| (m) of every closure."""
         return np.linalg.norm(self.gaps(q).reshape(-1, 3), axis=1)
 
-    def jacobian(self, q=None, T=float, with_bias=False):
+    def jacobian(self, q=None, T=float, with_bias=False, select=None):
         """d(p_WP - p_WQ)/dv stacked (3 rows per closure), and with
         ``with_bias`` the bias acceleration (J v)' - J v' at the state set
-        in the plant context by the caller (or at ``q`` at rest)."""
+        in the plant context by the caller (or at ``q`` at rest);
+        ``select``: only these rows."""
         plant, context = self._plant_context(T, q=q)
         world = plant.world_frame()
         kV = JacobianWrtVariable.kV
@@ -218,7 +219,8 @@ class ClosedChain:
                 bias_stack[rows[k]:rows[k + 1]] = \
                     plant.CalcBiasTranslationalAcceleration(
                         context, kV, frame, points, world, world).T.ravel()
-        plus, minus = self._plus, self._minus
+        plus, minus = ((self._plus, self._minus) if select is None else
+                       (self._plus[select], self._minus[select]))
         J = stack[plus] - stack[minus]
         if not with_bias:
             return J
@@ -260,16 +262,17 @@ class ClosedChain:
         tau = (plant.CalcGravityGeneralizedForces(context)
                - plant.CalcBiasTerm(context) - self.damping * v
                + self.actuation @ np.asarray(u))
-        J, bias = self.jacobian(T=T, with_bias=True)
         rows = self.partition.independent_rows
-        J_r = J[rows]
+        J_r, bias_r = self.jacobian(T=T, with_bias=True, select=rows)
         n, m = self.n_v, len(rows)
         if T is float:
             K = self._kkt                # its lower right block stays zero
         else:
             K = np.full((n + m, n + m), 0.0, dtype=object)
         K[:n, :n], K[:n, n:], K[n:, :n] = M, J_r.T, J_r
-        solution = solve(K, np.concatenate([tau, -bias[rows]]))
+        rhs = np.concatenate([tau, -bias_r])
+        solution = (np.linalg.solve(K, rhs) if T is float
+                    else solve(K, rhs))
         if return_multipliers:
             return solution[:n], -solution[n:]
         return solution[:n]
