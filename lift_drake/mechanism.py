@@ -20,7 +20,8 @@ import numpy as np
 from pydrake.common.yaml import yaml_dump_typed
 
 from lift_drake.io import load_yaml_typed, write_text_atomic
-from lift_drake.parameters import LiftParameterError, LiftParameters
+from lift_drake.parameters import (LiftParameterError, LiftParameters,
+                                   check_nonnegative, check_positive)
 from lift_drake.rotations import joint_triad, rotation_from_euler
 
 JOINT_TYPES = ("revolute", "prismatic")
@@ -109,16 +110,9 @@ class Mechanism:
             raise LiftParameterError("mechanism.bodies is empty: must list "
                                      "at least one body")
         for k, body in enumerate(self.bodies, 1):
-            if not (math.isfinite(body.mass) and body.mass > 0):
-                raise LiftParameterError(
-                    f"mechanism.bodies[{k}].mass = {body.mass!r} is "
-                    "invalid: must be a finite number > 0")
-            if not (math.isfinite(body.payload_mass)
-                    and body.payload_mass >= 0):
-                raise LiftParameterError(
-                    f"mechanism.bodies[{k}].payload_mass = "
-                    f"{body.payload_mass!r} is invalid: must be a finite "
-                    "number >= 0")
+            check_positive(f"mechanism.bodies[{k}].mass", body.mass)
+            check_nonnegative(f"mechanism.bodies[{k}].payload_mass",
+                              body.payload_mass)
             if len(body.moments) != 3 or not all(
                     math.isfinite(m) and m > 0 for m in body.moments):
                 raise LiftParameterError(

@@ -28,7 +28,7 @@ from lift_drake.errors import UserError
 from lift_drake.io import ConfigError, load_yaml_typed
 from lift_drake.models import MODELS, check_mechanism_file
 from lift_drake.parameters import LiftParameterError, LiftParameters, \
-    check_height, check_positive
+    check_height, check_nonnegative, check_positive
 from lift_drake.paths import SCENARIO_DIR
 
 
@@ -77,16 +77,9 @@ def check_simulator_config(config: SimulatorConfig) -> None:
             math.isfinite(config.accuracy) and 0 < config.accuracy < 1):
         raise UserError(f"simulator.accuracy = {config.accuracy!r} is "
                         "invalid: must lie in (0, 1) (Table 7: 1e-8)")
-    if not (math.isfinite(config.max_step_size)
-            and config.max_step_size > 0):
-        raise UserError(
-            f"simulator.max_step_size = {config.max_step_size!r} is invalid:"
-            " must be a finite number > 0 (s)")
-    if not (math.isfinite(config.target_realtime_rate)
-            and config.target_realtime_rate >= 0):
-        raise UserError(
-            "simulator.target_realtime_rate = "
-            f"{config.target_realtime_rate!r} is invalid: must be >= 0")
+    check_positive("simulator.max_step_size", config.max_step_size)
+    check_nonnegative("simulator.target_realtime_rate",
+                      config.target_realtime_rate)
 
 
 @dataclass
@@ -222,15 +215,20 @@ class Scenario:
                 "settling time are not meaningful")
         return notes
 
-    def settling_allowance(self) -> float:
-        """4 / |slowest pole| (s): the 2 % settling time of the loop
-        linearized at theta_e (eqs. 68-71) with the controller's gains;
-        0 if that loop is not stable."""
+    def loop_poles(self) -> np.ndarray:
+        """Poles (rad/s) of the loop linearized at theta_e (eqs. 68-71)
+        with the controller's gains (``LiftController.linear_gains``): what
+        bounds an integrator's or a plant's step, and the settling."""
         from lift_drake.design import linearize_at
 
         lift = self.lift
         k, sigma = CONTROLLERS.get(self.controller).linear_gains(lift)
-        poles = linearize_at(lift, lift.theta_e, k, sigma).poles
+        return linearize_at(lift, lift.theta_e, k, sigma).poles
+
+    def settling_allowance(self) -> float:
+        """4 / |slowest pole| (s): the 2 % settling time of the loop
+        (``loop_poles``); 0 if that loop is not stable."""
+        poles = self.loop_poles()
         if not np.all(poles.real < 0):
             return 0.0
         return 4.0 / float(np.min(np.abs(poles.real)))

@@ -25,8 +25,6 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-from lift_drake.controllers import CONTROLLERS
-from lift_drake.design import linearize_at
 from lift_drake.diagram import LiftDiagram, build_diagram
 from lift_drake.errors import RunError, UserError
 from lift_drake.io import write_text_atomic
@@ -147,10 +145,7 @@ def stable_step(scenario: Scenario) -> float:
     interval = STABILITY_INTERVALS.get(scenario.simulator.integration_scheme)
     if interval is None:
         return math.inf
-    lift = scenario.lift
-    k_c, sigma_c = CONTROLLERS.get(scenario.controller).linear_gains(lift)
-    fastest = np.max(np.abs(linearize_at(lift, lift.theta_e, k_c,
-                                         sigma_c).poles))
+    fastest = np.max(np.abs(scenario.loop_poles()))
     if scenario.actuator is not None:      # the actuator's lag, -1/tau
         fastest = max(fastest, 1.0 / scenario.actuator.time_constant)
     return STABILITY_FRACTION * interval / fastest
@@ -379,11 +374,12 @@ def simulate(scenario: Scenario, meshcat=None,
         context = lift_diagram.create_context(scenario)
         simulator = Simulator(lift_diagram.diagram, context)
         continuous = not lift_diagram.is_discrete
-        integrator = simulator.get_mutable_integrator()
-        if context.num_continuous_states():
+        integrated = context.num_continuous_states() > 0
+        if integrated:
             # The continuous models, and a discrete plant's actuator lag.
             ApplySimulatorConfig(scenario.simulator, simulator)
-            integrator = simulator.get_mutable_integrator()
+        integrator = simulator.get_mutable_integrator()   # after: replaced
+        if integrated:
             integrator.set_maximum_step_size(
                 min(scenario.simulator.max_step_size, stable_step(scenario)))
         watch = _Watch(lift_diagram, scenario, max_wall, progress)

@@ -9,12 +9,11 @@ A plan is the platform height h(t) from h_0 to h_e as a Drake
   platform's maximum speed, acceleration and jerk: piecewise-constant jerk,
   so piecewise-cubic h, exactly cubic Hermite segments between its breaks.
 
-``ActuatorPlan`` maps a plan through the lift's kinematics (Section 4.1:
+``plan_reference`` maps a plan through the lift's kinematics (Section 4.1:
 theta = asin(h / L), s = L cos(theta)) to the actuator coordinate and
 speed [s, s'] and to the minimal model's inverse dynamics along it (the
-force eqs. 47-59 need to follow it), both as trajectories sampled on a fine
-grid (cubic Hermite in s with the exact s', first-order hold in force) for
-Drake's ``TrajectorySource``.
+force eqs. 47-59 need to follow it), exactly, at any time;
+``PlanReference_`` is it as a Drake System.
 """
 
 import math
@@ -111,63 +110,15 @@ def s_curve_plan(h_0: float, h_e: float,
         times, [h_0 + sign * h], [sign * v])
 
 
-class ActuatorPlan:
-    """A platform plan as the actuator must follow it: [s(t), s'(t)] and
-    the minimal model's inverse dynamics F(t) along it (eqs. 47-59 solved
-    for F_c), sampled every ``sample_period`` seconds.
-
-    With theta = asin(h / L): theta' = h' / (L cos theta) and
-    theta'' = (h'' + L sin(theta) theta'^2) / (L cos theta); then
-    F_c = (f_b(theta, theta') - I_e(theta) theta'') / (L sin theta)."""
-
-    def __init__(self, params: LiftParameters, platform: PiecewisePolynomial,
-                 sample_period: float = 2e-3):
-        check_positive("sample_period", sample_period)
-        self.params, self.platform = params, platform
-        start, end = platform.start_time(), platform.end_time()
-        n = max(2, int(math.ceil((end - start) / sample_period)) + 1)
-        self.times = np.linspace(start, end, n)
-        theta, theta_dot, theta_ddot = self.bar_motion(self.times)
-        L = params.L
-        s, s_dot = L * np.cos(theta), -L * np.sin(theta) * theta_dot
-        self.actuator = PiecewisePolynomial.CubicHermite(
-            self.times, s[None], s_dot[None])
-        """[s] with its exact derivative at the samples (cubic Hermite)."""
-        self.speed = self.actuator.derivative(1)
-        self.force = PiecewisePolynomial.FirstOrderHold(
-            self.times, self.inverse_dynamics(theta, theta_dot,
-                                              theta_ddot)[None])
-        """F_c(t) of the minimal model along the plan (N)."""
-
-    def bar_motion(self, times):
-        """(theta, theta', theta'') of the plan at ``times``."""
-        L = self.params.L
-        h = np.array([self.platform.value(t)[0, 0] for t in times])
-        h_dot = np.array([self.platform.EvalDerivative(t, 1)[0, 0]
-                          for t in times])
-        h_ddot = np.array([self.platform.EvalDerivative(t, 2)[0, 0]
-                           for t in times])
-        if np.any(h <= 0) or np.any(h >= L):
-            raise UserError(f"the plan leaves the reachable heights (0, L) "
-                            f"= (0, {L:g}) m")
-        theta = np.arcsin(h / L)
-        theta_dot = h_dot / (L * np.cos(theta))
-        theta_ddot = (h_ddot + L * np.sin(theta) * theta_dot**2) / (
-            L * np.cos(theta))
-        return theta, theta_dot, theta_ddot
-
-    def inverse_dynamics(self, theta, theta_dot, theta_ddot,
-                         load_mass=None) -> np.ndarray:
-        """F_c that gives the minimal model the motion (eqs. 48, 58-59)."""
-        return _inverse_dynamics(self.params, theta, theta_dot, theta_ddot,
-                                 load_mass)
-
-
 def plan_reference(params: LiftParameters, platform: PiecewisePolynomial,
                    t: float, load_mass=None) -> tuple:
     """(s_ref, s_ref', F_ff) at time ``t`` (clamped to the plan): the
     plan through the kinematics and the minimal model's inverse dynamics,
-    exactly (no sampling): what ``PlanReference_`` outputs."""
+    exactly (no sampling): what ``PlanReference_`` outputs.
+
+    With theta = asin(h / L): theta' = h' / (L cos theta) and
+    theta'' = (h'' + L sin(theta) theta'^2) / (L cos theta); then
+    F_c = (f_b(theta, theta') - I_e(theta) theta'') / (L sin theta)."""
     t = min(max(t, platform.start_time()), platform.end_time())
     h = platform.value(t)[0, 0]
     h_dot = platform.EvalDerivative(t, 1)[0, 0]
@@ -177,8 +128,8 @@ def plan_reference(params: LiftParameters, platform: PiecewisePolynomial,
     theta_dot = h_dot / (L * math.cos(theta))
     theta_ddot = (h_ddot + L * math.sin(theta) * theta_dot**2) / (
         L * math.cos(theta))
-    force = _inverse_dynamics(params, np.array(theta), np.array(theta_dot),
-                              np.array(theta_ddot), load_mass)
+    force = _inverse_dynamics(params, theta, theta_dot, theta_ddot,
+                              load_mass)
     return (L * math.cos(theta), -L * math.sin(theta) * theta_dot,
             float(force))
 

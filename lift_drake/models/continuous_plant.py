@@ -46,9 +46,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.errors import UserError
 from lift_drake.linalg import partition, solve
-from lift_drake.models import LiftModel
-from lift_drake.models.plant import (LOAD, LiftPlant, export_plant_outputs,
-                                     plant_batch_outputs)
+from lift_drake.models.plant import LOAD, LiftPlant, PlantOutputsModel
 from lift_drake.parameters import LiftParameters
 from lift_drake.sdf_model import lift_sdf_text
 
@@ -412,7 +410,7 @@ def ClosedChainSystem_(T):
 ClosedChainSystem = ClosedChainSystem_[None]
 
 
-class ContinuousPlantLiftModel(Diagram, LiftModel):
+class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
     """The lift's SDF in continuous time with exact closures, behind the
     model contract: input ``control_force``; outputs ``lift_state``,
     ``actuator_state``, ``constraint_violation``, ``platform_tilt`` and
@@ -421,11 +419,6 @@ class ContinuousPlantLiftModel(Diagram, LiftModel):
 
     label = "3D plant, continuous (exact closures)"
     marker = "D"
-    extra_outputs = {"constraint_violation": ("constraint_violation",),
-                     "platform_tilt": ("platform_tilt",)}
-    batched_outputs = ("lift_state", "actuator_state",
-                       "constraint_violation", "platform_tilt",
-                       "plant_positions")
     expected_cost = 0.1
     agreement_tolerance = 1e-6
     """Integrated with error control at Table 7's accuracy like the minimal
@@ -444,13 +437,10 @@ class ContinuousPlantLiftModel(Diagram, LiftModel):
         lift_probe = LiftPlant(probe, None, params)
         q0 = lift_probe.consistent_positions(params.physical.initial_height)
         chain = self.chain = ClosedChain(sdf, params.g, q0)
-        self.lift = LiftPlant(chain.plant, None, params)
-        self.extra_outputs = {**type(self).extra_outputs,
-                              "plant_positions": self.lift.position_names()}
         builder = DiagramBuilder()
         dynamics = self._dynamics = builder.AddNamedSystem(
             "closed_chain", ClosedChainSystem(chain))
-        export_plant_outputs(builder, self.lift,
+        self._export_outputs(builder, LiftPlant(chain.plant, None, params),
                              dynamics.GetOutputPort("state"),
                              dynamics.GetInputPort("actuation"))
         builder.BuildInto(self)
@@ -491,6 +481,3 @@ class ContinuousPlantLiftModel(Diagram, LiftModel):
         own = self._dynamics.GetMyContextFromRoot(context)
         q = own.get_continuous_state_vector().CopyToVector()[:self.chain.n_q]
         return float(self.chain.closure_distances(q).max())
-
-    def batch_outputs(self, states: np.ndarray) -> dict:
-        return plant_batch_outputs(self.lift, states)

@@ -81,13 +81,7 @@ def stable_time_step(scenario) -> float:
     Euler step of the loop linearized at theta_e (eqs. 68-71), whose
     stability limit is 2 / |fastest pole|. Beyond it the closures open by
     decimetres or SAP's solve fails."""
-    from lift_drake.controllers import CONTROLLERS
-    from lift_drake.design import linearize_at
-
-    lift = scenario.lift
-    k_c, sigma_c = CONTROLLERS.get(scenario.controller).linear_gains(lift)
-    poles = linearize_at(lift, lift.theta_e, k_c, sigma_c).poles
-    return 2.0 / float(np.max(np.abs(poles)))
+    return 2.0 / float(np.max(np.abs(scenario.loop_poles())))
 
 
 def _roll_pitch(R) -> np.ndarray:
@@ -401,6 +395,30 @@ def _body_poses(mechanism) -> dict:
     return poses
 
 
+class PlantOutputsModel(LiftModel):
+    """What the SAP and the continuous plant models share: their outputs,
+    computed from the state of an SDF plant (``LiftPlant``) one state at a
+    time by their ports and all samples at once by ``batch_outputs``."""
+
+    extra_outputs = {"constraint_violation": ("constraint_violation",),
+                     "platform_tilt": ("platform_tilt",)}
+    batched_outputs = ("lift_state", "actuator_state",
+                       "constraint_violation", "platform_tilt",
+                       "plant_positions")
+
+    def _export_outputs(self, builder, lift: LiftPlant, state_port,
+                        actuation_port) -> None:
+        """Exports the ports (``export_plant_outputs``) and records the
+        plant's coordinates as an extra output."""
+        self.lift = lift
+        self.extra_outputs = {**type(self).extra_outputs,
+                              "plant_positions": lift.position_names()}
+        export_plant_outputs(builder, lift, state_port, actuation_port)
+
+    def batch_outputs(self, states: np.ndarray) -> dict:
+        return plant_batch_outputs(self.lift, states)
+
+
 def export_plant_outputs(builder, lift: LiftPlant, state_port,
                          actuation_port) -> None:
     """The plant models' ports on ``builder``: input ``control_force``
@@ -483,19 +501,14 @@ class PlantOutputs(LeafSystem):
         return calc
 
 
-class PlantLiftModel(Diagram, LiftModel):
+class PlantLiftModel(Diagram, PlantOutputsModel):
     """The SDF plant as one Diagram (see the module docstring)."""
 
     label = "3D plant (SDF, SAP)"
     marker = "o"
-    extra_outputs = {"constraint_violation": ("constraint_violation",),
-                     "platform_tilt": ("platform_tilt",)}
     is_discrete = True
     draws_itself = True
     expected_cost = 0.15
-    batched_outputs = ("lift_state", "actuator_state",
-                       "constraint_violation", "platform_tilt",
-                       "plant_positions")
 
     def __init__(self, params: LiftParameters,
                  plant_config: MultibodyPlantConfig | None = None,
@@ -503,11 +516,9 @@ class PlantLiftModel(Diagram, LiftModel):
                  visualization: VisualizationConfig | None = None):
         Diagram.__init__(self)
         builder = DiagramBuilder()
-        lift = self.lift = AddLiftPlant(builder, params, plant_config)
-        self.extra_outputs = {**type(self).extra_outputs,
-                              "plant_positions": lift.position_names()}
+        lift = AddLiftPlant(builder, params, plant_config)
         plant = lift.plant
-        export_plant_outputs(builder, lift, plant.get_state_output_port(),
+        self._export_outputs(builder, lift, plant.get_state_output_port(),
                              plant.get_actuation_input_port())
         self.lcm = None
         if meshcat is not None or visualization is not None:
@@ -545,9 +556,6 @@ class PlantLiftModel(Diagram, LiftModel):
         plant.GetBodyByName(LOAD).SetMass(
             plant.GetMyMutableContextFromRoot(context),
             lift.inertia.load_mass)
-
-    def batch_outputs(self, states: np.ndarray) -> dict:
-        return plant_batch_outputs(self.lift, states)
 
     agreement_tolerance = 5e-3
     """SAP's time stepping is first order and its loop closures compliant:

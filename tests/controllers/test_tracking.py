@@ -9,7 +9,7 @@ import pytest
 from lift_drake.controllers import CONTROLLERS
 from lift_drake.controllers.actuator import (ActuatorConfig, ActuatorModel,
                                              AntiWindupIntegrator)
-from lift_drake.controllers.plans import (ActuatorPlan, SCurveLimits,
+from lift_drake.controllers.plans import (SCurveLimits, plan_reference,
                                           s_curve_plan, smoothstep_plan)
 from lift_drake.design import final_force, initial_force
 from lift_drake.errors import UserError
@@ -55,17 +55,17 @@ def test_inverse_dynamics_at_rest_is_eq_39(paper):
     """The S-curve starts and ends at rest with zero acceleration, so the
     inverse dynamics there are the statics of eq. (39); the smoothstep
     starts with h'' = 6 (h_e - h_0) / T_a^2, and asks for more."""
-    plan = ActuatorPlan(paper, s_curve_plan(0.3, 1.0, SCurveLimits()))
-    end = plan.times[-1]
-    assert plan.force.value(0.0)[0, 0] == pytest.approx(
-        initial_force(paper), rel=1e-12)
-    assert plan.force.value(end)[0, 0] == pytest.approx(
-        final_force(paper), rel=1e-12)
-    # s follows the kinematics of Section 4.1 at the ends.
-    assert plan.actuator.value(0.0)[0, 0] == pytest.approx(paper.s_0)
-    assert plan.actuator.value(end)[0, 0] == pytest.approx(paper.s_e)
-    smooth = ActuatorPlan(paper, smoothstep_plan(0.3, 1.0, 2.5))
-    assert abs(smooth.force.value(0.0)[0, 0]) > abs(initial_force(paper))
+    plan = s_curve_plan(0.3, 1.0, SCurveLimits())
+    start = plan_reference(paper, plan, 0.0)
+    end = plan_reference(paper, plan, plan.end_time())
+    assert start[2] == pytest.approx(initial_force(paper), rel=1e-12)
+    assert end[2] == pytest.approx(final_force(paper), rel=1e-12)
+    # s follows the kinematics of Section 4.1 at the ends, at rest.
+    assert start[0] == pytest.approx(paper.s_0)
+    assert end[0] == pytest.approx(paper.s_e)
+    assert start[1] == 0.0 and abs(end[1]) < 1e-12
+    smooth = plan_reference(paper, smoothstep_plan(0.3, 1.0, 2.5), 0.0)
+    assert abs(smooth[2]) > abs(initial_force(paper))
 
 
 @pytest.fixture(scope="module")
