@@ -2,6 +2,8 @@
 
     lift-drake campaign [--out DIR] [--duration T] [--jobs N] [--b-model M]
     lift-drake run SCENARIO [--model M] [--out DIR] [--meshcat] [--html FILE]
+    lift-drake analyze SCENARIO [--model M] [--out DIR]   poles, margins, Bode
+    lift-drake tune SPEC [--out DIR]       controller and plan for a specification
     lift-drake scenarios                   list the named scenarios
     lift-drake design [--params FILE]      Section 4 design summary
     lift-drake statics [--params FILE] [--heights H ...]   eq. 39 over the range
@@ -199,6 +201,21 @@ def _cmd_run(args) -> None:
         print(f"wrote {args.html} (a self-contained meshcat recording)")
 
 
+def _cmd_analyze(args) -> None:
+    from lift_drake.analysis import analyze_loop, write_analysis
+    from lift_drake.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    if args.model is not None:
+        scenario = scenario.replace(model=args.model)
+    out = Path(args.out)
+    check_writable(out / f"{scenario.name}_loop.json")
+    analysis = analyze_loop(scenario)
+    print(analysis.to_text())
+    for path in write_analysis(analysis, out):
+        print(f"wrote {path}")
+
+
 def check_writable(path: Path) -> None:
     """Raises a one-line OutputError unless ``path`` can be written: its
     folder exists or can be made, and is writable."""
@@ -263,6 +280,19 @@ def build_parser() -> argparse.ArgumentParser:
                      help="stop the run (exit status 3) after this much "
                      "wall-clock time, keeping what it reached")
     run.set_defaults(func=_cmd_run)
+
+    analyze = sub.add_parser(
+        "analyze", help="linearize a scenario's closed loop at h_e: poles, "
+        "gain and phase margins, Bode plot of the loop transfer")
+    analyze.add_argument("scenario", help="a named scenario or a scenario "
+                         "YAML file")
+    analyze.add_argument("--model", choices=MODELS_CHOICES,
+                         help="override the scenario's model (Drake's "
+                         "Linearize runs through the minimal model)")
+    analyze.add_argument("--out", default="output/analysis",
+                         help="folder of <scenario>_loop.json and "
+                         "<scenario>_bode.png (default: output/analysis)")
+    analyze.set_defaults(func=_cmd_analyze)
 
     scenarios = sub.add_parser("scenarios", help="list the named scenarios")
     scenarios.set_defaults(func=_cmd_scenarios)

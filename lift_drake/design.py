@@ -89,6 +89,52 @@ def linearize_at(params: LiftParameters, theta_e: float,
                          stiffness)
 
 
+@dataclass
+class LoopMargins:
+    """Stability margins of the PD loop at theta_e (closed form)."""
+
+    gain_margin_low: float
+    """The loop gain may drop to this factor before the closed loop's
+    stiffness (eq. 71) turns negative; it may rise without bound."""
+    phase_margin: float
+    """deg, at the crossover |L(j w_c)| = 1."""
+    crossover_frequency: float
+    """w_c (rad/s)."""
+
+
+def closed_form_margins(params: LiftParameters, k_c: float,
+                        sigma_c: float) -> LoopMargins:
+    """The margins of the loop of eqs. (68)-(71) broken at the roller
+    force. With a = L^2 sin^2(theta_e) and the open loop's I, sigma_o =
+    sigma_e a, k_o (eqs. 69-71 with k_c = sigma_c = 0; k_o < 0):
+
+        L(s) = a (k_c + sigma_c s) / (I s^2 + sigma_o s + k_o).
+
+    Scaling L by K keeps the loop stable while k_o + K k_c a > 0, so the
+    lower gain margin is -k_o / (k_c a); Im L(j w) vanishes only at w = 0,
+    so there is no upper one. |L(j w)| = 1 is the quadratic in w^2
+
+        I^2 w^4 + (sigma_o^2 - 2 I k_o - a^2 sigma_c^2) w^2
+                + k_o^2 - a^2 k_c^2 = 0,
+
+    and the phase margin is 180 deg + arg L(j w_c)."""
+    theta_e = params.theta_e
+    a = params.L**2 * math.sin(theta_e)**2
+    open_loop = linearize_at(params, theta_e, 0.0, 0.0)
+    I, sigma_o, k_o = open_loop.inertia, open_loop.damping, \
+        open_loop.stiffness
+    roots = np.roots([I**2, sigma_o**2 - 2 * I * k_o - a**2 * sigma_c**2,
+                      k_o**2 - a**2 * k_c**2])
+    squares = [r.real for r in roots if abs(r.imag) < 1e-9 * abs(r)
+               and r.real > 0]
+    w = math.sqrt(max(squares))
+    L = a * (k_c + 1j * sigma_c * w) / (k_o - I * w**2 + 1j * sigma_o * w)
+    phase = math.degrees(np.angle(L))
+    return LoopMargins(gain_margin_low=-k_o / (k_c * a),
+                       phase_margin=(phase + 360.0) % 360.0 - 180.0,
+                       crossover_frequency=w)
+
+
 def design_gains(params: LiftParameters, natural_frequency: float,
                  damping_ratio: float) -> tuple[float, float]:
     """(k_c, sigma_c) that give the loop linearized at theta_e the requested

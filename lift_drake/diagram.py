@@ -70,7 +70,8 @@ class LiftDiagram:
         height, all loops closed, t = 0. ``scenario`` may differ from the
         built one only in ``Scenario.CONTEXT_FIELDS``."""
         scenario = self.scenario if scenario is None else scenario.validate()
-        difference = self.scenario.structural_difference(scenario)
+        difference = None if scenario is self.scenario else \
+            self.scenario.structural_difference(scenario)
         if difference is not None:
             raise UserError(
                 f"scenario {scenario.name!r} differs from the diagram's in "

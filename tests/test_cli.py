@@ -22,6 +22,7 @@ def test_design_summary():
     (["run", "BAD_YAML"], "bad.yaml"),
     (["run", "BAD_VALUE"], "duration = -2"),
     (["design", "--params", "NO_FILE"], "no such file"),
+    (["analyze", "B1"], "model = 'plant' cannot be linearized"),
 ])
 def test_errors_are_one_line(tmp_path, args, match):
     bad_yaml = tmp_path / "bad.yaml"
@@ -99,3 +100,11 @@ def test_metrics_table_digits(tmp_path):
     assert "0.1789 s" in lines["rise time"]                 # Table 8
     assert "3.699 %" in lines["maximum overshoot"]
     assert "7.6157e+05 N" in lines["peak control force"]
+
+
+def test_analyze_command(tmp_path):
+    done = run_cli("analyze", "A1", "--out", str(tmp_path))
+    assert done.returncode == 0, done.stderr
+    assert "phase margin: 86.43 deg" in done.stdout
+    assert (tmp_path / "A1_loop.json").is_file()
+    assert (tmp_path / "A1_bode.png").is_file()

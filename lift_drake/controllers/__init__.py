@@ -55,6 +55,12 @@ class LiftController:
         (eqs. 68-71) that bounds an explicit integrator's step."""
         raise NotImplementedError
 
+    def reference_end(self, lift) -> float:
+        """When the controller's reference stops moving (s): from then on
+        the loop rests at the target, the operating point of its
+        linearization (``lift_drake.analysis``). The paper's: T_a."""
+        return lift.control.actuation_time
+
     def SetParameters(self, context, lift) -> None:
         """Writes the controller's parameters for ``lift`` into the
         controller's part of ``context`` (a root context)."""

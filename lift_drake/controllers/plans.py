@@ -165,6 +165,11 @@ def PlanReference_(T):
             self.params, self.platform = params, platform
             self.DeclareNumericParameter(BasicVector_[T](
                 [params.inertia.load_mass]))
+            # One evaluation of the plan serves both outputs: they read
+            # the cached ``plan`` port [s_ref, s_ref', F_ff].
+            self._plan = self.DeclareVectorOutputPort(
+                "plan", 3, self._values,
+                {self.time_ticket(), self.all_parameters_ticket()})
             self.DeclareVectorOutputPort("reference_state", 2,
                                          self._reference)
             self.DeclareVectorOutputPort("feedforward_force", 1,
@@ -174,21 +179,20 @@ def PlanReference_(T):
             Impl._construct(self, other.params, other.platform,
                             converter=converter)
 
-        def _values(self, context):
+        def _values(self, context, output):
             t = context.get_time()
             load = context.get_numeric_parameter(0).GetAtIndex(0)
             value = (lambda x: x) if T is float else (
                 lambda x: x.value() if hasattr(x, "value") else
                 x.Evaluate())
-            return plan_reference(self.params, self.platform, value(t),
-                                  value(load))
+            output.SetFromVector(plan_reference(
+                self.params, self.platform, value(t), value(load)))
 
         def _reference(self, context, output):
-            s, s_dot, _ = self._values(context)
-            output.SetFromVector([s, s_dot])
+            output.SetFromVector(self._plan.Eval(context)[:2])
 
         def _feedforward(self, context, output):
-            output.SetAtIndex(0, self._values(context)[2])
+            output.SetAtIndex(0, self._plan.Eval(context)[2])
 
     return Impl
 

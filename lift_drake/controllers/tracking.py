@@ -20,6 +20,7 @@ context), the integrator a LeafSystem with its gains in the context.
 """
 
 import math
+import typing
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -34,7 +35,7 @@ from lift_drake.controllers.plans import (PlanReference, SCurveLimits,
                                           s_curve_plan, smoothstep_plan)
 from lift_drake.design import feedback_gains
 from lift_drake.errors import UserError, check_choice
-from lift_drake.parameters import LiftParameters
+from lift_drake.parameters import LiftParameters, check_nonnegative
 
 PLANS = ("s_curve", "smoothstep")
 
@@ -52,6 +53,11 @@ class TrackingConfig:
     """k_i (N/(m s)); 0: PD only."""
     back_calculation_time: float = math.inf
     """T_t (s) of the anti-windup; inf: no anti-windup."""
+    model_load_mass: typing.Optional[float] = None
+    """The load mass (kg) the feedforward's inverse dynamics assume;
+    None: the lift's actual ``lift.inertia.load_mass`` (a payload known
+    exactly). A lift tuned for a payload range feeds forward one nominal
+    mass and leaves the rest to the feedback."""
 
     def validate(self, prefix: str = "tracking") -> "TrackingConfig":
         check_choice(f"{prefix}.plan", self.plan, PLANS)
@@ -59,6 +65,9 @@ class TrackingConfig:
         if not self.integral_gain >= 0:
             raise UserError(f"{prefix}.integral_gain = "
                             f"{self.integral_gain!r} is invalid: must be >= 0")
+        if self.model_load_mass is not None:
+            check_nonnegative(f"{prefix}.model_load_mass",
+                              self.model_load_mass)
         if not self.back_calculation_time > 0:
             raise UserError(
                 f"{prefix}.back_calculation_time = "
@@ -146,13 +155,17 @@ class TrackingController(Diagram, LiftController):
     def linear_gains(cls, lift: LiftParameters) -> tuple[float, float]:
         return feedback_gains(lift)
 
+    def reference_end(self, lift: LiftParameters) -> float:
+        return platform_plan(lift, self.config).end_time()
+
     def SetParameters(self, context, lift: LiftParameters) -> None:
         # The plan (a trajectory of the system) follows the lift's heights
         # and T_a; the feedforward's load mass is in the context.
         self._plan.platform = platform_plan(lift, self.config)
+        assumed = self.config.model_load_mass
         self._plan.GetMyMutableContextFromRoot(context) \
             .get_mutable_numeric_parameter(0).SetFromVector(
-                [lift.inertia.load_mass])
+                [lift.inertia.load_mass if assumed is None else assumed])
         k_p, k_d = self.linear_gains(lift)
         own = self._pd.GetMyMutableContextFromRoot(context)
         self._pd.SetWeights(own, 0, np.array([[-k_p, -k_d]]))

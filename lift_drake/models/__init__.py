@@ -50,6 +50,9 @@ class LiftModel:
     the integrator's dense output."""
     expected_cost = 0.01
     """Rough wall seconds per simulated second, for scheduling only."""
+    linearization_note = "it does not support AutoDiffXd"
+    """Why ``lift_drake.analysis`` cannot linearize the model with Drake's
+    Linearize; empty for a model it can."""
     draws_itself = False
     """True: the model has geometry and draws itself in meshcat while it
     runs; False: a run is replayed on the plant's geometry afterwards

@@ -418,6 +418,10 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
     them) are numeric parameters of the context."""
 
     label = "3D plant, continuous (exact closures)"
+    linearization_note = (
+        "its state, the tree's q and v, has directions off the closure "
+        "manifold with zero eigenvalues, and its closure statistics are "
+        "discrete state")
     marker = "D"
     expected_cost = 0.1
     agreement_tolerance = 1e-6

@@ -113,6 +113,7 @@ class MinimalLiftModel(Diagram, LiftModel):
     """
 
     label = "minimal model"
+    linearization_note = ""
     marker = "^"
     expected_cost = 0.01
 

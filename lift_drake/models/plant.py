@@ -505,6 +505,8 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
     """The SDF plant as one Diagram (see the module docstring)."""
 
     label = "3D plant (SDF, SAP)"
+    linearization_note = ("a discrete SAP plant, whose ball constraints "
+                          "Drake solves in double only")
     marker = "o"
     is_discrete = True
     draws_itself = True

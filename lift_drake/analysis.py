@@ -1,0 +1,431 @@
+"""Linear analysis of any closed loop through Drake's ``Linearize``.
+
+The operating point is the loop at rest at the target h_e once the
+controller's reference has stopped (``LiftController.reference_end``),
+with the actuator (when the scenario has one) holding the eq. (39) force
+inside its limits. Three linearizations, all by ``Linearize`` (AutoDiffXd
+through every block):
+
+* the whole closed loop (``build_diagram``): its poles;
+* the *plant side* (actuator model, if any, and the lift model) from the
+  force command to ``actuator_state``, and the *controller side* (the
+  controller, its anti-windup fed its own command: the actuator is not
+  saturated at the operating point) from ``actuator_state`` to the
+  command. Broken there, the loop transfer is
+
+      L(s) = -C(s) P(s)      (negative-feedback convention),
+
+  whose gain and phase margins and Bode plot this module computes. The
+  series connection of the two sides is closed again as a check: its
+  poles must be those of the whole loop.
+
+Gain margins: the loop is closed with K L(s); the closed loop is stable
+for K in (gain_margin_low, gain_margin_high), the ends taken from the
+Nyquist plot's crossings of the negative real axis (K = -1 / L(j w)) and
+confirmed by the eigenvalues of the scaled loop. The paper's lift is open
+loop unstable (eq. 71 with k_c = 0 is negative), so the loop has a lower
+gain margin below 1 and no upper one. Phase margin: 180 deg + arg L(j w_c)
+at each crossover |L(j w_c)| = 1, the smallest; the delay margin is the
+phase margin over w_c, the pure delay (a valve's dead time) the loop
+tolerates. ``design.closed_form_margins`` gives the same from eqs. 69-71
+for the paper's PD on the minimal model.
+"""
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Linearize
+
+from lift_drake.errors import UserError
+
+FREQUENCIES = np.logspace(-3, 5, 3201)
+"""rad/s: the grid on which crossings are located (then refined)."""
+
+
+@dataclass
+class StateSpace:
+    """x' = A x + B u, y = C x + D u (one side of the loop)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+
+    def reduced(self) -> "StateSpace":
+        """Without the states nothing depends on (zero columns of A and
+        C: an integrator whose gain is 0), which only add a pole at 0
+        that no input excites and no output sees."""
+        used = np.any(self.A, axis=0) | np.any(self.C, axis=0)
+        return StateSpace(self.A[np.ix_(used, used)], self.B[used],
+                          self.C[:, used], self.D)
+
+    def response(self, omega: np.ndarray) -> np.ndarray:
+        """G(j w) for each w: an array (len(omega), n_y, n_u)."""
+        n = self.A.shape[0]
+        out = np.empty((len(omega), *self.D.shape), complex)
+        for k, w in enumerate(omega):
+            if n == 0:
+                out[k] = self.D
+            else:
+                out[k] = self.C @ np.linalg.solve(
+                    1j * w * np.eye(n) - self.A, self.B) + self.D
+        return out
+
+
+@dataclass
+class LoopAnalysis:
+    """The linearized loop of one scenario at its operating point."""
+
+    scenario: str
+    model: str
+    controller: str
+    operating_time: float
+    """s: when the loop is linearized (the reference has stopped)."""
+    operating_force: float
+    """N: the force that holds the lift at h_e there."""
+    poles: np.ndarray
+    """rad/s: eigenvalues of the whole closed loop's linearization."""
+    decoupled_poles: int
+    """How many of ``poles`` belong to states nothing else depends on (an
+    integrator whose gain is 0): reported, left out of ``stable``."""
+    gain_margin_low: float
+    """The loop gain may drop to this factor (< 1) before instability; 0:
+    any reduction is tolerated."""
+    gain_margin_high: float
+    """... and rise to this factor (> 1); inf: any increase."""
+    phase_margin: float
+    """deg, the smallest over the gain crossovers (nan: none)."""
+    crossover_frequency: float
+    """rad/s where |L| = 1 for ``phase_margin``."""
+    delay_margin: float
+    """s: phase margin (rad) / crossover frequency."""
+    plant: StateSpace = field(repr=False)
+    controller_side: StateSpace = field(repr=False)
+
+    @property
+    def stable(self) -> bool:
+        return bool(np.all(self.poles.real < 0))
+
+    def loop_response(self, omega) -> np.ndarray:
+        """L(j w) = -C(j w) P(j w) for each w (complex)."""
+        omega = np.atleast_1d(np.asarray(omega, float))
+        P = self.plant.response(omega)
+        C = self.controller_side.response(omega)
+        return -np.einsum("kij,kjl->k", C, P)
+
+    def summary(self) -> dict:
+        data = {k: v for k, v in asdict(self).items()
+                if k not in ("plant", "controller_side", "poles")}
+        data["poles"] = [[float(p.real), float(p.imag)] for p in self.poles]
+        data["stable"] = self.stable
+        return {k: (None if isinstance(v, float) and not math.isfinite(v)
+                    else v) for k, v in data.items()}
+
+    def to_text(self) -> str:
+        poles = ", ".join(f"{p.real:.4g}" if abs(p.imag) < 1e-9 else
+                          f"{p.real:.4g}{p.imag:+.4g}j" for p in self.poles)
+        lines = [
+            f"Linear analysis of {self.scenario} ({self.model}, "
+            f"{self.controller}) at rest at h_e, t = "
+            f"{self.operating_time:g} s, F = {self.operating_force:.6g} N",
+            f"  closed-loop poles (rad/s): {poles}"
+            + (f" ({self.decoupled_poles} decoupled)"
+               if self.decoupled_poles else ""),
+            f"  stable: {'yes' if self.stable else 'NO'}",
+            f"  gain margin: x{self.gain_margin_low:.4g} "
+            f"({_db(self.gain_margin_low):.2f} dB) down, x"
+            f"{self.gain_margin_high:.4g} ({_db(self.gain_margin_high):.2f}"
+            " dB) up",
+            f"  phase margin: {self.phase_margin:.2f} deg at "
+            f"{self.crossover_frequency:.4g} rad/s; delay margin "
+            f"{self.delay_margin * 1e3:.3f} ms",
+        ]
+        return "\n".join(lines)
+
+
+def _db(factor: float) -> float:
+    if factor == 0:
+        return -math.inf
+    return 20 * math.log10(factor)
+
+
+def _linearize(system, context) -> StateSpace:
+    """From the first (only) input to the first (only) output."""
+    linear = Linearize(system, context)
+    return StateSpace(*(np.array(m) for m in (
+        linear.A(), linear.B(), linear.C(), linear.D()))).reduced()
+
+
+def _check_linearizable(scenario) -> None:
+    from lift_drake.models import model_class
+
+    model = model_class(scenario.model)
+    if model.linearization_note:
+        linearizable = [name for name in _model_names()
+                        if not model_class(name).linearization_note]
+        raise UserError(
+            f"model = {scenario.model!r} cannot be linearized by Drake's "
+            f"Linearize ({model.linearization_note}): use one of "
+            f"{', '.join(linearizable)}")
+
+
+def _model_names():
+    from lift_drake.models import MODELS
+
+    return MODELS.names()
+
+
+def _sides(scenario):
+    """The controller side and the plant side, built apart (see the module
+    docstring), with the systems whose contexts the operating point sets."""
+    from lift_drake.controllers import make_controller
+    from lift_drake.controllers.actuator import ActuatorModel
+    from lift_drake.models import make_model
+
+    builder = DiagramBuilder()
+    controller = builder.AddSystem(make_controller(scenario))
+    if "limited_command" in controller.feedback_inputs:
+        builder.Connect(controller.GetOutputPort("control_force"),
+                        controller.GetInputPort("limited_command"))
+    builder.ExportInput(controller.GetInputPort("actuator_state"),
+                        "actuator_state")
+    builder.ExportOutput(controller.GetOutputPort("control_force"),
+                         "command")
+    controller_side = builder.Build()
+
+    builder = DiagramBuilder()
+    model = builder.AddSystem(make_model(scenario))
+    actuator = None
+    if scenario.actuator is None:
+        builder.ExportInput(model.GetInputPort("control_force"), "command")
+    else:
+        actuator = builder.AddSystem(ActuatorModel(scenario.actuator))
+        builder.Connect(actuator.GetOutputPort("applied_force"),
+                        model.GetInputPort("control_force"))
+        builder.ExportInput(actuator.get_input_port(), "command")
+    builder.ExportOutput(model.GetOutputPort("actuator_state"),
+                         "actuator_state")
+    plant_side = builder.Build()
+    return controller_side, controller, plant_side, model, actuator
+
+
+def _set_actuator(actuator, root, force: float, config) -> None:
+    if actuator is not None:
+        actuator.GetMyMutableContextFromRoot(root) \
+            .SetContinuousState([force / config.max_force])
+
+
+def analyze_loop(scenario) -> LoopAnalysis:
+    """The closed loop of ``scenario`` linearized at rest at h_e after its
+    reference has stopped (see the module docstring)."""
+    from lift_drake.design import equilibrium_force_at_height
+    from lift_drake.diagram import build_diagram
+
+    scenario = scenario.replace()
+    scenario.validate()
+    _check_linearizable(scenario)
+    lift = scenario.lift
+    h_e = lift.physical.final_height
+    force = equilibrium_force_at_height(lift, h_e)
+    if scenario.actuator is not None and \
+            abs(force) >= scenario.actuator.max_force:
+        raise UserError(
+            f"actuator.max_force = {scenario.actuator.max_force!r} N is "
+            f"below the force that holds the lift at h_e ({abs(force):.6g}"
+            " N): the loop saturates at its operating point")
+
+    controller_side, controller, plant_side, model, actuator = \
+        _sides(scenario)
+    t_op = controller.reference_end(lift) + 1.0
+
+    plant_context = plant_side.CreateDefaultContext()
+    model.SetLiftParameters(plant_context, lift)
+    model.SetRestState(plant_context, h_e)
+    _set_actuator(actuator, plant_context, force, scenario.actuator)
+    plant_side.get_input_port().FixValue(plant_context, [force])
+    y_op = plant_side.get_output_port().Eval(plant_context)
+    plant = _linearize(plant_side, plant_context)
+
+    controller_context = controller_side.CreateDefaultContext()
+    controller.SetParameters(controller_context, lift)
+    controller_context.SetTime(t_op)
+    controller_side.get_input_port().FixValue(controller_context, y_op)
+    command = float(controller_side.get_output_port().Eval(
+        controller_context)[0])
+    if not math.isclose(command, force, rel_tol=1e-6):
+        raise UserError(
+            f"the {scenario.controller} controller commands {command:.6g} N "
+            f"at rest at h_e after its motion, not the holding force "
+            f"{force:.6g} N: the lift does not rest at h_e there, so there "
+            "is no operating point to linearize about")
+    control = _linearize(controller_side, controller_context)
+
+    built = build_diagram(scenario)
+    context = built.create_context()
+    built.model.SetRestState(context, h_e)
+    _set_actuator(built.diagram.GetSubsystemByName("actuator")
+                  if scenario.actuator is not None else None, context,
+                  force, scenario.actuator)
+    context.SetTime(t_op)
+    whole = Linearize(built.diagram, context,
+                      input_port_index=_NO_INPUT,
+                      output_port_index=_NO_OUTPUT).A()
+    poles = np.sort_complex(np.linalg.eigvals(whole).astype(complex))
+    # A state no derivative depends on (a zero column: an integrator whose
+    # gain is 0) adds a pole at 0 that nothing sees; it is left out.
+    kept = np.any(whole, axis=0)
+    decoupled = int(np.sum(~kept))
+    poles = np.sort_complex(np.linalg.eigvals(
+        whole[np.ix_(kept, kept)]).astype(complex))
+
+    low, high = _gain_margins(plant, control)
+    margin, crossover = _phase_margin(plant, control)
+    return LoopAnalysis(
+        scenario=scenario.name, model=scenario.model,
+        controller=scenario.controller, operating_time=t_op,
+        operating_force=force, poles=poles, decoupled_poles=decoupled,
+        gain_margin_low=low, gain_margin_high=high, phase_margin=margin,
+        crossover_frequency=crossover,
+        delay_margin=(math.radians(margin) / crossover
+                      if math.isfinite(margin) and margin > 0 else math.nan),
+        plant=plant, controller_side=control)
+
+
+def _import_selections():
+    from pydrake.systems.framework import (InputPortSelection,
+                                           OutputPortSelection)
+
+    return InputPortSelection.kNoInput, OutputPortSelection.kNoOutput
+
+
+_NO_INPUT, _NO_OUTPUT = _import_selections()
+
+
+def scaled_loop(plant: StateSpace, control: StateSpace,
+                gain: float) -> np.ndarray:
+    """The A matrix of the loop closed with ``gain`` x the controller
+    (the plant side has no feedthrough: a force moves the lift only
+    through its acceleration)."""
+    if np.any(plant.D):
+        raise ValueError("the plant side has a feedthrough")
+    Ap, Bp, Cp = plant.A, plant.B, plant.C
+    Ac, Bc, Cc, Dc = control.A, control.B, control.C, control.D
+    return np.block([[Ap + gain * Bp @ Dc @ Cp, gain * Bp @ Cc],
+                     [Bc @ Cp, Ac]])
+
+
+def _closed_stable(plant, control, gain) -> bool:
+    A = scaled_loop(plant, control, gain)
+    kept = np.any(A, axis=0)
+    return bool(np.all(np.linalg.eigvals(A[np.ix_(kept, kept)]).real < 0))
+
+
+def _loop(plant, control, omega):
+    P = plant.response(np.atleast_1d(omega))
+    C = control.response(np.atleast_1d(omega))
+    return -np.einsum("kij,kjl->k", C, P)
+
+
+def _refine(function, w0, w1) -> float:
+    """The root of ``function`` of log w between w0 and w1."""
+    from scipy.optimize import brentq
+
+    return math.exp(brentq(lambda x: function(math.exp(x)),
+                           math.log(w0), math.log(w1), xtol=1e-12))
+
+
+def _gain_margins(plant, control) -> tuple[float, float]:
+    """(low, high): see the module docstring."""
+    if not _closed_stable(plant, control, 1.0):
+        return math.nan, math.nan
+    L = _loop(plant, control, FREQUENCIES)
+    candidates = []
+    # omega = 0: L is real there (unless the loop integrates).
+    try:
+        L0 = _loop(plant, control, [0.0])[0]
+        if np.isfinite(L0) and L0.real < 0:
+            candidates.append(-1.0 / L0.real)
+    except np.linalg.LinAlgError:
+        pass                       # a pole at 0: the loop integrates
+    imag = L.imag
+    for k in np.nonzero(np.sign(imag[:-1]) * np.sign(imag[1:]) < 0)[0]:
+        w = _refine(lambda w: _loop(plant, control, [w])[0].imag,
+                    FREQUENCIES[k], FREQUENCIES[k + 1])
+        value = _loop(plant, control, [w])[0].real
+        if value < 0:
+            candidates.append(-1.0 / value)
+    low = max([K for K in candidates if K < 1.0], default=0.0)
+    high = min([K for K in candidates if K > 1.0], default=math.inf)
+    # Confirmed by the eigenvalues of the loop just inside and outside.
+    for bound, inside, outside in ((low, 1.0 + 1e-6, 1.0 - 1e-6),
+                                   (high, 1.0 - 1e-6, 1.0 + 1e-6)):
+        if 0 < bound < math.inf:
+            assert _closed_stable(plant, control, bound * inside) and \
+                not _closed_stable(plant, control, bound * outside), bound
+    return low, high
+
+
+def _phase_margin(plant, control) -> tuple[float, float]:
+    """(smallest phase margin in deg, its crossover in rad/s)."""
+    magnitude = np.log(np.abs(_loop(plant, control, FREQUENCIES)))
+    best = (math.nan, math.nan)
+    for k in np.nonzero(np.sign(magnitude[:-1])
+                        * np.sign(magnitude[1:]) < 0)[0]:
+        w = _refine(lambda w: math.log(abs(_loop(plant, control,
+                                                 [w])[0])),
+                    FREQUENCIES[k], FREQUENCIES[k + 1])
+        phase = math.degrees(np.angle(_loop(plant, control, [w])[0]))
+        margin = (180.0 + phase + 180.0) % 360.0 - 180.0
+        if not margin >= best[0]:
+            best = (margin, w)
+    return best
+
+
+def bode_figure(analysis: LoopAnalysis, omega=None):
+    """The Bode plot of L(j w) with the crossover and the margins marked."""
+    import matplotlib.pyplot as plt
+
+    omega = np.logspace(-1, 4, 600) if omega is None else omega
+    L = analysis.loop_response(omega)
+    figure, (top, bottom) = plt.subplots(2, 1, sharex=True,
+                                         figsize=(7, 6))
+    top.semilogx(omega, 20 * np.log10(np.abs(L)))
+    top.axhline(0.0, color="0.5", lw=0.8)
+    top.set_ylabel("|L(jω)| (dB)")
+    bottom.semilogx(omega, np.degrees(np.unwrap(np.angle(L))))
+    bottom.axhline(-180.0, color="0.5", lw=0.8)
+    bottom.set_ylabel("arg L(jω) (deg)")
+    bottom.set_xlabel("ω (rad/s)")
+    if math.isfinite(analysis.crossover_frequency):
+        for axis in (top, bottom):
+            axis.axvline(analysis.crossover_frequency, color="C3", lw=0.8,
+                         ls="--")
+    top.set_title(
+        f"{analysis.scenario} ({analysis.model}, {analysis.controller}): "
+        f"loop transfer at h_e\nphase margin {analysis.phase_margin:.1f}° "
+        f"at {analysis.crossover_frequency:.3g} rad/s, gain margin "
+        f"x{analysis.gain_margin_low:.3g} down", fontsize=10)
+    for axis in (top, bottom):
+        axis.grid(True, which="both", alpha=0.3)
+    figure.tight_layout()
+    return figure
+
+
+def write_analysis(analysis: LoopAnalysis, folder) -> list:
+    """Writes ``<scenario>_loop.json`` and ``<scenario>_bode.png`` into
+    ``folder`` (each written whole or not at all); returns their paths."""
+    from pathlib import Path
+
+    from lift_drake.figures import save_figure
+    from lift_drake.io import write_text_atomic
+
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    summary = folder / f"{analysis.scenario}_loop.json"
+    write_text_atomic(summary, json.dumps(analysis.summary(), indent=2))
+    figure = folder / f"{analysis.scenario}_bode.png"
+    save_figure(bode_figure(analysis), figure)
+    return [summary, figure]

@@ -1,0 +1,99 @@
+"""Linear analysis through Drake's Linearize against the closed forms of
+eqs. 69-71 (``design.closed_form_margins``).
+
+Tolerances: Linearize differentiates the loop with AutoDiffXd, exactly up
+to round-off (1e-12 relative on the poles of a 2x2 system); the crossover
+is refined by brentq to 1e-12 in log w, so the margins agree to 1e-9
+relative (the phase to 1e-7 deg)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from lift_drake.analysis import analyze_loop, scaled_loop, write_analysis
+from lift_drake.controllers.actuator import ActuatorConfig
+from lift_drake.design import (closed_form_margins, feedback_gains,
+                               linearize_at)
+from lift_drake.errors import UserError
+from lift_drake.scenario import load_scenario
+
+
+@pytest.fixture(scope="module")
+def paper_loop():
+    return analyze_loop(load_scenario("A1"))
+
+
+def test_paper_margins_match_the_closed_form(paper_loop):
+    lift = load_scenario("A1").lift
+    expected = closed_form_margins(lift, *feedback_gains(lift))
+    assert paper_loop.gain_margin_low == pytest.approx(
+        expected.gain_margin_low, rel=1e-9)
+    assert paper_loop.gain_margin_high == math.inf
+    assert paper_loop.crossover_frequency == pytest.approx(
+        expected.crossover_frequency, rel=1e-9)
+    assert paper_loop.phase_margin == pytest.approx(expected.phase_margin,
+                                                    abs=1e-7)
+    assert paper_loop.delay_margin == pytest.approx(
+        math.radians(expected.phase_margin)
+        / expected.crossover_frequency, rel=1e-9)
+
+
+def test_paper_poles_match_eqs_69_to_71(paper_loop):
+    lift = load_scenario("A1").lift
+    expected = linearize_at(lift, lift.theta_e, *feedback_gains(lift)).poles
+    np.testing.assert_allclose(paper_loop.poles, expected, rtol=1e-9)
+    assert paper_loop.stable
+
+
+def test_gain_margin_is_where_the_loop_turns_unstable(paper_loop):
+    """Scaling the controller by the margin puts a pole on the axis."""
+    low = paper_loop.gain_margin_low
+    for factor, stable in ((1.001, True), (0.999, False)):
+        A = scaled_loop(paper_loop.plant, paper_loop.controller_side,
+                        low * factor)
+        assert bool(np.all(np.linalg.eigvals(A).real < 0)) == stable
+
+
+def test_broken_loop_closes_to_the_whole_loop():
+    """Tracking PID through the actuator's lag: the two sides, built and
+    linearized apart, give the whole diagram's poles when closed again."""
+    scenario = load_scenario("A1").replace(
+        controller="tracking", actuator=ActuatorConfig(
+            max_force=2.5e5, time_constant=0.01))
+    scenario.tracking.integral_gain = 2e6
+    loop = analyze_loop(scenario)
+    again = np.sort_complex(np.linalg.eigvals(scaled_loop(
+        loop.plant, loop.controller_side, 1.0)).astype(complex))
+    assert len(loop.poles) == 4       # lift 2, lag 1, integral 1
+    np.testing.assert_allclose(again, loop.poles, rtol=1e-9)
+    assert loop.stable and 0 < loop.phase_margin < 90
+    # The lag costs phase: less margin than the paper's PD alone.
+    assert loop.phase_margin < analyze_loop(load_scenario("A1")).phase_margin
+
+
+def test_zero_integral_gain_leaves_one_decoupled_pole(paper_loop):
+    loop = analyze_loop(load_scenario("A1").replace(controller="tracking"))
+    assert loop.decoupled_poles == 1
+    np.testing.assert_allclose(loop.poles, paper_loop.poles, rtol=1e-9)
+    assert loop.gain_margin_low == pytest.approx(paper_loop.gain_margin_low,
+                                                 rel=1e-9)
+
+
+def test_refusals():
+    with pytest.raises(UserError, match="model = 'plant' cannot be "
+                       "linearized.*use one of minimal"):
+        analyze_loop(load_scenario("B1"))
+    with pytest.raises(UserError, match="actuator.max_force = 10000.0 N "
+                       "is below the force that holds"):
+        analyze_loop(load_scenario("A1").replace(
+            actuator=ActuatorConfig(max_force=1e4)))
+
+
+def test_written_summary_and_bode(paper_loop, tmp_path):
+    json_path, png_path = write_analysis(paper_loop, tmp_path)
+    data = json.loads(json_path.read_text())
+    assert data["stable"] is True and data["gain_margin_high"] is None
+    assert data["phase_margin"] == pytest.approx(paper_loop.phase_margin)
+    assert png_path.stat().st_size > 10_000
