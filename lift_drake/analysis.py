@@ -212,10 +212,9 @@ def _sides(scenario):
     return controller_side, controller, plant_side, model, actuator
 
 
-def _set_actuator(actuator, root, force: float, config) -> None:
+def _set_actuator(actuator, root, force: float) -> None:
     if actuator is not None:
-        actuator.GetMyMutableContextFromRoot(root) \
-            .SetContinuousState([force / config.max_force])
+        actuator.SetForce(actuator.GetMyMutableContextFromRoot(root), force)
 
 
 def analyze_loop(scenario) -> LoopAnalysis:
@@ -244,7 +243,7 @@ def analyze_loop(scenario) -> LoopAnalysis:
     plant_context = plant_side.CreateDefaultContext()
     model.SetLiftParameters(plant_context, lift)
     model.SetRestState(plant_context, h_e)
-    _set_actuator(actuator, plant_context, force, scenario.actuator)
+    _set_actuator(actuator, plant_context, force)
     plant_side.get_input_port().FixValue(plant_context, [force])
     y_op = plant_side.get_output_port().Eval(plant_context)
     plant = _linearize(plant_side, plant_context)
@@ -266,9 +265,7 @@ def analyze_loop(scenario) -> LoopAnalysis:
     built = build_diagram(scenario)
     context = built.create_context()
     built.model.SetRestState(context, h_e)
-    _set_actuator(built.diagram.GetSubsystemByName("actuator")
-                  if scenario.actuator is not None else None, context,
-                  force, scenario.actuator)
+    _set_actuator(built.actuator, context, force)
     context.SetTime(t_op)
     whole = Linearize(built.diagram, context,
                       input_port_index=_NO_INPUT,

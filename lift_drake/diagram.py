@@ -59,6 +59,8 @@ class LiftDiagram:
     batched: tuple = ()
     """The signals computed from the model's recorded state by
     ``model.batch_outputs``, all samples at once."""
+    actuator: object = None
+    """The ActuatorModel between controller and model, if any."""
 
     @property
     def is_discrete(self) -> bool:
@@ -82,6 +84,14 @@ class LiftDiagram:
         self.model.SetLiftParameters(context, scenario.lift)
         self.controller.SetParameters(context, scenario.lift)
         self.model.SetRestState(context, scenario.start_height)
+        if self.actuator is not None:
+            # At rest: the actuator holds the lift (eq. 39).
+            from lift_drake.design import equilibrium_force_at_height
+
+            self.actuator.SetForce(
+                self.actuator.GetMyMutableContextFromRoot(context),
+                equilibrium_force_at_height(scenario.lift,
+                                            scenario.start_height))
         return context
 
 
@@ -119,8 +129,10 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
                 for name in (*controller.logged_outputs, "control_force")]
     if scenario.actuator is not None:
         signals.append(Signal("applied_force", applied, ("applied_force",)))
-    result = LiftDiagram(diagram=None, scenario=scenario, model=model,
-                         controller=controller, signals=signals)
+    result = LiftDiagram(
+        diagram=None, scenario=scenario, model=model, controller=controller,
+        signals=signals, actuator=(None if scenario.actuator is None
+                                   else actuator))
 
     result.batched = tuple(s.name for s in signals
                            if s.name in model.batched_outputs)

@@ -91,6 +91,13 @@ def ActuatorModel_(T):
                 {self.all_input_ports_ticket(),
                  self.all_parameters_ticket()})
 
+        def SetForce(self, context, force: float) -> None:
+            """Puts the applied force of this actuator's ``context`` at
+            ``force`` (clamped to |F| <= F_max)."""
+            F_max = context.get_numeric_parameter(0).CopyToVector()[0]
+            context.SetContinuousState(
+                [_clamp(force, -F_max, F_max) / F_max])
+
         def _applied(self, context, out):
             F_max = context.get_numeric_parameter(0).CopyToVector()[0]
             out.SetAtIndex(0, F_max * context.get_continuous_state_vector()[0])
