@@ -13,6 +13,12 @@
 3. The whole campaign command, and a 3 x 3 sweep over k_c and sigma_c
    multipliers on the plant run serially and on every core (one diagram
    per process, the gains set in its context).
+4. ``lift-drake tune`` of the shipped specification raise_2000kg: wall
+   time, simulations and their cost.
+
+``--only SECTION ...`` runs some sections (models, work_precision,
+closed_chain_costs, campaign, sweep, tuning) and keeps the others' figures
+from the existing results.json.
 
 ``--baseline DIR`` times every configuration of 1. on another checkout too
 (same machine, same run), for a before/after.
@@ -272,6 +278,22 @@ def sweep(progress) -> dict:
             "speed_up": serial / parallel}
 
 
+def tuning(progress) -> dict:
+    from lift_drake.tuning import load_spec, tune
+
+    progress("  lift-drake tune raise_2000kg ...")
+    spec, folder = load_spec("raise_2000kg")
+    candidates = []
+    result = tune(spec, folder, log=lambda n, m: candidates.append(m))
+    return {"spec": spec.name, "wall_s": result.wall_time,
+            "candidates": len(candidates),
+            "simulations": result.simulations,
+            "simulated_s": result.simulated_seconds,
+            "s_per_simulation": result.wall_time / result.simulations,
+            "verified": result.verified, "binding": result.binding,
+            "smallest_margin": max(candidates)}
+
+
 def markdown(results: dict) -> str:
     m = results["machine"]
     lines = [f"Machine: {m['cpu']}, {m['cores']} cores, Python {m['python']},"
@@ -348,6 +370,15 @@ def markdown(results: dict) -> str:
               f"multipliers): {s['serial_wall_s']:.1f} s serial, "
               f"{s['parallel_wall_s']:.1f} s on {s['jobs']} processes, "
               f"speed-up {s['speed_up']:.2f}."]
+    if "tuning" in results:
+        t = results["tuning"]
+        lines += ["", f"**Tuning** `lift-drake tune {t['spec']}`: "
+                  f"{t['wall_s']:.1f} s wall, {t['candidates']} candidates, "
+                  f"{t['simulations']} simulations ({t['simulated_s']:.0f} s "
+                  f"simulated, {t['s_per_simulation']:.3f} s each on average, "
+                  "the SAP checks included); "
+                  f"{'met' if t['verified'] else 'NOT met'}, smallest margin "
+                  f"{t['smallest_margin']:+.3f} ({t['binding']})."]
     return "\n".join(lines) + "\n"
 
 
@@ -377,6 +408,10 @@ def work_precision_png(results: dict, filename: Path) -> None:
     save_figure(figure, filename)
 
 
+SECTIONS = ("models", "work_precision", "closed_chain_costs", "campaign",
+            "sweep", "tuning")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -385,33 +420,45 @@ def main() -> None:
                         "checkout (e.g. a git worktree of an older commit) "
                         "to time beside this one, configuration by "
                         "configuration")
+    parser.add_argument("--only", nargs="+", choices=SECTIONS,
+                        help="run only these sections, keeping the others "
+                        "from the existing results.json")
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error(f"--repeats {args.repeats} is invalid: must be >= 1")
     from lift_drake.io import write_text_atomic
 
     progress = lambda text: print(text, flush=True)  # noqa: E731
-    progress("reference ...")
-    ref = reference_height()
     from lift_drake.campaign import machine_info
 
-    results = {"machine": machine_info(), "repeats": args.repeats}
+    out = Path(args.out)
+    sections = args.only or SECTIONS
+    results = {}
+    if args.only and (out / "results.json").is_file():
+        results = json.loads((out / "results.json").read_text())
+    results.update({"machine": machine_info(), "repeats": args.repeats})
+    if {"models", "work_precision"} & set(sections):
+        progress("reference ...")
+        ref = reference_height()
     if args.baseline:
         baseline = str(Path(args.baseline).resolve())
         commit = subprocess.run(["git", "-C", baseline, "rev-parse",
                                  "--short", "HEAD"], capture_output=True,
                                 text=True).stdout.strip()
         results["baseline"] = {"folder": baseline, "commit": commit}
-    progress("models on case B1:")
-    results["models"] = model_speed(args.repeats, ref, progress,
-                                    args.baseline and baseline)
-    progress("work-precision:")
-    results["work_precision"] = work_precision(ref, progress)
-    results["closed_chain_costs"] = closed_chain_costs(progress)
-    progress("campaign and sweep:")
-    results["campaign"] = campaign_time(progress)
-    results["sweep"] = sweep(progress)
-    out = Path(args.out)
+    if "models" in sections:
+        progress("models on case B1:")
+        results["models"] = model_speed(args.repeats, ref, progress,
+                                        args.baseline and baseline)
+    if "work_precision" in sections:
+        progress("work-precision:")
+        results["work_precision"] = work_precision(ref, progress)
+    if "closed_chain_costs" in sections:
+        results["closed_chain_costs"] = closed_chain_costs(progress)
+    for name, function in (("campaign", campaign_time), ("sweep", sweep),
+                           ("tuning", tuning)):
+        if name in sections:
+            results[name] = function(progress)
     write_text_atomic(out / "results.json", json.dumps(results, indent=2)
                       + "\n")
     write_text_atomic(out / "results.md", markdown(results))

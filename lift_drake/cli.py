@@ -216,6 +216,27 @@ def _cmd_analyze(args) -> None:
         print(f"wrote {path}")
 
 
+def _cmd_tune(args) -> int:
+    from lift_drake.tuning import load_spec, tune, write_tuning
+
+    spec, folder = load_spec(args.spec)
+    out = Path(args.out)
+    check_writable(out / f"{spec.name}_tuned.yaml")
+
+    tty = sys.stderr.isatty()
+
+    def log(count, margin):
+        if tty or count % 10 == 0:
+            print(f"  candidate {count:3d}: smallest margin {margin:+.4f}",
+                  end="\r" if tty else "\n", file=sys.stderr, flush=True)
+
+    result = tune(spec, folder, log=log)
+    print(result.to_text())
+    for path in write_tuning(result, out, folder):
+        print(f"wrote {path}")
+    return 0 if result.verified else 1
+
+
 def check_writable(path: Path) -> None:
     """Raises a one-line OutputError unless ``path`` can be written: its
     folder exists or can be made, and is writable."""
@@ -294,6 +315,17 @@ def build_parser() -> argparse.ArgumentParser:
                          "<scenario>_bode.png (default: output/analysis)")
     analyze.set_defaults(func=_cmd_analyze)
 
+    tune = sub.add_parser(
+        "tune", help="tune the tracking controller and its plan to a "
+        "specification (exit status 1 if it cannot be met)")
+    tune.add_argument("spec", help="a specification YAML file, or a shipped "
+                      "one: raise_2000kg, too_fast")
+    tune.add_argument("--out", default="output/tuning",
+                      help="folder of <name>_tuned.yaml (a scenario for "
+                      "'lift-drake run'), <name>_tuning.json and .txt "
+                      "(default: output/tuning)")
+    tune.set_defaults(func=_cmd_tune)
+
     scenarios = sub.add_parser("scenarios", help="list the named scenarios")
     scenarios.set_defaults(func=_cmd_scenarios)
 
@@ -321,7 +353,8 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-EXIT_STATUSES = {0: "success", 2: "bad input or environment: a value, a "
+EXIT_STATUSES = {0: "success", 1: "lift-drake tune: the specification "
+                 "cannot be met (the best compromise is written)", 2: "bad input or environment: a value, a "
                  "file, a setting or an output path (one line says which)",
                  3: "the run failed as a run: it diverged, left the lift's "
                  "range, opened its closures, hit --max-wall or Drake's "
@@ -348,7 +381,7 @@ def main(argv=None) -> int:
     if threading_is_main():
         signal.signal(signal.SIGTERM, _terminate)
     try:
-        args.func(args)
+        status = args.func(args) or 0
         sys.stdout.flush()
     except USER_ERRORS as e:
         print(f"lift-drake: error: {_one_line(e)}", file=sys.stderr)
@@ -370,7 +403,7 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("lift-drake: interrupted", file=sys.stderr)
         return 130
-    return 0
+    return status
 
 
 def threading_is_main() -> bool:

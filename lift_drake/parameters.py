@@ -139,7 +139,9 @@ class Inertia:
     """[I_xx (axial), I_yy, I_zz] of a roller (see the class docstring)."""
 
     def validate(self, prefix: str = "inertia") -> None:
-        for name in ("load_mass", "bar_mass", "platform_mass", "roller_mass"):
+        # An empty platform (no payload) is a case a lift is signed off for.
+        check_nonnegative(f"{prefix}.load_mass", self.load_mass)
+        for name in ("bar_mass", "platform_mass", "roller_mass"):
             check_positive(f"{prefix}.{name}", getattr(self, name))
         for name in ("bar_moments", "platform_moments", "roller_moments"):
             _check_moments(f"{prefix}.{name}", getattr(self, name))

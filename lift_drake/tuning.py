@@ -1,0 +1,558 @@
+"""Automatic tuning of the tracking controller and its plan to a
+specification (``lift-drake tune SPEC.yaml``).
+
+A ``TuningSpec`` states what the lift must do (from h_0 to h_e within a
+motion time) and within which limits (actuator force, overshoot, settling
+after the motion, platform acceleration), over a payload range. The
+design variables are four:
+
+* f_n and xi, the natural frequency and damping ratio of the loop
+  linearized at theta_e, which the pole placement of eqs. (72)-(75) turns
+  into k_c and sigma_c (``design.design_gains``); they start at the base
+  scenario's (the paper's 5 Hz and 2);
+* omega_i (rad/s), the integral action k_i = k_c omega_i, which removes
+  what the feedforward's model misses (the payload, when the feedforward
+  assumes a fixed nominal one, ``TuningSpec.nominal_payload``; by default
+  it uses the payload the lift senses at rest, as a lift's overload
+  sensing does);
+* alpha, the plan's acceleration as a fraction of the acceleration
+  limit. The S-curve (``plans.s_curve_plan``) takes a_max = alpha A_max,
+  a jerk phase of a tenth of the motion time, and the lowest top speed
+  that ends the motion within the motion time (the motion time is met by
+  construction, or the plan cannot meet it at that acceleration).
+
+Each variable is kept in a range where the minimal model's runs stay
+cheap and meaningful (``Design.BOUNDS``).
+
+A candidate is run on the minimal model at both ends of the payload range,
+through the actuator model (saturation at the force limit, the spec's lag)
+with the back-calculation anti-windup. Each limit gives a normalized
+margin (limit - value) / limit; the tuner maximizes the smallest margin
+over limits and payloads (the motion time's, 0 for a plan that fits, only
+when negative) with scipy.optimize's Nelder-Mead, a
+derivative-free local method (the metrics, a sampled peak, a settling
+time, are not smooth in the design variables), started at the paper's pole
+placement. A smallest margin >= 0 meets the specification; below 0 the
+result is the best compromise and the limit with the smallest margin is the
+one that binds. The winner is then checked again on the minimal model at the
+scenario's own accuracy (Table 7) and on the SAP plant.
+"""
+
+import json
+import math
+import time
+import typing
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lift_drake.errors import RunError, UserError
+from lift_drake.parameters import check_nonnegative, check_positive
+
+LIMITS = ("max_force", "max_overshoot", "max_settling_time",
+          "max_acceleration", "motion_time")
+"""The specification's limits, in the order margins are reported."""
+
+
+@dataclass
+class TuningSpec:
+    """What ``lift-drake tune`` must achieve (YAML; defaults: the issue's
+    example, a 2000 kg payload raised 0.3 -> 1.0 m within 3 s)."""
+
+    name: str = "tuning"
+    """A label for the output files."""
+    base: str = "A1"
+    """The scenario (a named one or a YAML file, relative to the spec's
+    folder) that gives the lift, its heights and the simulator."""
+    motion_time: float = 3.0
+    """s: the plan must bring the platform from h_0 to h_e within it."""
+    max_force: float = 2.5e5
+    """N: the largest force the actuator delivers; the command must stay
+    within it (the actuator saturates there)."""
+    max_overshoot: float = 0.5
+    """%: (max h - h_e) / h_e, the paper's convention (Tables 8-9)."""
+    max_settling_time: float = 1.0
+    """s after the motion's end until h stays within ``settling_band``."""
+    settling_band: float = 0.01
+    """The settling band as a fraction of h_e (1 %: 1 cm at 1 m)."""
+    max_acceleration: float = 2.0
+    """m/s^2: the largest |h''| of the platform."""
+    payload_range: typing.List[float] = field(
+        default_factory=lambda: [0.0, 2000.0])
+    """kg: [lightest, heaviest] payload the design must hold over."""
+    nominal_payload: typing.Optional[float] = None
+    """kg: a fixed payload the feedforward assumes whatever the lift
+    carries; None: the payload the lift carries (sensed at rest)."""
+    actuator_time_constant: float = 0.01
+    """s: the actuator's lag (``ActuatorConfig.time_constant``)."""
+    back_calculation_time: float = 0.05
+    """s: T_t of the integral's anti-windup."""
+    max_evaluations: int = 60
+    """The most candidates the optimizer may simulate (each at both
+    payloads)."""
+    verify_model: str = "plant"
+    """The model the winner is checked on besides the minimal model."""
+
+    def validate(self) -> "TuningSpec":
+        for name in ("motion_time", "max_force", "max_overshoot",
+                     "max_settling_time", "settling_band",
+                     "max_acceleration", "actuator_time_constant",
+                     "back_calculation_time"):
+            check_positive(name, getattr(self, name))
+        if len(self.payload_range) != 2 or not \
+                0 <= self.payload_range[0] <= self.payload_range[1]:
+            raise UserError(
+                f"payload_range = {self.payload_range!r} is invalid: must "
+                "be [lightest, heaviest] with 0 <= lightest <= heaviest (kg)")
+        if self.nominal_payload is not None:
+            check_nonnegative("nominal_payload", self.nominal_payload)
+        if not (isinstance(self.max_evaluations, int)
+                and self.max_evaluations >= 5):
+            raise UserError(f"max_evaluations = {self.max_evaluations!r} is "
+                            "invalid: must be a whole number >= 5")
+        from lift_drake.models import MODELS
+
+        MODELS.get(self.verify_model)
+        return self
+
+
+
+@dataclass
+class Design:
+    """One point of the design space."""
+
+    natural_frequency: float
+    """f_n (Hz) of the loop at theta_e (eq. 74)."""
+    damping_ratio: float
+    """xi (eq. 75)."""
+    integral_frequency: float
+    """omega_i (rad/s): k_i = k_c omega_i."""
+    acceleration_fraction: float
+    """alpha: the plan's acceleration over the spec's limit."""
+
+    BOUNDS = ((0.5, 20.0), (0.3, 5.0), (1e-3, 30.0), (0.05, 1.0))
+    """The range of each variable, in field order."""
+
+    def in_bounds(self) -> bool:
+        values = (self.natural_frequency, self.damping_ratio,
+                  self.integral_frequency, self.acceleration_fraction)
+        return all(low <= v <= high
+                   for v, (low, high) in zip(values, self.BOUNDS))
+
+    @classmethod
+    def from_vector(cls, x) -> "Design":
+        """From the optimizer's unbounded variables (logs and a logit)."""
+        return cls(natural_frequency=math.exp(x[0]),
+                   damping_ratio=math.exp(x[1]),
+                   integral_frequency=math.exp(x[2]),
+                   acceleration_fraction=1.0 / (1.0 + math.exp(-x[3])))
+
+    def to_vector(self) -> np.ndarray:
+        a = self.acceleration_fraction
+        return np.array([math.log(self.natural_frequency),
+                         math.log(self.damping_ratio),
+                         math.log(self.integral_frequency),
+                         math.log(a / (1.0 - a))])
+
+
+@dataclass
+class Evaluation:
+    """A design's values against the limits at one payload."""
+
+    payload: float
+    values: dict
+    """limit name -> the run's value (force N, overshoot %, settling s
+    after the motion, acceleration m/s^2, plan duration s)."""
+    margins: dict
+    """limit name -> (limit - value) / limit."""
+    failure: str = ""
+    """Why the run failed (it diverged, collapsed); then every margin is
+    -1e3."""
+
+    @property
+    def smallest(self) -> tuple[str, float]:
+        """The limit with the smallest margin, and the margin; the motion
+        time's counts only when the plan does not fit (it is 0 when the
+        plan ends exactly on time)."""
+        margins = dict(self.margins)
+        if margins.get("motion_time", -1.0) >= 0:
+            del margins["motion_time"]
+        name = min(margins, key=margins.get)
+        return name, margins[name]
+
+
+def _load_base(spec: TuningSpec, folder: Path):
+    from lift_drake.scenario import load_scenario
+
+    base = spec.base
+    if base.endswith((".yaml", ".yml")) and not Path(base).is_absolute():
+        base = str(folder / base)
+    return load_scenario(base)
+
+
+def plan_limits(spec: TuningSpec, scenario, fraction: float):
+    """The S-curve limits of a design (see the module docstring)."""
+    from scipy.optimize import brentq
+
+    from lift_drake.controllers.plans import SCurveLimits, s_curve_plan
+
+    h_0 = scenario.lift.physical.initial_height
+    h_e = scenario.lift.physical.final_height
+    acceleration = fraction * spec.max_acceleration
+    jerk = acceleration / (0.1 * spec.motion_time)
+
+    def duration(speed):
+        return s_curve_plan(h_0, h_e, SCurveLimits(
+            speed, acceleration, jerk)).end_time()
+
+    # The fastest the limits allow: a speed beyond reach changes nothing.
+    top = 2 * math.sqrt(abs(h_e - h_0) * acceleration) + 1.0
+    # Aimed a hair inside the motion time, so that the root's tolerance
+    # never puts the plan's end past it.
+    target = spec.motion_time * (1 - 1e-6)
+    speed = top
+    if duration(top) < target:
+        speed = brentq(lambda v: duration(v) - target, 1e-6, top,
+                       xtol=1e-12)
+    return SCurveLimits(speed, acceleration, jerk)
+
+
+def design_scenario(spec: TuningSpec, base, design: Design, payload: float,
+                    model: str | None = None):
+    """The scenario that runs ``design`` with ``payload`` on the lift."""
+    from lift_drake.controllers.actuator import ActuatorConfig
+
+    scenario = base.replace(name=f"{spec.name}_{payload:g}kg",
+                            controller="tracking",
+                            model=model or base.model,
+                            actuator=ActuatorConfig(
+                                max_force=spec.max_force,
+                                time_constant=spec.actuator_time_constant))
+    lift = scenario.lift
+    lift.inertia.load_mass = float(payload)
+    lift.control.natural_frequency = design.natural_frequency
+    lift.control.damping_ratio = design.damping_ratio
+    lift.control.proportional_gain = lift.control.derivative_gain = None
+    tracking = scenario.tracking
+    tracking.plan = "s_curve"
+    tracking.limits = plan_limits(spec, scenario,
+                                  design.acceleration_fraction)
+    from lift_drake.design import feedback_gains
+
+    k_c, _ = feedback_gains(lift)
+    tracking.integral_gain = k_c * design.integral_frequency
+    tracking.back_calculation_time = spec.back_calculation_time
+    tracking.model_load_mass = spec.nominal_payload
+    scenario.duration = spec.motion_time + spec.max_settling_time + 1.0
+    return scenario.validate()
+
+
+def run_values(spec: TuningSpec, result) -> dict:
+    """The values the limits bound, from one run."""
+    from lift_drake.controllers.tracking import platform_plan
+    from lift_drake.metrics import maximum_overshoot, settling_time
+
+    scenario = result.scenario
+    h_e = scenario.lift.physical.final_height
+    t, h = result.time, result["h"]
+    motion_end = platform_plan(scenario.lift, scenario.tracking).end_time()
+    settled = settling_time(t, h, h_e, spec.settling_band)
+    return {
+        "max_force": float(np.max(np.abs(result["control_force"]))),
+        "max_overshoot": maximum_overshoot(h, h_e),
+        "max_settling_time": (math.inf if math.isnan(settled)
+                              else max(0.0, settled - motion_end)),
+        "max_acceleration": float(np.max(np.abs(
+            np.gradient(result["h_dot"], t)))),
+        "motion_time": motion_end,
+    }
+
+
+def evaluate(spec: TuningSpec, scenario, simulate_fn) -> Evaluation:
+    """Runs ``scenario`` and compares it with the limits."""
+    payload = scenario.lift.inertia.load_mass
+    try:
+        values = run_values(spec, simulate_fn(scenario, max_wall=MAX_WALL))
+    except RunError as e:
+        return Evaluation(payload, {}, {name: -1e3 for name in LIMITS},
+                          failure=str(e))
+    margins = {name: (getattr(spec, name) - values[name])
+               / getattr(spec, name) for name in LIMITS}
+    margins = {k: (-1e3 if not math.isfinite(v) else v)
+               for k, v in margins.items()}
+    return Evaluation(payload, values, margins)
+
+
+MAX_WALL = 30.0
+"""s: a candidate's run that takes longer is stopped and fails."""
+
+
+def _quick(scenario):
+    """The tuner's runs: accuracy 1e-6 and 2 ms output (the margins are
+    read to 1e-3; the winner is re-run at the scenario's accuracy)."""
+    from pydrake.systems.analysis import SimulatorConfig
+
+    return scenario.replace(output_period=2e-3, simulator=SimulatorConfig(
+        integration_scheme="runge_kutta5", accuracy=1e-6,
+        max_step_size=0.05))
+
+
+@dataclass
+class TuningResult:
+    spec: TuningSpec
+    design: Design
+    feasible: bool
+    binding: str
+    """The limit with the smallest margin (and its payload)."""
+    tuned: list
+    """Evaluations of the winner on the minimal model (tuning runs)."""
+    checked: dict = field(default_factory=dict)
+    """model -> Evaluations of the winner at the scenario's accuracy."""
+    simulations: int = 0
+    simulated_seconds: float = 0.0
+    wall_time: float = 0.0
+    gains: dict = field(default_factory=dict)
+    """k_c (N/m), sigma_c (N s/m), k_i (N/(m s)) and the plan limits."""
+    linear: dict = field(default_factory=dict)
+    """The tuned loop's linear analysis at the heaviest payload."""
+
+    @property
+    def verified(self) -> bool:
+        """The specification holds in every check, not only the tuning."""
+        return self.feasible and all(
+            e.smallest[1] >= 0 for evaluations in self.checked.values()
+            for e in evaluations)
+
+    def summary(self) -> dict:
+        def evaluation(e):
+            return {"payload": e.payload, "values": e.values,
+                    "margins": e.margins, "failure": e.failure}
+
+        return {"spec": asdict(self.spec), "design": asdict(self.design),
+                "gains": self.gains, "feasible": self.feasible,
+                "verified": self.verified, "binding": self.binding,
+                "tuning_runs": [evaluation(e) for e in self.tuned],
+                "checks": {m: [evaluation(e) for e in es]
+                           for m, es in self.checked.items()},
+                "linear_analysis": self.linear,
+                "simulations": self.simulations,
+                "simulated_seconds": self.simulated_seconds,
+                "wall_time": self.wall_time}
+
+    def to_text(self) -> str:
+        spec = self.spec
+        verdict = ("meets the specification" if self.verified else
+                   "meets it on the minimal model only" if self.feasible
+                   else "CANNOT meet the specification")
+        units = {"max_force": "N", "max_overshoot": "%",
+                 "max_settling_time": "s", "max_acceleration": "m/s^2",
+                 "motion_time": "s"}
+        lines = [f"Tuning {spec.name}: {verdict}; binding limit: "
+                 f"{self.binding}",
+                 f"  f_n = {self.design.natural_frequency:.4g} Hz, xi = "
+                 f"{self.design.damping_ratio:.4g}, omega_i = "
+                 f"{self.design.integral_frequency:.4g} rad/s, plan "
+                 f"acceleration {self.design.acceleration_fraction:.3f} x "
+                 "the limit",
+                 *(["  " + ", ".join(f"{k} = {v:.6g}" for k, v in
+                                     self.gains.items())] if self.gains
+                   else [])]
+        if self.linear:
+            lines.append(
+                f"  linear check at the heaviest payload: phase margin "
+                f"{self.linear['phase_margin']:.1f} deg, gain margin x"
+                f"{self.linear['gain_margin_low']:.3g} down, delay margin "
+                f"{self.linear['delay_margin'] * 1e3:.2f} ms")
+        runs = [(model, e) for model, es in self.checked.items()
+                for e in es] or [("minimal (tuning)", e) for e in self.tuned]
+        if runs:
+            lines.append("  value (margin) at each payload, re-run at the "
+                         "scenario's accuracy:")
+            lines.append(f"  {'limit':<18s}{'bound':>14s}" + "".join(
+                f"{f'{label} {e.payload:g} kg':>24s}" for label, e in runs))
+        for name in LIMITS if runs else ():
+            row = f"  {name:<18s}{getattr(spec, name):>8.4g} " \
+                  f"{units[name]:<5s}"
+            for _, e in runs:
+                row += f"{'failed':>24s}" if e.failure else \
+                    f"{e.values[name]:>14.4g} ({e.margins[name]:+6.1%})"
+            lines.append(row)
+        for label, e in runs:
+            if e.failure:
+                lines.append(f"  {label} {e.payload:g} kg failed: "
+                             f"{e.failure}")
+        lines.append(f"  {self.simulations} simulations "
+                     f"({self.simulated_seconds:.0f} s simulated) in "
+                     f"{self.wall_time:.1f} s")
+        return "\n".join(lines)
+
+
+def tune(spec: TuningSpec, folder: Path | str = ".", log=None) -> \
+        TuningResult:
+    """Tunes the tracking controller and its plan to ``spec`` (see the
+    module docstring); ``folder`` resolves a relative ``spec.base``."""
+    from scipy.optimize import minimize
+
+    from lift_drake.design import feedback_gains
+    from lift_drake.simulation import simulate
+
+    spec.validate()
+    start = time.perf_counter()
+    base = _load_base(spec, Path(folder))
+    counters = {"simulations": 0, "seconds": 0.0}
+
+    def counted(scenario, max_wall=None):
+        counters["simulations"] += 1
+        counters["seconds"] += scenario.duration
+        return simulate(scenario, max_wall=max_wall)
+
+    def evaluations(design, model=None, quick=True):
+        runs = []
+        for payload in spec.payload_range:
+            scenario = design_scenario(spec, base, design, payload, model)
+            runs.append(evaluate(spec, _quick(scenario) if quick
+                                 else scenario, counted))
+        return runs
+
+    start_design = Design(base.lift.control.natural_frequency,
+                          base.lift.control.damping_ratio, 1.0, 0.5)
+    holding = _holding_force(spec, base)
+    if holding >= spec.max_force:
+        return TuningResult(
+            spec=spec, design=start_design, feasible=False, tuned=[],
+            binding=f"max_force: {holding:.6g} N (eq. 39) holds the "
+            f"heaviest payload at the lowest height, more than the "
+            f"{spec.max_force:g} N allowed",
+            wall_time=time.perf_counter() - start)
+    cache = {}
+
+    def objective(x):
+        key = tuple(np.round(x, 12))
+        design = Design.from_vector(x)
+        if not design.in_bounds():
+            # Outside the ranges: worse than any run, and more so farther.
+            return 1e3 + float(np.sum(np.abs(x)))
+        if key not in cache:
+            runs = evaluations(design)
+            cache[key] = -min(e.smallest[1] for e in runs), runs
+            if log is not None:
+                log(len(cache), -cache[key][0])
+        return cache[key][0]
+
+    x0 = start_design.to_vector()
+    steps = np.diag([math.log(1.5), math.log(1.5), math.log(3.0), 1.0])
+    simplex = np.vstack([x0, x0 + steps])
+    minimize(objective, x0, method="Nelder-Mead", options={
+        "initial_simplex": simplex, "maxfev": spec.max_evaluations,
+        # Margins are read to 1e-3 (2 ms samples, accuracy 1e-6).
+        "xatol": 1e-2, "fatol": 1e-3})
+    best_value, tuned = min(cache.values(), key=lambda item: item[0])
+    best = Design.from_vector(min(cache, key=lambda k: cache[k][0]))
+
+    worst = min(tuned, key=lambda e: e.smallest[1])
+    result = TuningResult(
+        spec=spec, design=best, feasible=-best_value >= 0,
+        binding=f"{worst.smallest[0]} at {worst.payload:g} kg", tuned=tuned)
+    scenario = design_scenario(spec, base, best, spec.payload_range[1])
+    k_c, sigma_c = feedback_gains(scenario.lift)
+    limits = scenario.tracking.limits
+    result.gains = {"k_c": k_c, "sigma_c": sigma_c,
+                    "k_i": scenario.tracking.integral_gain,
+                    "plan_speed": limits.max_speed,
+                    "plan_acceleration": limits.max_acceleration,
+                    "plan_jerk": limits.max_jerk}
+    for model in dict.fromkeys(("minimal", spec.verify_model)):
+        result.checked[model] = evaluations(best, model, quick=False)
+    try:
+        from lift_drake.analysis import analyze_loop
+
+        loop = analyze_loop(scenario.replace(model="minimal",
+                                             actuator=None))
+        result.linear = {"phase_margin": loop.phase_margin,
+                         "gain_margin_low": loop.gain_margin_low,
+                         "delay_margin": loop.delay_margin,
+                         "poles": loop.summary()["poles"]}
+    except UserError:
+        pass
+    result.simulations = counters["simulations"]
+    result.simulated_seconds = counters["seconds"]
+    result.wall_time = time.perf_counter() - start
+    return result
+
+
+def _holding_force(spec: TuningSpec, base) -> float:
+    """|F| of eq. (39) for the heaviest payload at the lowest height."""
+    from lift_drake.design import equilibrium_force_at_height
+
+    lift = base.replace().lift
+    lift.inertia.load_mass = spec.payload_range[1]
+    lowest = min(lift.physical.initial_height, lift.physical.final_height)
+    return abs(equilibrium_force_at_height(lift, lowest))
+
+
+def tuned_scenario(result: TuningResult, folder: Path | str = "."):
+    """The winner as a scenario (at the heaviest payload) for
+    ``lift-drake run``."""
+    base = _load_base(result.spec, Path(folder))
+    scenario = design_scenario(result.spec, base, result.design,
+                               result.spec.payload_range[1])
+    scenario.name = f"{result.spec.name}_tuned"
+    scenario.description = (
+        f"tuned by lift-drake tune to {result.spec.name} "
+        f"({'feasible' if result.feasible else 'best compromise'}), at the "
+        "heaviest payload")
+    return scenario
+
+
+def named_specs() -> list[str]:
+    """The specifications shipped with lift_drake."""
+    from lift_drake.paths import SCENARIO_DIR
+
+    return sorted(p.stem for p in (SCENARIO_DIR / "specs").glob("*.yaml"))
+
+
+def load_spec(name_or_path) -> tuple[TuningSpec, Path]:
+    """A TuningSpec from a YAML file or a shipped one by name, and the
+    folder its relative paths start from."""
+    from lift_drake.io import ConfigError, load_yaml_typed
+    from lift_drake.paths import SCENARIO_DIR
+
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        path = SCENARIO_DIR / "specs" / f"{name_or_path}.yaml"
+        if not path.is_file():
+            raise ConfigError(
+                f"unknown specification {str(name_or_path)!r}: the shipped "
+                f"ones are {', '.join(named_specs())}, or give a .yaml file")
+    spec = load_yaml_typed(TuningSpec, path)
+    if spec.name == "tuning":
+        spec.name = path.stem
+    return spec.validate(), path.parent
+
+
+def write_tuning(result: TuningResult, folder, spec_folder=".") -> list:
+    """Writes ``<name>_tuned.yaml`` (a scenario), ``<name>_tuning.json``
+    and ``<name>_tuning.txt`` into ``folder``, each whole or not at all."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from lift_drake.io import write_text_atomic
+    from lift_drake.scenario import Scenario
+
+    folder = Path(folder)
+    name = result.spec.name
+    scenario = tuned_scenario(result, spec_folder)
+    paths = [
+        write_text_atomic(folder / f"{name}_tuned.yaml",
+                          "# " + result.to_text().splitlines()[0] + "\n"
+                          + yaml_dump_typed(scenario, defaults=Scenario())),
+        write_text_atomic(folder / f"{name}_tuning.json", json.dumps(
+            result.summary(), indent=2, default=_json_number)),
+        write_text_atomic(folder / f"{name}_tuning.txt",
+                          result.to_text() + "\n"),
+    ]
+    return paths
+
+
+def _json_number(value):
+    return float(value)
