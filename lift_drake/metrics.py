@@ -106,3 +106,54 @@ def run_metrics(result) -> RunMetrics:
         peak_control_force=float(np.max(np.abs(result["control_force"]))),
         max_constraint_violation=(None if violation is None
                                   else float(np.max(violation))))
+
+
+@dataclass
+class MotionMetrics:
+    """What a motion asks of the actuator and gives the payload (the
+    controller comparison of the README)."""
+
+    rise_time: float
+    """s (the paper's convention, above)."""
+    maximum_overshoot: float
+    """%."""
+    settling_time: float
+    """s, 5 % band."""
+    peak_force: float
+    """max |F| applied to the lift (N): the actuator's output when the
+    scenario has an actuator model, else the controller's command."""
+    peak_force_rate: float
+    """max |dF/dt| (N/s) of that force, from its samples."""
+    peak_acceleration: float
+    """max |h''| (m/s^2) of the platform, from the samples of h'."""
+    rms_tracking_error: float
+    """RMS of h - h_ref(t) (m) over the run, h_ref the given plan."""
+    actuator_energy: float
+    """The actuator's absolute mechanical work, integral of |F s'| dt (J)."""
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def motion_metrics(result, plan) -> MotionMetrics:
+    """The MotionMetrics of a ``RunResult`` against the platform ``plan``
+    (a ``PiecewisePolynomial`` h_ref(t), held at its end value after it)."""
+    t, h = result.time, result["h"]
+    h_e = result.scenario.lift.physical.final_height
+    force = result["applied_force"] if "applied_force" in \
+        result.signal_columns else result["control_force"]
+    end = plan.end_time()
+    reference = np.array([plan.value(min(max(time, plan.start_time()),
+                                         end))[0, 0] for time in t])
+    power = np.abs(force * result["actuator_speed"])
+    return MotionMetrics(
+        rise_time=rise_time(t, h, h_e),
+        maximum_overshoot=maximum_overshoot(h, h_e),
+        settling_time=settling_time(t, h, h_e),
+        peak_force=float(np.max(np.abs(force))),
+        peak_force_rate=float(np.max(np.abs(np.gradient(force, t)))),
+        peak_acceleration=float(np.max(np.abs(np.gradient(result["h_dot"],
+                                                          t)))),
+        rms_tracking_error=float(np.sqrt(np.mean((h - reference)**2))),
+        actuator_energy=float(np.sum(0.5 * (power[1:] + power[:-1])
+                                     * np.diff(t))))

@@ -57,3 +57,26 @@ def test_never_settles_and_never_rises():
     assert math.isnan(settling_time(T, y, 1.0))
     assert math.isnan(rise_time(T, y, 1.0))
     assert settling_time(T, np.ones_like(T), 1.0) == 0.0
+
+
+def test_motion_metrics_of_a_tracked_smoothstep():
+    """The tracking controller on A1 along the smoothstep over T_a = 2.5 s
+    (minimal model, accuracy 1e-8, 1 ms samples)."""
+    from lift_drake.comparison import Case
+    from lift_drake.controllers.plans import smoothstep_plan
+    from lift_drake.metrics import motion_metrics
+    from lift_drake.simulation import simulate
+
+    run = simulate(Case("A1", "tracking", False).scenario(duration=4.0))
+    m = motion_metrics(run, smoothstep_plan(0.3, 1.0, 2.5))
+    lift = run.scenario.lift
+    # The smoothstep's largest h'' is 6 D / T_a^2 at its ends; the samples'
+    # one-sided difference at t = 0 is off by dt/2 h''' (4e-4 relative).
+    assert m.peak_acceleration == pytest.approx(6 * 0.7 / 2.5**2, rel=1e-3)
+    assert m.rms_tracking_error < 1e-6
+    # Eq. (39) integrates to m_e g dh: the actuator's work is that plus
+    # what the roller dampers take (0.27 % measured), never less.
+    _, m_e, _ = lift.lumped_masses()
+    lifted = m_e * lift.g * 0.7
+    assert lifted < m.actuator_energy < 1.01 * lifted
+    assert m.peak_force == pytest.approx(np.abs(run["control_force"]).max())

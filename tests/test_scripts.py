@@ -12,6 +12,7 @@ SCRIPTS = {
     "simulate_minimal.py": ["--duration", "1"],
     "simulate_plant.py": ["--duration", "0.3", "--out", "{tmp}/b1.png"],
     "gain_sweep.py": ["--duration", "0.3", "--scales", "1", "2"],
+    "controller_comparison.py": ["--duration", "0.3", "--out", "{tmp}"],
 }
 
 

@@ -119,10 +119,14 @@ def plan_reference(params: LiftParameters, platform: PiecewisePolynomial,
     With theta = asin(h / L): theta' = h' / (L cos theta) and
     theta'' = (h'' + L sin(theta) theta'^2) / (L cos theta); then
     F_c = (f_b(theta, theta') - I_e(theta) theta'') / (L sin theta)."""
+    held = not platform.start_time() <= t < platform.end_time()
     t = min(max(t, platform.start_time()), platform.end_time())
     h = platform.value(t)[0, 0]
-    h_dot = platform.EvalDerivative(t, 1)[0, 0]
-    h_ddot = platform.EvalDerivative(t, 2)[0, 0]
+    # Before and after the plan the platform is held at rest: the end
+    # values of h' and h'' (the smoothstep's h'' is not 0 there) do not
+    # carry on.
+    h_dot = 0.0 if held else platform.EvalDerivative(t, 1)[0, 0]
+    h_ddot = 0.0 if held else platform.EvalDerivative(t, 2)[0, 0]
     L = params.L
     theta = math.asin(h / L)
     theta_dot = h_dot / (L * math.cos(theta))

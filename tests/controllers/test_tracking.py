@@ -73,12 +73,17 @@ def a1_tracking():
     return load_scenario("A1").replace(controller="tracking")
 
 
-def test_tracking_follows_its_plan(a1_tracking):
+@pytest.mark.parametrize("plan", ["s_curve", "smoothstep"])
+def test_tracking_follows_its_plan(a1_tracking, plan):
     """No actuator limit, the minimal model: the inverse dynamics are the
-    model's own, so the PD only corrects the plan's sampling (2 ms cubic
-    Hermite) and the integration: RMS error 3e-8 m measured, bound 1e-4 m
-    (the issue's)."""
-    run = simulate(a1_tracking)
+    model's own, so the PD only corrects the integration's error (accuracy
+    1e-8): RMS error 1.0e-8 m measured (both plans), bound 1e-4 m (the issue's). The
+    smoothstep ends with h'' != 0: after its end the plan must hold the
+    platform at rest, or the feedforward keeps an inertial force and the
+    lift settles off h_e (0.7 mm, the bug this guards against)."""
+    case = a1_tracking.replace()
+    case.tracking.plan = plan
+    run = simulate(case)
     error = run["s"] - run["reference_position"]
     assert np.sqrt(np.mean(error**2)) < 1e-4
     assert abs(run["h"][-1] - 1.0) < 1e-9
