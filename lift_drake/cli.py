@@ -4,6 +4,7 @@
     lift-drake run SCENARIO [--model M] [--out DIR] [--meshcat] [--html FILE]
     lift-drake analyze SCENARIO [--model M] [--out DIR]   poles, margins, Bode
     lift-drake tune SPEC [--out DIR]       controller and plan for a specification
+    lift-drake loads SCENARIO [--heights H ...] [--out DIR]   pin and roller loads
     lift-drake scenarios                   list the named scenarios
     lift-drake design [--params FILE]      Section 4 design summary
     lift-drake statics [--params FILE] [--heights H ...]   eq. 39 over the range
@@ -237,6 +238,53 @@ def _cmd_tune(args) -> int:
     return 0 if result.verified else 1
 
 
+def _cmd_loads(args) -> None:
+    import numpy as np
+
+    from lift_drake.loads import (run_rows, static_loads, static_rows,
+                                  summary, summary_text, write_loads)
+    from lift_drake.parameters import check_height
+    from lift_drake.scenario import load_scenario
+    from lift_drake.simulation import simulate
+
+    scenario = load_scenario(args.scenario)
+    changes = {"model": args.model, "record_loads": True}
+    if args.duration is not None:
+        changes["duration"] = args.duration
+    scenario = scenario.replace(**changes).validate()
+    if scenario.mechanism is not None:
+        from lift_drake.errors import UserError
+
+        raise UserError("lift-drake loads takes the paper's lift (the "
+                        "scenario's lift parameters), not a mechanism file")
+    lift = scenario.lift
+    out = Path(args.out)
+    check_writable(out / "loads_summary.json")
+    if args.heights:
+        heights = args.heights
+        for h in heights:
+            check_height("--heights", h, lift.L)
+    else:
+        heights = np.linspace(lift.physical.initial_height,
+                              lift.physical.final_height, args.points)
+    statics = [static_loads(lift, float(h), args.actuation)
+               for h in heights]
+    static = static_rows(statics, lift, args.actuation)
+    run = None
+    if args.actuation == "front":
+        print(f"running {scenario.name} on the {scenario.model} model for "
+              f"its joint forces ...", file=sys.stderr)
+        run = run_rows(simulate(scenario, progress=_progress))
+    else:
+        print("--actuation shared is a static load case (the models are "
+              "actuated on the front roller): no run", file=sys.stderr)
+    note = (f"actuation {args.actuation}; minimum-norm multipliers of an "
+            "overconstrained lift (lift_drake.loads)")
+    print(summary_text(summary(static, run)))
+    for path in write_loads(out, static, run, note):
+        print(f"wrote {path}")
+
+
 def check_writable(path: Path) -> None:
     """Raises a one-line OutputError unless ``path`` can be written: its
     folder exists or can be made, and is writable."""
@@ -325,6 +373,30 @@ def build_parser() -> argparse.ArgumentParser:
                       "'lift-drake run'), <name>_tuning.json and .txt "
                       "(default: output/tuning)")
     tune.set_defaults(func=_cmd_tune)
+
+    loads = sub.add_parser(
+        "loads", help="the force in every pin and roller: static over the "
+        "height range (eq. 39 held) and along the scenario's run")
+    loads.add_argument("scenario", help="a named scenario or a scenario "
+                       "YAML file (its lift, heights and run)")
+    loads.add_argument("--model", choices=[
+        name for name in MODELS_CHOICES if MODELS.get(name).gives_loads],
+        default="redundant", help="the model of the run (default: "
+        "redundant, Section 5, whose multipliers give every joint)")
+    loads.add_argument("--heights", type=float, nargs="+",
+                       help="static heights (m; default: --points from "
+                       "h_0 to h_e)")
+    loads.add_argument("--points", type=_positive_int, default=15,
+                       help="static heights from h_0 to h_e (default 15)")
+    loads.add_argument("--actuation", choices=("front", "shared"),
+                       default="front", help="the paper's actuator on the "
+                       "front bottom roller (default), or half on each "
+                       "bottom roller (a static case only)")
+    loads.add_argument("--duration", type=_positive_float,
+                       help="override the run's simulated time (s)")
+    loads.add_argument("--out", default="output/loads",
+                       help="output folder (default: output/loads)")
+    loads.set_defaults(func=_cmd_loads)
 
     scenarios = sub.add_parser("scenarios", help="list the named scenarios")
     scenarios.set_defaults(func=_cmd_scenarios)

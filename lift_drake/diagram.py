@@ -125,6 +125,9 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
                       ACTUATOR_STATE_NAMES)]
     signals += [Signal(name, model.GetOutputPort(name), tuple(columns))
                 for name, columns in model.extra_outputs.items()]
+    if scenario.record_loads:
+        signals += [Signal(name, model.GetOutputPort(name), tuple(columns))
+                    for name, columns in model.load_outputs.items()]
     signals += [Signal(name, controller.GetOutputPort(name), (name,))
                 for name in (*controller.logged_outputs, "control_force")]
     if scenario.actuator is not None:

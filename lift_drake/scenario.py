@@ -137,6 +137,10 @@ class Scenario:
     """An actuator model between controller and lift (force saturation,
     rate limit, lag; ``controllers.actuator``); None: the controller's
     force is applied as it is, as in the paper."""
+    record_loads: bool = False
+    """Record the joints' forces (``lift_drake.loads``) with the run:
+    the models that give them (the redundant model) add their
+    ``load_outputs`` to the recorded signals."""
     closure_tolerance: float = 1e-3
     """The largest loop-closure gap (m) a run of a model with closures may
     reach before it is stopped as failed: 18 times the SAP plant's gap at
@@ -154,6 +158,12 @@ class Scenario:
             if self.mechanism is not None:
                 self.load_mechanism()
             model.check_scenario(self)
+            if self.record_loads and not model.gives_loads:
+                raise UserError(
+                    f"record_loads is invalid for model {self.model!r}, "
+                    "which gives no joint forces: use one of "
+                    + ", ".join(n for n in MODELS.names()
+                                if MODELS.get(n).gives_loads))
             controller.check_scenario(self)
             if self.actuator is not None:
                 self.actuator.validate()

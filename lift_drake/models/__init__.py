@@ -43,6 +43,12 @@ class LiftModel:
     marker = "x"
     """Figure 13's marker of the model."""
     extra_outputs: dict = {}
+    load_outputs: dict = {}
+    """Output port name -> column names of the joints' forces
+    (``lift_drake.loads``), recorded when the scenario asks
+    (``record_loads``); empty: the model gives none."""
+    gives_loads = False
+    """True: the model's instances have ``load_outputs``."""
     """Output port name -> column names of further recorded outputs."""
     is_discrete = False
     """True: the model steps itself (a discrete plant) and is recorded by

@@ -456,6 +456,7 @@ class RedundantLiftModel(LeafSystem, LiftModel):
     """
 
     label = "redundant model"
+    gives_loads = True
     marker = "s"
     expected_cost = 0.6
     reads_mechanism_files = True
@@ -490,6 +491,16 @@ class RedundantLiftModel(LeafSystem, LiftModel):
             "state", 2 * f.n_q,
             lambda context, out: out.SetFromVector(self._state(context)),
             {self.all_state_ticket()})
+        from lift_drake.loads import JointLoads
+
+        self._loads = JointLoads(f)
+        self.load_outputs = {"joint_forces": tuple(
+            f"{joint.name}.{axis}" for joint in mechanism.joints
+            for axis in ("fx", "fy", "fz"))}
+        self.DeclareVectorOutputPort(
+            "joint_forces", 3 * len(mechanism.joints), self._calc_loads,
+            {self.all_state_ticket(), self.all_input_ports_ticket(),
+             self.all_parameters_ticket()})
         self.DeclarePerStepUnrestrictedUpdateEvent(self._project)
 
     @classmethod
@@ -590,6 +601,20 @@ class RedundantLiftModel(LeafSystem, LiftModel):
                                              self._masses(context))
         derivatives.get_mutable_vector().SetFromVector(
             np.concatenate([z[n:], qdd]))
+
+    def _calc_loads(self, context, output: BasicVector):
+        """The force each joint applies to its body i (world frame), from
+        the minimum-norm multipliers at the state's accelerations
+        (``loads.JointLoads``)."""
+        z = self._state(context)
+        n = self.formulation.n_q
+        q, v = z[:n], z[n:]
+        force = self.get_input_port().Eval(context)[0]
+        masses = self._masses(context)
+        qdd = self.formulation.accelerations(q, v, force, self.analysis,
+                                             self.method, masses)
+        lam, _, Cq = self._loads.multipliers(q, v, qdd, force, masses)
+        output.SetFromVector(self._loads.body_i_forces(lam, Cq).ravel())
 
     def _project(self, context, state):
         z = self._state(context)

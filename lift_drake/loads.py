@@ -1,0 +1,461 @@
+"""Loads for structural sizing: the force in every joint of Table 6.
+
+**From the redundant model** (Section 5). Its equations of motion
+M q'' + C_q^T lambda = Q (eq. 164) give the joints' forces as the
+generalized constraint force -C_q^T lambda, split by the rows of each
+joint; a joint's rows give the force it applies to each of its bodies (the
+translational part) and the moment about the body's centroid (the
+rotational part through G-bar: n-bar = G-bar Q_theta / 4, eqs. 103, 131).
+At rest (q' = q'' = 0) at the eq. (39) force it is a static solve.
+
+The lift is *overconstrained*: its 79 constraint rows have rank 62, so 17
+self-stress states (lambda with C_q^T lambda = 0) leave part of the loads
+undetermined by rigid-body statics (how a rigid platform shares its load
+between the front and rear pantographs, for one, depends on the
+structure's stiffness). ``JointLoads`` takes the minimum-norm multipliers,
+the unique solution with no self-stress, and says which force components
+are determined anyway (``determinate``). The sum of each front joint and
+its rear twin in the pantographs' plane is determined, and is what the
+planar free-body solution (``planar_loads``) checks. With the actuator on
+both bottom rollers (``actuation="shared"``, half the force each) the
+lift is symmetric and the minimum-norm loads are equal front and rear; with
+the paper's actuator on the front roller only, the rear pantograph is held
+through the platform and the split is the minimum-norm one.
+
+**Dynamic loads** along a run: the same split of -C_q^T lambda with
+lambda = argmin |lambda| subject to C_q^T lambda = Q - M q'' at each
+sample (``RedundantLiftModel``'s ``joint_forces`` output port).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from lift_drake.errors import UserError
+from lift_drake.models.redundant import N_P, RedundantFormulation, \
+    g_bar_matrices, rotation_matrix
+
+GROUND = "ground"
+ACTUATIONS = ("front", "shared")
+"""Where the actuator pushes: the paper's front bottom roller, or both
+bottom rollers with half the force each (``static_loads``)."""
+
+
+@dataclass
+class JointForce:
+    """What one joint applies to one of its bodies (world frame)."""
+
+    joint: str
+    body: str
+    force: np.ndarray
+    """N."""
+    moment: np.ndarray
+    """N m, about the body's centroid (the force's own moment included)."""
+
+
+def minimum_norm_solve(A, b) -> np.ndarray:
+    """The least-squares solution of A x = b of least norm (LAPACK's
+    complete orthogonal factorization, gelsy; a rank-deficient A is the
+    rule here: relative singular values below 1e-10 count as zero)."""
+    from scipy.linalg import lstsq
+
+    return lstsq(A, b, cond=1e-10, lapack_driver="gelsy",
+                 check_finite=False)[0]
+
+
+class JointLoads:
+    """Splits a mechanism's constraint forces by joint (see the module
+    docstring). Rows of C: the n_bodies normalizations (eq. 140), then 5
+    per joint in Table 6 order (eqs. 149, 150)."""
+
+    ROWS_PER_JOINT = 5
+
+    def __init__(self, formulation: RedundantFormulation):
+        self.formulation = f = formulation
+        mechanism = f.mechanism
+        self.names = [GROUND] + [b.name for b in mechanism.bodies]
+        self.joints = list(mechanism.joints)
+        first = f.n_bodies
+        self.rows = [np.arange(first + self.ROWS_PER_JOINT * k,
+                               first + self.ROWS_PER_JOINT * (k + 1))
+                     for k in range(len(self.joints))]
+        assert first + self.ROWS_PER_JOINT * len(self.joints) == f.n_c
+        body_i = np.array([j.body_i for j in self.joints])
+        self._row_index = np.stack(self.rows)[:, :, None]
+        self._column_index = (N_P * (body_i - 1))[:, None, None] \
+            + np.arange(3)[None, None, :]
+
+    def multipliers(self, q, v, qdd, control_force: float, masses=None,
+                    extra_force=None):
+        """(lambda, relative residual): the minimum-norm multipliers of
+        C_q^T lambda = Q - M q'' (``extra_force``: further generalized
+        forces, added to Q)."""
+        f = self.formulation
+        _, Cq, _, vectors = f.constraint_terms(q, v, True)
+        G = g_bar_matrices(q.reshape(-1, N_P)[:, 3:])
+        Q = f.generalized_forces(q, v, control_force, vectors, G, masses)
+        if extra_force is not None:
+            Q = Q + extra_force
+        rhs = Q - f.mass_matrix(q, G, masses) @ qdd
+        lam = minimum_norm_solve(Cq.T, rhs)
+        residual = np.linalg.norm(Cq.T @ lam - rhs) / max(
+            np.linalg.norm(rhs), 1e-300)
+        return lam, float(residual), Cq
+
+    def body_i_forces(self, lam, Cq) -> np.ndarray:
+        """(n_joints, 3): the force each joint applies to its body i (the
+        translational part of ``joint_forces``, vectorized)."""
+        blocks = Cq[self._row_index, self._column_index]   # (J, 5, 3)
+        return -np.einsum("jrc,jr->jc", blocks, lam[self._row_index[:, :, 0]])
+
+    def joint_forces(self, q, lam, Cq) -> list[JointForce]:
+        """What every joint applies to each of its bodies (the ground
+        included, as ``GROUND``), from the multipliers ``lam``."""
+        out = []
+        theta = q.reshape(-1, N_P)[:, 3:]
+        for joint, rows in zip(self.joints, self.rows):
+            generalized = -Cq[rows].T @ lam[rows]
+            for body in (joint.body_i, joint.body_j):
+                if body == 0:
+                    continue
+                block = generalized[N_P * (body - 1):N_P * body]
+                n_bar = g_bar_matrices(theta[body - 1][None])[0] \
+                    @ block[3:] / 4
+                out.append(JointForce(
+                    joint.name, self.names[body], block[:3].copy(),
+                    rotation_matrix(theta[body - 1]) @ n_bar))
+            if joint.body_j == 0:
+                # The ground takes the reaction of what it applies.
+                applied = out[-1]
+                out.append(JointForce(joint.name, GROUND, -applied.force,
+                                      np.full(3, np.nan)))
+        return out
+
+    def determinate(self, Cq, tolerance: float = 1e-9) -> dict:
+        """(joint, body) -> three booleans: whether each world component of
+        the force the joint applies to the body is fixed by rigid-body
+        statics (orthogonal to every self-stress state)."""
+        _, s, Vt = np.linalg.svd(Cq.T)
+        rank = int(np.sum(s > tolerance * s[0]))
+        null = Vt[rank:].T                     # self-stress states
+        result = {}
+        for joint, rows in zip(self.joints, self.rows):
+            body = joint.body_i
+            cols = slice(N_P * (body - 1), N_P * (body - 1) + 3)
+            # force = -Cq[rows, cols]^T lambda[rows]: its functional of
+            # lambda, applied to the self-stress states.
+            functional = np.zeros((3, Cq.shape[0]))
+            functional[:, rows] = -Cq[rows][:, cols].T
+            scale = np.linalg.norm(functional, axis=1) + 1e-300
+            leak = np.linalg.norm(functional @ null, axis=1) / scale
+            result[(joint.name, self.names[body])] = leak < 1e-7
+        return result
+
+
+def _shared_actuation(formulation: RedundantFormulation, force: float):
+    """Generalized force of the rear bottom roller's half of a shared
+    actuator; the front half is the mechanism's own actuation."""
+    names = [b.name for b in formulation.mechanism.bodies]
+    if "rear_bottom_roller" not in names:
+        raise UserError("actuation = 'shared' needs a body named "
+                        "'rear_bottom_roller' (the paper's lift)")
+    Q = np.zeros(formulation.n_q)
+    body = names.index("rear_bottom_roller")
+    Q[N_P * body:N_P * body + 3] = 0.5 * force * np.asarray(
+        formulation.mechanism.actuation.direction, float)
+    return Q
+
+
+@dataclass
+class StaticLoads:
+    """The joints' forces at rest at one platform height."""
+
+    height: float
+    actuator_force: float
+    """F (N) of eq. (39) at this height, all actuators together."""
+    forces: list
+    """JointForce of every joint on each of its bodies."""
+    residual: float
+    """|C_q^T lambda - Q| / |Q|: how closely the statics close."""
+    determinate: dict
+
+
+def static_loads(lift, height: float, actuation: str = "front") -> \
+        StaticLoads:
+    """The redundant model of the paper's lift at rest at ``height``, held
+    by eq. (39)'s force (see the module docstring)."""
+    from lift_drake.design import equilibrium_force_at_height
+    from lift_drake.errors import check_choice
+    from lift_drake.mechanism import paper_mechanism
+    from lift_drake.models.redundant import mechanism_positions
+
+    check_choice("actuation", actuation, ACTUATIONS)
+    mechanism = paper_mechanism(lift, height)
+    formulation = RedundantFormulation(mechanism)
+    loads = JointLoads(formulation)
+    q = mechanism_positions(mechanism)
+    zero = np.zeros(formulation.n_q)
+    force = equilibrium_force_at_height(lift, height)
+    if actuation == "shared":
+        lam, residual, Cq = loads.multipliers(
+            q, zero, zero, 0.5 * force,
+            extra_force=_shared_actuation(formulation, force))
+    else:
+        lam, residual, Cq = loads.multipliers(q, zero, zero, force)
+    return StaticLoads(height, force, loads.joint_forces(q, lam, Cq),
+                       residual, loads.determinate(Cq))
+
+
+# --- the planar free-body solution ---------------------------------------
+
+PLANAR_JOINTS = ("O", "E", "B", "A", "D", "A_guide", "B_guide")
+"""The front pantograph's joints, as in Table 6 (forces on body i)."""
+
+
+def planar_loads(lift, height: float, pantographs: int = 2,
+                 force: float | None = None) -> dict:
+    """The pantograph's free-body diagrams in its plane (x, z), an
+    independent check of ``static_loads``: bar OB, bar AD, the bottom and
+    top rollers and the platform, the forces in O, E, B, A, D (2 each) and
+    the guides' normal forces (1 each): 12 unknowns, 13 equations (3 per
+    bar and for the platform, 2 per roller), consistent at eq. (39)'s
+    force, solved by least squares.
+
+    ``pantographs=2``: front and rear superposed (bars and rollers twice,
+    the whole platform, the whole force): their sums, which rigid statics
+    determines whatever the split. ``pantographs=1``: one pantograph with
+    half the platform and half the force (the symmetric split).
+
+    Returns joint -> (x, z) force on Table 6's body i, and the relative
+    residual under 'residual'."""
+    from lift_drake.design import equilibrium_force_at_height
+
+    p, i = lift, lift.inertia
+    g, L = p.g, p.L
+    theta = p.theta_of_height(height)
+    s, h = L * math.cos(theta), L * math.sin(theta)
+    share = 1.0 if pantographs == 2 else 0.5
+    F = (equilibrium_force_at_height(p, height) if force is None
+         else force) * share
+    w_bar = -pantographs * i.bar_mass * g
+    w_roller = -pantographs * i.roller_mass * g
+    w_platform = -share * (i.platform_mass + i.load_mass) * g
+    # Unknowns: O(2) E(2) B(2) A(2) D(2) N_A N_B.
+    index = {"O": 0, "E": 2, "B": 4, "A": 6, "D": 8}
+    n_A, n_B = 10, 11
+    rows, rhs = [], []
+
+    def equation(terms, constant):
+        row = np.zeros(12)
+        for k, c in terms:
+            row[k] += c
+        rows.append(row)
+        rhs.append(-constant)
+
+    # Each body: list of (unknown x index or None, unknown z index,
+    # sign, point) contributions, plus its weight and where it acts.
+    bodies = {
+        "bar_OB": ([("O", 1, (0.0, 0.0)), ("E", 1, (s / 2, h / 2)),
+                    ("B", 1, (s, h))], [], w_bar, (s / 2, h / 2)),
+        "bar_AD": ([("E", -1, (s / 2, h / 2)), ("A", 1, (s, 0.0)),
+                    ("D", 1, (0.0, h))], [], w_bar, (s / 2, h / 2)),
+        "bottom_roller": ([("A", -1, (s, 0.0))], [(n_A, 1, (s, 0.0))],
+                          w_roller, (s, 0.0)),
+        "top_roller": ([("B", -1, (s, h))], [(n_B, 1, (s, h))], w_roller,
+                       (s, h)),
+        "platform": ([("D", -1, (0.0, h))], [(n_B, -1, (s, h))],
+                     w_platform, (L / 2, h)),
+    }
+    for name, (pins, normals, weight, at) in bodies.items():
+        fx, fz, moment = [], [], []
+        for joint, sign, (x, z) in pins:
+            k = index[joint]
+            fx.append((k, sign))
+            fz.append((k + 1, sign))
+            moment += [(k, -sign * z), (k + 1, sign * x)]   # x f_z - z f_x
+        for k, sign, (x, z) in normals:
+            fz.append((k, sign))
+            moment.append((k, sign * x))
+        actuator = F if name == "bottom_roller" else 0.0
+        equation(fx, actuator)
+        equation(fz, weight)
+        if name not in ("bottom_roller", "top_roller"):
+            # Rollers: pins at their centroids, no moment equation.
+            equation(moment, at[0] * weight)
+    A, b = np.array(rows), np.array(rhs)
+    x = np.linalg.lstsq(A, b, rcond=None)[0]
+    residual = np.linalg.norm(A @ x - b) / np.linalg.norm(b)
+    result = {name: np.array([x[k], x[k + 1]]) for name, k in index.items()}
+    result["A_guide"] = np.array([0.0, x[n_A]])
+    result["B_guide"] = np.array([0.0, x[n_B]])
+    result["residual"] = float(residual)
+    return result
+
+
+# --- tables, files, figures ----------------------------------------------
+
+ACTUATOR = "actuator"
+"""The row name of the actuator's force (on the bottom roller(s))."""
+CSV_COLUMNS = ("joint", "body", "fx", "fy", "fz", "magnitude")
+
+
+def _actuator_rows(lift, force: float, actuation: str) -> list:
+    bodies = ["front_bottom_roller"] + (
+        ["rear_bottom_roller"] if actuation == "shared" else [])
+    share = force / len(bodies)
+    return [JointForce(ACTUATOR, body, np.array([share, 0.0, 0.0]),
+                       np.zeros(3)) for body in bodies]
+
+
+def static_rows(statics: list, lift, actuation: str) -> list:
+    """(height, JointForce) of every joint on each body, and the
+    actuator, for a list of StaticLoads."""
+    rows = []
+    for s in statics:
+        for f in s.forces + _actuator_rows(lift, s.actuator_force,
+                                           actuation):
+            rows.append((s.height, f))
+    return rows
+
+
+def run_rows(result) -> list:
+    """(time, JointForce) of every joint on its body i, and the actuator,
+    from a run that recorded ``joint_forces``."""
+    from lift_drake.mechanism import paper_mechanism
+
+    if "joint_forces" not in result.signals:
+        raise UserError("the run recorded no joint forces: run it with "
+                        "record_loads on a model that gives them")
+    mechanism = result.scenario.load_mechanism() or paper_mechanism(
+        result.scenario.lift)
+    names = [GROUND] + [b.name for b in mechanism.bodies]
+    forces = result.signals["joint_forces"]
+    applied = result["applied_force"] if "applied_force" in \
+        result.signal_columns else result["control_force"]
+    actuated = names[mechanism.actuation.body]
+    direction = np.asarray(mechanism.actuation.direction, float)
+    rows = []
+    for k, t in enumerate(result.time):
+        for j, joint in enumerate(mechanism.joints):
+            rows.append((t, JointForce(joint.name, names[joint.body_i],
+                                       forces[k, 3 * j:3 * j + 3],
+                                       np.zeros(3))))
+        rows.append((t, JointForce(ACTUATOR, actuated,
+                                   applied[k] * direction, np.zeros(3))))
+    return rows
+
+
+def _csv(rows, first: str) -> str:
+    lines = [",".join((first, *CSV_COLUMNS))]
+    for x, f in rows:
+        lines.append(f"{x:.9g},{f.joint},{f.body}," + ",".join(
+            f"{c:.9g}" for c in (*f.force, np.linalg.norm(f.force))))
+    return "\n".join(lines) + "\n"
+
+
+def _peaks(rows, key_body) -> dict:
+    """joint -> (largest |force| on the joint's reported body, at x)."""
+    peaks = {}
+    for x, f in rows:
+        if f.body != key_body.get(f.joint, f.body):
+            continue
+        magnitude = float(np.linalg.norm(f.force))
+        if f.joint not in peaks or magnitude > peaks[f.joint][0]:
+            peaks[f.joint] = (magnitude, float(x))
+    return peaks
+
+
+def summary(static, run=None) -> dict:
+    """Per joint: the static maximum over the heights, the dynamic peak
+    over the run and their ratio (the dynamic amplification factor), each
+    on the joint's body i."""
+    body_i = {}
+    for _, f in static:
+        body_i.setdefault(f.joint, f.body)
+    statics = _peaks(static, body_i)
+    dynamics = _peaks(run, body_i) if run else {}
+    joints = {}
+    for joint, (value, height) in statics.items():
+        entry = {"body": body_i[joint], "static_max": value,
+                 "static_max_height": height}
+        if joint in dynamics:
+            peak, time = dynamics[joint]
+            entry.update(dynamic_peak=peak, dynamic_peak_time=time,
+                         amplification=peak / value if value > 0
+                         else math.inf)
+        joints[joint] = entry
+    pins = {j: e for j, e in joints.items() if j != ACTUATOR}
+    key = "dynamic_peak" if run else "static_max"
+    return {"joints": joints,
+            "most_loaded": max(pins, key=lambda j: pins[j][key])}
+
+
+def loads_figure(rows, xlabel: str, title: str):
+    import matplotlib.pyplot as plt
+
+    body_i = {}
+    for _, f in rows:
+        body_i.setdefault(f.joint, f.body)
+    series = {}
+    for x, f in rows:
+        if f.body == body_i[f.joint]:
+            series.setdefault(f.joint, ([], []))
+            series[f.joint][0].append(x)
+            series[f.joint][1].append(np.linalg.norm(f.force) / 1e3)
+    figure, axis = plt.subplots(figsize=(8, 5))
+    for k, (joint, (x, y)) in enumerate(series.items()):
+        axis.plot(x, y, label=joint, ls="-" if "'" not in joint else "--",
+                  color=f"C{k % 10}")
+    axis.set_xlabel(xlabel)
+    axis.set_ylabel("|force| on the joint's body i (kN)")
+    axis.set_title(title, fontsize=10)
+    axis.grid(True, alpha=0.3)
+    axis.legend(fontsize=7, ncol=4)
+    figure.tight_layout()
+    return figure
+
+
+def write_loads(folder, static, run=None, note: str = "") -> list:
+    """loads_static.csv, loads_summary.json, loads_static.png and, with a
+    run, loads_run.csv and loads_run.png, each whole or not at all."""
+    import json
+    from pathlib import Path
+
+    from lift_drake.figures import save_figure
+    from lift_drake.io import write_text_atomic
+
+    folder = Path(folder)
+    data = summary(static, run)
+    data["note"] = note
+    paths = [write_text_atomic(folder / "loads_static.csv",
+                               _csv(static, "height")),
+             write_text_atomic(folder / "loads_summary.json",
+                               json.dumps(data, indent=2) + "\n")]
+    save_figure(loads_figure(static, "platform height h (m)",
+                             "static joint forces (eq. 39 held)"),
+                folder / "loads_static.png")
+    paths.append(folder / "loads_static.png")
+    if run:
+        paths.append(write_text_atomic(folder / "loads_run.csv",
+                                       _csv(run, "time")))
+        save_figure(loads_figure(run, "t (s)", "joint forces along the "
+                                 "run"), folder / "loads_run.png")
+        paths.append(folder / "loads_run.png")
+    return paths
+
+
+def summary_text(data: dict) -> str:
+    lines = [f"{'joint':<10s}{'body':<22s}{'static max (N)':>15s}"
+             f"{'at h (m)':>10s}{'dynamic peak (N)':>18s}{'at t (s)':>10s}"
+             f"{'ratio':>8s}"]
+    for joint, e in data["joints"].items():
+        line = (f"{joint:<10s}{e['body']:<22s}{e['static_max']:>15.6g}"
+                f"{e['static_max_height']:>10.3f}")
+        if "dynamic_peak" in e:
+            line += (f"{e['dynamic_peak']:>18.6g}"
+                     f"{e['dynamic_peak_time']:>10.3f}"
+                     f"{e['amplification']:>8.2f}")
+        lines.append(line)
+    lines.append(f"most loaded joint: {data['most_loaded']}")
+    return "\n".join(lines)
