@@ -324,26 +324,33 @@ def run_rows(result) -> list:
     from a run that recorded ``joint_forces``."""
     from lift_drake.mechanism import paper_mechanism
 
-    if "joint_forces" not in result.signals:
+    from lift_drake.models import model_class
+
+    signals = [name for name in model_class(result.scenario.model)
+               .load_signals if name in result.signals]
+    if not signals:
         raise UserError("the run recorded no joint forces: run it with "
                         "record_loads on a model that gives them")
     mechanism = result.scenario.load_mechanism() or paper_mechanism(
         result.scenario.lift)
     names = [GROUND] + [b.name for b in mechanism.bodies]
-    forces = result.signals["joint_forces"]
+    joints = {joint.name: joint for joint in mechanism.joints}
+    series = []                     # (joint, body i, (N, 3) forces)
+    for name in signals:
+        columns = result.signal_columns[name]
+        values = result.signals[name]
+        for k in range(0, len(columns), 3):
+            joint = columns[k].rsplit(".", 1)[0]
+            series.append((joint, names[joints[joint].body_i],
+                           values[:, k:k + 3]))
     applied = result["applied_force"] if "applied_force" in \
         result.signal_columns else result["control_force"]
-    actuated = names[mechanism.actuation.body]
     direction = np.asarray(mechanism.actuation.direction, float)
-    rows = []
-    for k, t in enumerate(result.time):
-        for j, joint in enumerate(mechanism.joints):
-            rows.append((t, JointForce(joint.name, names[joint.body_i],
-                                       forces[k, 3 * j:3 * j + 3],
-                                       np.zeros(3))))
-        rows.append((t, JointForce(ACTUATOR, actuated,
-                                   applied[k] * direction, np.zeros(3))))
-    return rows
+    series.append((ACTUATOR, names[mechanism.actuation.body],
+                   applied[:, None] * direction))
+    return [(t, JointForce(joint, body, forces[k], np.zeros(3)))
+            for k, t in enumerate(result.time)
+            for joint, body, forces in series]
 
 
 def _csv(rows, first: str) -> str:
@@ -386,9 +393,13 @@ def summary(static, run=None) -> dict:
                          else math.inf)
         joints[joint] = entry
     pins = {j: e for j, e in joints.items() if j != ACTUATOR}
-    key = "dynamic_peak" if run else "static_max"
-    return {"joints": joints,
-            "most_loaded": max(pins, key=lambda j: pins[j][key])}
+    result = {"joints": joints,
+              "most_loaded": max(pins, key=lambda j: pins[j]["static_max"])}
+    moving = [j for j in pins if "dynamic_peak" in pins[j]]
+    if moving:
+        result["most_loaded_in_run"] = max(
+            moving, key=lambda j: pins[j]["dynamic_peak"])
+    return result
 
 
 def loads_figure(rows, xlabel: str, title: str):
@@ -405,8 +416,8 @@ def loads_figure(rows, xlabel: str, title: str):
             series[f.joint][1].append(np.linalg.norm(f.force) / 1e3)
     figure, axis = plt.subplots(figsize=(8, 5))
     for k, (joint, (x, y)) in enumerate(series.items()):
-        axis.plot(x, y, label=joint, ls="-" if "'" not in joint else "--",
-                  color=f"C{k % 10}")
+        axis.plot(x, y, label=joint, ls="--" if "'" in joint else "-",
+                  color=plt.cm.tab20(k % 20))
     axis.set_xlabel(xlabel)
     axis.set_ylabel("|force| on the joint's body i (kN)")
     axis.set_title(title, fontsize=10)
@@ -457,5 +468,7 @@ def summary_text(data: dict) -> str:
                      f"{e['dynamic_peak_time']:>10.3f}"
                      f"{e['amplification']:>8.2f}")
         lines.append(line)
-    lines.append(f"most loaded joint: {data['most_loaded']}")
+    lines.append(f"most loaded joint: {data['most_loaded']} (statics)"
+                 + (f", {data['most_loaded_in_run']} (the run)"
+                    if "most_loaded_in_run" in data else ""))
     return "\n".join(lines)

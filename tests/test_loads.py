@@ -146,7 +146,8 @@ def test_record_loads_needs_a_model_that_gives_them():
     from lift_drake.scenario import load_scenario
 
     with pytest.raises(UserError, match="record_loads is invalid for model "
-                       "'minimal'.*use one of redundant"):
+                       "'minimal'.*use one of plant, redundant, "
+                       "continuous_plant"):
         load_scenario("A1").replace(record_loads=True).validate()
 
 
@@ -170,3 +171,43 @@ def test_loads_command(tmp_path):
         assert (tmp_path / name).stat().st_size > 10_000
     assert main(["loads", "B1", "--heights", "1.5", "--out",
                  str(tmp_path)]) == 2
+
+
+TWINS = {"continuous_plant": (("E", "E'"), ("B", "B'")),
+         "plant": (("O", "O'"), ("A", "A'"), ("A_guide", "A'_guide"),
+                   ("B_guide", "B'_guide"))}
+
+
+@pytest.mark.parametrize("model, tolerance", [
+    # Exact closures, accuracy 1e-8, at rest after 2.5 s of settling.
+    ("continuous_plant", 1e-6),
+    # SAP: the loop settles 3e-6 m off h_e, which leaves the actuator
+    # k_c x 1e-7 m = 0.13 N off eq. 39 (7e-6 relative measured).
+    ("plant", 1e-4)])
+def test_plant_loads_at_rest_sum_to_the_static_ones(lift, model, tolerance):
+    """The SDF plants' own joint forces (the continuous plant's closure
+    multipliers; the SAP plant's tree-joint reactions) at rest at the end
+    of B1: each model splits the load between front and rear its own way
+    (statics does not fix the split), so their front + rear sums in the
+    pantographs' plane are compared with the redundant static solution."""
+    from lift_drake.scenario import load_scenario
+    from lift_drake.simulation import simulate
+
+    run = simulate(load_scenario("B1").replace(
+        model=model, duration=6.0, record_loads=True))
+    columns = run.signal_columns[model_signal(model)][::3]
+    forces = dict(zip((c.rsplit(".", 1)[0] for c in columns),
+                      run.signals[model_signal(model)][-1].reshape(-1, 3)))
+    static = _on_body_i(static_loads(lift, 1.0))
+    scale = max(np.linalg.norm(f) for f in static.values())
+    for front, rear in TWINS[model]:
+        np.testing.assert_allclose(
+            (forces[front] + forces[rear])[[0, 2]],
+            (static[front] + static[rear])[[0, 2]], rtol=0,
+            atol=tolerance * scale)
+
+
+def model_signal(model):
+    from lift_drake.models import model_class
+
+    return model_class(model).load_signals[0]

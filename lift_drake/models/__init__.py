@@ -49,6 +49,8 @@ class LiftModel:
     (``record_loads``); empty: the model gives none."""
     gives_loads = False
     """True: the model's instances have ``load_outputs``."""
+    load_signals: tuple = ()
+    """The names of those outputs (the keys of ``load_outputs``)."""
     """Output port name -> column names of further recorded outputs."""
     is_discrete = False
     """True: the model steps itself (a discrete plant) and is recorded by

@@ -275,6 +275,23 @@ class ClosedChain:
             return solution[:n], -solution[n:]
         return solution[:n]
 
+    def closure_forces(self, x, u) -> np.ndarray:
+        """(n_closures, 3): the force each closure applies to its body A
+        at P (world frame; -it on body B at Q), from the minimum-norm
+        multipliers of all its rows, J^T l = M v' - tau: the rows are
+        rank deficient, and the minimum-norm l carries no self-stress
+        (``lift_drake.loads``)."""
+        from lift_drake.loads import minimum_norm_solve
+
+        vdot = self.accelerations(x, u)      # sets the plant's context
+        plant, context = self._plant_context(float)
+        v = np.asarray(x[self.n_q:], float)
+        tau = (plant.CalcGravityGeneralizedForces(context)
+               - plant.CalcBiasTerm(context) - self.damping * v
+               + self.actuation @ np.asarray(u, float))
+        residual = plant.CalcMassMatrix(context) @ vdot - tau
+        return minimum_norm_solve(self.jacobian().T, residual).reshape(-1, 3)
+
     def project(self, q, v, max_iterations: int = 20):
         """Coordinate partitioning: the independent coordinates and speeds
         kept, the dependent ones solved from the independent rows (Newton
@@ -362,8 +379,23 @@ def ClosedChainSystem_(T):
                 lambda context, out: out.SetFromVector(
                     context.get_continuous_state_vector().CopyToVector()),
                 {self.all_state_ticket()})
+            self.DeclareVectorOutputPort(
+                "closure_forces", 3 * len(chain.specs), self._forces,
+                {self.all_state_ticket(), self.all_input_ports_ticket(),
+                 self.all_parameters_ticket()})
             if T is float:
                 self.DeclarePerStepUnrestrictedUpdateEvent(self._project)
+
+        def _forces(self, context, output):
+            """``ClosedChain.closure_forces``, in double (under AutoDiffXd
+            the values, without derivatives)."""
+            value = (lambda a: a) if T is float else (
+                lambda a: np.array([e.value() for e in a]))
+            x = value(context.get_continuous_state_vector().CopyToVector())
+            u = value(self.get_input_port().Eval(context))
+            self.chain.set_masses(value(context.get_numeric_parameter(
+                self._masses).CopyToVector()))
+            output.SetFromVector(self.chain.closure_forces(x, u).ravel())
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.chain, other.statistics,
@@ -418,6 +450,8 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
     them) are numeric parameters of the context."""
 
     label = "3D plant, continuous (exact closures)"
+    gives_loads = True
+    load_signals = ("closure_forces",)
     linearization_note = (
         "its state, the tree's q and v, has directions off the closure "
         "manifold with zero eigenvalues, and its closure statistics are "
@@ -447,6 +481,13 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
         self._export_outputs(builder, LiftPlant(chain.plant, None, params),
                              dynamics.GetOutputPort("state"),
                              dynamics.GetInputPort("actuation"))
+        from lift_drake.sdf_model import CLOSURES
+
+        builder.ExportOutput(dynamics.GetOutputPort("closure_forces"),
+                             "closure_forces")
+        self.load_outputs = {"closure_forces": tuple(
+            f"{joint}.{axis}" for joint in CLOSURES
+            for axis in ("fx", "fy", "fz"))}
         builder.BuildInto(self)
         self.set_name("continuous_plant_model")
         load = chain.plant.GetBodyByName(LOAD)

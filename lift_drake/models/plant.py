@@ -27,7 +27,7 @@ from pydrake.lcm import DrakeLcm
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (AddMultibodyPlant, MultibodyPlant,
                                      MultibodyPlantConfig)
-from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.multibody.tree import JacobianWrtVariable, PrismaticJoint
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, \
     LeafSystem
 from pydrake.systems.primitives import AffineSystem, MatrixGain
@@ -501,6 +501,52 @@ class PlantOutputs(LeafSystem):
         return calc
 
 
+class TreeJointForces(LeafSystem):
+    """Inputs ``reaction_forces`` (the plant's: the spatial force on each
+    joint's child body at the joint's child frame Jc, expressed in Jc) and
+    ``plant_state``; output ``joint_forces``: the force each tree joint of
+    ``TREE_JOINTS`` applies to its Table 6 body i, in the world frame. A
+    discrete SAP plant includes its ball constraints' forces in these
+    reactions; Drake reports the constraints' own forces nowhere. A slider's
+    reaction includes what acts along it (its actuation and damping): the
+    guide itself carries only the part across it, which is what is
+    output (the actuator is reported on its own)."""
+
+    def __init__(self, plant):
+        super().__init__()
+        self._plant = plant
+        self._context = plant.CreateDefaultContext()
+        self._joints = []
+        for sdf, _, side, _ in TREE_JOINTS:
+            joint = plant.GetJointByName(sdf)
+            axis = (np.asarray(joint.translation_axis(), float)
+                    if isinstance(joint, PrismaticJoint) else None)
+            self._joints.append((joint, 1.0 if side == "i" else -1.0, axis))
+        self.DeclareAbstractInputPort(
+            "reaction_forces",
+            plant.get_reaction_forces_output_port().Allocate())
+        self.DeclareVectorInputPort("plant_state",
+                                    plant.num_multibody_states())
+        self.DeclareVectorOutputPort("joint_forces", 3 * len(TREE_JOINTS),
+                                     self._calc,
+                                     {self.all_input_ports_ticket()})
+
+    def _calc(self, context, output: BasicVector):
+        reactions = self.get_input_port(0).Eval(context)
+        self._plant.SetPositionsAndVelocities(
+            self._context, self.get_input_port(1).Eval(context))
+        forces = []
+        for joint, sign, axis in self._joints:
+            R_WJc = joint.frame_on_child().CalcRotationMatrixInWorld(
+                self._context).matrix()
+            force = R_WJc @ reactions[int(joint.index())].translational()
+            if axis is not None:
+                along = R_WJc @ axis
+                force = force - (force @ along) * along
+            forces.append(sign * force)
+        output.SetFromVector(np.concatenate(forces))
+
+
 class PlantLiftModel(Diagram, PlantOutputsModel):
     """The SDF plant as one Diagram (see the module docstring)."""
 
@@ -511,6 +557,13 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
     is_discrete = True
     draws_itself = True
     expected_cost = 0.15
+    gives_loads = True
+    load_signals = ("joint_forces",)
+    load_outputs = {"joint_forces": tuple(
+        f"{joint}.{axis}" for _, joint, _, _ in TREE_JOINTS
+        for axis in ("fx", "fy", "fz"))}
+    """The tree joints' reactions (``TreeJointForces``); the ball
+    closures' forces are not reported by Drake."""
 
     def __init__(self, params: LiftParameters,
                  plant_config: MultibodyPlantConfig | None = None,
@@ -522,6 +575,13 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
         plant = lift.plant
         self._export_outputs(builder, lift, plant.get_state_output_port(),
                              plant.get_actuation_input_port())
+        reactions = builder.AddNamedSystem("joint_forces",
+                                           TreeJointForces(plant))
+        builder.Connect(plant.get_reaction_forces_output_port(),
+                        reactions.get_input_port(0))
+        builder.Connect(plant.get_state_output_port(),
+                        reactions.get_input_port(1))
+        builder.ExportOutput(reactions.get_output_port(), "joint_forces")
         self.lcm = None
         if meshcat is not None or visualization is not None:
             # The diagram keeps a raw pointer to the LCM: it lives here.

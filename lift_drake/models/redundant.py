@@ -457,6 +457,7 @@ class RedundantLiftModel(LeafSystem, LiftModel):
 
     label = "redundant model"
     gives_loads = True
+    load_signals = ("joint_forces",)
     marker = "s"
     expected_cost = 0.6
     reads_mechanism_files = True
