@@ -5,6 +5,7 @@
     lift-drake analyze SCENARIO [--model M] [--out DIR]   poles, margins, Bode
     lift-drake tune SPEC [--out DIR]       controller and plan for a specification
     lift-drake loads SCENARIO [--heights H ...] [--out DIR]   pin and roller loads
+    lift-drake sweep SPEC [--jobs N | --dask-local N | --scheduler ADDR] [--resume]
     lift-drake scenarios                   list the named scenarios
     lift-drake design [--params FILE]      Section 4 design summary
     lift-drake statics [--params FILE] [--heights H ...]   eq. 39 over the range
@@ -285,6 +286,29 @@ def _cmd_loads(args) -> None:
         print(f"wrote {path}")
 
 
+def _cmd_sweep(args) -> None:
+    from lift_drake.sweep import (DaskExecutor, LocalExecutor,
+                                  SerialExecutor, load_sweep_spec, run_sweep)
+
+    spec, folder = load_sweep_spec(args.spec)
+    out = Path(args.out) if args.out else Path("output/sweeps") / spec.name
+    check_writable(out / "results.csv")
+    if args.scheduler:
+        executor = DaskExecutor(address=args.scheduler)
+    elif args.dask_local:
+        executor = DaskExecutor(workers=args.dask_local)
+    else:
+        from lift_drake.simulation import default_jobs
+
+        jobs = args.jobs or default_jobs()
+        executor = SerialExecutor() if jobs == 1 else LocalExecutor(jobs)
+    print(f"sweep {spec.name} on {executor.label}", file=sys.stderr)
+    rows = run_sweep(spec, folder, out, executor, resume=args.resume)
+    failed = sum(r["status"] != "ok" for r in rows)
+    print(f"{len(rows)} cases, {failed} failed; wrote {out}/results.csv, "
+          "summary.md and the figures")
+
+
 def check_writable(path: Path) -> None:
     """Raises a one-line OutputError unless ``path`` can be written: its
     folder exists or can be made, and is writable."""
@@ -397,6 +421,25 @@ def build_parser() -> argparse.ArgumentParser:
     loads.add_argument("--out", default="output/loads",
                        help="output folder (default: output/loads)")
     loads.set_defaults(func=_cmd_loads)
+
+    sweep = sub.add_parser(
+        "sweep", help="run a sweep or Monte Carlo of a scenario's fields, "
+        "locally or on a Dask cluster")
+    sweep.add_argument("spec", help="a sweep specification YAML file")
+    sweep.add_argument("--out", help="results folder (default: "
+                       "output/sweeps/<name>)")
+    backend = sweep.add_mutually_exclusive_group()
+    backend.add_argument("--jobs", type=_positive_int,
+                         help="local worker processes (default: one per "
+                         "core)")
+    backend.add_argument("--dask-local", type=_positive_int, metavar="N",
+                         help="start a Dask LocalCluster of N workers")
+    backend.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                         help="run on an existing Dask scheduler")
+    sweep.add_argument("--resume", action="store_true",
+                       help="finish a sweep in --out: the cases already in "
+                       "its results.csv are not run again")
+    sweep.set_defaults(func=_cmd_sweep)
 
     scenarios = sub.add_parser("scenarios", help="list the named scenarios")
     scenarios.set_defaults(func=_cmd_scenarios)
