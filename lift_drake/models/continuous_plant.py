@@ -19,8 +19,9 @@ ones (a pivot each) and independent ones (the lift: one). The choice is
 checked at every projection: the dependent block's condition number must
 stay below ``MAX_CONDITION``.
 
-Drift: after every integration step the state is projected back onto the
-closures by coordinate partitioning (Section 5's GCP on the plant's
+Drift: after every integration step that leaves a closure gap above
+``PROJECTION_THRESHOLD`` the state is projected back onto the closures by
+coordinate partitioning (Section 5's GCP on the plant's
 coordinates): the independent coordinates and speeds are kept, Newton's
 method solves the independent rows for the dependent coordinates, the
 velocity constraints for the dependent speeds. Every closure then holds to
@@ -35,6 +36,7 @@ model of the contract.
 import xml.etree.ElementTree as ET
 
 import numpy as np
+from scipy.linalg.lapack import dgesv
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
@@ -54,6 +56,11 @@ DRAKE_NS = "{http://drake.mit.edu}"
 PROJECTION_TOLERANCE = 1e-12
 """Largest closure gap (m) the projection leaves (round-off of the
 kinematics of a metre-sized mechanism: 1e-12 m is ~5000 ulp)."""
+PROJECTION_THRESHOLD = 1e-10
+"""A step that leaves every closure gap below this (m) is not projected:
+a projection costs about a step's worth of derivative evaluations, and
+the state's gaps then stay below this plus one step's drift (2e-10 m on
+B1 at accuracy 1e-7), within the 1e-9 m the closures must hold."""
 CLOSING_TOLERANCE = 1e-9
 """A closure that projection cannot bring below this gap (m) from the
 SDF's own configuration cannot close: the SDF is refused."""
@@ -153,6 +160,7 @@ class ClosedChain:
         self._plants = {float: plant}
         self._frames = {}
         self._last_masses = {}
+        self._selections = {}
         self._stack = np.empty((n_rows, self.n_v))
         self._bias_stack = np.empty(n_rows)
         q = (plant.GetPositions(self._contexts[float])
@@ -217,12 +225,31 @@ class ClosedChain:
                 bias_stack[rows[k]:rows[k + 1]] = \
                     plant.CalcBiasTranslationalAcceleration(
                         context, kV, frame, points, world, world).T.ravel()
+        if T is float:
+            # The rows' differences as one product with a signed selection
+            # (half the cost of two fancy indexings).
+            S = self._selection(select)
+            J = S @ stack
+            return (J, S @ bias_stack) if with_bias else J
         plus, minus = ((self._plus, self._minus) if select is None else
                        (self._plus[select], self._minus[select]))
         J = stack[plus] - stack[minus]
         if not with_bias:
             return J
         return J, bias_stack[plus] - bias_stack[minus]
+
+    def _selection(self, select) -> np.ndarray:
+        """S with S @ stack = stack[plus] - stack[minus] (rows ``select``),
+        made once per selection."""
+        key = None if select is None else tuple(np.asarray(select).tolist())
+        if key not in self._selections:
+            plus, minus = ((self._plus, self._minus) if select is None else
+                           (self._plus[select], self._minus[select]))
+            S = np.zeros((len(plus), len(self._stack)))
+            S[np.arange(len(plus)), plus] += 1.0
+            S[np.arange(len(plus)), minus] -= 1.0
+            self._selections[key] = S
+        return self._selections[key]
 
     def _bodies_of(self, T=float):
         """Every body but the world, in index order, of the plant of T."""
@@ -269,8 +296,9 @@ class ClosedChain:
             K = np.full((n + m, n + m), 0.0, dtype=object)
         K[:n, :n], K[:n, n:], K[n:, :n] = M, J_r.T, J_r
         rhs = np.concatenate([tau, -bias_r])
-        solution = (np.linalg.solve(K, rhs) if T is float
-                    else solve(K, rhs))
+        # LAPACK's dgesv directly: numpy's solve costs 4 us more per call,
+        # a tenth of an evaluation here.
+        solution = (dgesv(K, rhs)[2] if T is float else solve(K, rhs))
         if return_multipliers:
             return solution[:n], -solution[n:]
         return solution[:n]
@@ -415,9 +443,11 @@ def ClosedChainSystem_(T):
             x = context.get_continuous_state_vector().CopyToVector()
             n = self.chain.n_q
             drift = float(np.abs(self.chain.gaps(x[:n])).max())
-            q, v, residual = self.chain.project(x[:n], x[n:])
-            state.get_mutable_continuous_state().SetFromVector(
-                np.concatenate([q, v]))
+            residual = drift
+            if drift >= PROJECTION_THRESHOLD:
+                q, v, residual = self.chain.project(x[:n], x[n:])
+                state.get_mutable_continuous_state().SetFromVector(
+                    np.concatenate([q, v]))
             if self._residual is not None:
                 worst = context.get_abstract_state(
                     self._residual).get_value()
