@@ -15,6 +15,10 @@
    per process, the gains set in its context).
 4. ``lift-drake tune`` of the shipped specification raise_2000kg: wall
    time, simulations and their cost.
+5. Sweeps (``lift-drake sweep``): 1,000 random minimal-model cases of 10 s
+   on the process pool and on a 2-worker Dask LocalCluster, 200 of them
+   serially and on the pool (parallel efficiency), and 100 SAP-plant
+   cases at 1 ms on the pool.
 
 ``--only SECTION ...`` runs some sections (models, work_precision,
 closed_chain_costs, campaign, sweep, tuning) and keeps the others' figures
@@ -294,6 +298,60 @@ def tuning(progress) -> dict:
             "smallest_margin": max(candidates)}
 
 
+def sweeps(progress) -> dict:
+    from lift_drake.simulation import default_jobs
+    from lift_drake.sweep import (DaskExecutor, Distribution, LocalExecutor,
+                                  SerialExecutor, SweepField, SweepSpec,
+                                  run_sweep)
+
+    jobs = default_jobs()
+    out = {"jobs": jobs}
+    with tempfile.TemporaryDirectory() as folder:
+        folder = Path(folder)
+        for name, model in (("minimal", "minimal"), ("plant", "plant")):
+            (folder / f"{name}.yaml").write_text(
+                f"name: {name}\nmodel: {model}\n"
+                "controller_blocks: primitives\n")
+
+        def spec(base, samples):
+            return SweepSpec(name=base, base=f"{base}.yaml", mode="random",
+                             samples=samples, seed=1, fields=[
+                SweepField(path="lift.inertia.load_mass",
+                           distribution=Distribution(low=0.0, high=2500.0)),
+                SweepField(path="lift.control.natural_frequency",
+                           distribution=Distribution(
+                               "normal", mean=5.0, std=0.5))])
+
+        def timed(label, spec_, executor):
+            progress(f"  sweep: {label} ...")
+            start = time.perf_counter()
+            rows = run_sweep(spec_, folder, folder / label, executor,
+                             progress=False)
+            wall = time.perf_counter() - start
+            assert all(r["status"] == "ok" for r in rows), label
+            return wall
+
+        out["minimal_1000_pool_s"] = timed("minimal1000pool",
+                                           spec("minimal", 1000),
+                                           LocalExecutor(jobs))
+        out["minimal_1000_dask_s"] = timed("minimal1000dask",
+                                           spec("minimal", 1000),
+                                           DaskExecutor(workers=jobs))
+        out["minimal_200_serial_s"] = timed("minimal200serial",
+                                            spec("minimal", 200),
+                                            SerialExecutor())
+        out["minimal_200_pool_s"] = timed("minimal200pool",
+                                          spec("minimal", 200),
+                                          LocalExecutor(jobs))
+        out["plant_100_pool_s"] = timed("plant100pool", spec("plant", 100),
+                                        LocalExecutor(jobs))
+    out["parallel_efficiency"] = out["minimal_200_serial_s"] / (
+        jobs * out["minimal_200_pool_s"])
+    out["dask_overhead"] = out["minimal_1000_dask_s"] / \
+        out["minimal_1000_pool_s"] - 1.0
+    return out
+
+
 def markdown(results: dict) -> str:
     m = results["machine"]
     lines = [f"Machine: {m['cpu']}, {m['cores']} cores, Python {m['python']},"
@@ -370,6 +428,20 @@ def markdown(results: dict) -> str:
               f"multipliers): {s['serial_wall_s']:.1f} s serial, "
               f"{s['parallel_wall_s']:.1f} s on {s['jobs']} processes, "
               f"speed-up {s['speed_up']:.2f}."]
+    if "sweeps" in results:
+        w = results["sweeps"]
+        lines += ["", f"**Sweeps** (random payload and f_n, primitive "
+                  f"controller blocks, metrics every 10 ms, {w['jobs']} "
+                  f"workers): 1,000 minimal-model cases of 10 s in "
+                  f"{w['minimal_1000_pool_s']:.1f} s on the process pool "
+                  f"(target 15 s) and {w['minimal_1000_dask_s']:.1f} s on "
+                  f"a Dask LocalCluster (overhead "
+                  f"{w['dask_overhead'] * 100:+.0f} %, target 10 %); 200 "
+                  f"cases {w['minimal_200_serial_s']:.1f} s serial, "
+                  f"{w['minimal_200_pool_s']:.1f} s on the pool (parallel "
+                  f"efficiency {w['parallel_efficiency']:.2f}, target "
+                  f"0.8); 100 SAP-plant cases at 1 ms in "
+                  f"{w['plant_100_pool_s']:.1f} s (target 60 s)."]
     if "tuning" in results:
         t = results["tuning"]
         lines += ["", f"**Tuning** `lift-drake tune {t['spec']}`: "
@@ -409,7 +481,7 @@ def work_precision_png(results: dict, filename: Path) -> None:
 
 
 SECTIONS = ("models", "work_precision", "closed_chain_costs", "campaign",
-            "sweep", "tuning")
+            "sweep", "tuning", "sweeps")
 
 
 def main() -> None:
@@ -456,7 +528,7 @@ def main() -> None:
     if "closed_chain_costs" in sections:
         results["closed_chain_costs"] = closed_chain_costs(progress)
     for name, function in (("campaign", campaign_time), ("sweep", sweep),
-                           ("tuning", tuning)):
+                           ("tuning", tuning), ("sweeps", sweeps)):
         if name in sections:
             results[name] = function(progress)
     write_text_atomic(out / "results.json", json.dumps(results, indent=2)
