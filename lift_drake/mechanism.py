@@ -41,9 +41,14 @@ class Body:
     """Initial Euler angles (alpha, beta, gamma) of the X-Y-Z sequence,
     eqs. (87)-(91) (Table 4)."""
     payload_mass: float = 0.0
-    """A point mass rigidly attached at the centroid (the lift's load on
-    the platform, Section 5.1): it adds to the translational inertia and
-    the weight, not to the moments. The SDF writes it as a welded link."""
+    """A point mass rigidly attached to the body (the lift's load on the
+    platform, Section 5.1), at the centroid unless ``payload_offset`` says
+    otherwise: it adds to the inertia and the weight. The SDF writes it as
+    a welded link."""
+    payload_offset: list[float] = field(
+        default_factory=lambda: [0.0, 0.0, 0.0])
+    """Where the payload sits in the body's frame, from the centroid (m);
+    off the centroid it also couples the body's rotation."""
 
     @property
     def total_mass(self) -> float:
@@ -81,6 +86,11 @@ class Damper:
     u_j: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     damping: float = 0.0
     """sigma (N s/m)."""
+    coulomb: float = 0.0
+    """F_C (N): Coulomb friction along the element, -F_C tanh(d' / eps)
+    with d' the rate of its length (``parameters.Friction``)."""
+    regularization: float = 1e-3
+    """eps (m/s) of the Coulomb term."""
 
 
 @dataclass
@@ -167,7 +177,9 @@ def paper_mechanism(params: LiftParameters,
         # The load is a mass attached to the platform (Section 5.1).
         Body("platform", mass=i.platform_mass, payload_mass=i.load_mass,
              moments=list(i.platform_moments), position=[L / 2, W / 2, h0],
-             euler_xyz=[hp, 0, 0]),
+             euler_xyz=[hp, 0, 0], payload_offset=list(
+                 rotation_from_euler([hp, 0, 0]).T
+                 @ [params.load.offset_x, params.load.offset_y, 0.0])),
         Body("front_bottom_roller", **roller, position=[s0, 0, 0],
              euler_xyz=[hp, hp, 0]),
         Body("front_top_roller", **roller, position=[s0, 0, h0],
@@ -203,11 +215,13 @@ def paper_mechanism(params: LiftParameters,
         R("E'", 3, o, z, 4, o, z),
     ]
     sigma = params.physical.viscous_damping
-    dampers = [  # Table 5
-        Damper(6, 0, o, [L, 0, 0], sigma),
-        Damper(7, 5, o, [L5 / 2, 0, W5 / 2], sigma),
-        Damper(8, 0, o, [L, W, 0], sigma),
-        Damper(9, 5, o, [L5 / 2, 0, -W5 / 2], sigma),
+    dry = dict(coulomb=params.friction.coulomb,
+               regularization=params.friction.regularization)
+    dampers = [  # Table 5, with the guides' Coulomb friction
+        Damper(6, 0, o, [L, 0, 0], sigma, **dry),
+        Damper(7, 5, o, [L5 / 2, 0, W5 / 2], sigma, **dry),
+        Damper(8, 0, o, [L, W, 0], sigma, **dry),
+        Damper(9, 5, o, [L5 / 2, 0, -W5 / 2], sigma, **dry),
     ]
     mechanism = Mechanism(bodies=bodies, joints=joints, dampers=dampers,
                           actuation=Actuation(6, o, x), gravity=params.g)

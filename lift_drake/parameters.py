@@ -170,6 +170,53 @@ class Physical:
 
 
 @dataclass
+class Friction:
+    """Coulomb friction of each of the 4 roller guides, beside Table 5's
+    viscous sigma (``physical.viscous_damping``): a force of magnitude
+    ``coulomb`` against the sliding, smoothed as
+
+        f = -coulomb tanh(v / regularization),
+
+    v the roller's speed along its guide. The paper has none (0)."""
+
+    coulomb: float = 0.0
+    """F_C (N) per guide: a lift at rest holds while the actuator's force
+    is within 4 F_C of eq. (39)'s (the dead band)."""
+    regularization: float = 1e-3
+    """epsilon (m/s): the speed over which the friction force builds up
+    (tanh's width); smaller is closer to dry friction and stiffer."""
+
+    def validate(self, prefix: str = "friction") -> None:
+        check_nonnegative(f"{prefix}.coulomb", self.coulomb)
+        check_positive(f"{prefix}.regularization", self.regularization)
+
+
+@dataclass
+class LoadPlacement:
+    """Where the load's centre of mass sits on the platform: its offset
+    from the platform's centre (m), ``offset_x`` along the platform's
+    length (global X), ``offset_y`` across it (global Y, toward the rear
+    pantograph). The paper's load is centred (0, 0)."""
+
+    offset_x: float = 0.0
+    offset_y: float = 0.0
+
+    def validate(self, geometry, prefix: str = "load") -> None:
+        for name, half in (("offset_x", geometry.platform_length / 2),
+                           ("offset_y", geometry.platform_width / 2)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(
+                    value, (int, float)) or not abs(value) <= half:
+                raise LiftParameterError(
+                    f"{prefix}.{name} = {value!r} is invalid: must lie on the "
+                    f"platform, within +-{half:g} m of its centre")
+
+    @property
+    def is_centred(self) -> bool:
+        return self.offset_x == 0 and self.offset_y == 0
+
+
+@dataclass
 class Control:
     """Controller parameters of Table 3 (and Table 10).
 
@@ -209,6 +256,10 @@ class LiftParameters:
     inertia: Inertia = field(default_factory=Inertia)
     physical: Physical = field(default_factory=Physical)
     control: Control = field(default_factory=Control)
+    friction: Friction = field(default_factory=Friction)
+    """Coulomb friction on the roller guides (none in the paper)."""
+    load: LoadPlacement = field(default_factory=LoadPlacement)
+    """The load's place on the platform (centred in the paper)."""
 
     def __post_init__(self):
         self.validate()
@@ -219,6 +270,8 @@ class LiftParameters:
         self.inertia.validate()
         self.physical.validate(self.geometry.bar_length)
         self.control.validate()
+        self.friction.validate()
+        self.load.validate(self.geometry)
         return self
 
     # Shorthands of the paper's symbols.

@@ -229,8 +229,10 @@ def lift_sdf_text(params: LiftParameters) -> str:
     # mass; the box is only drawn.
     load = ET.SubElement(model, "link", name="load")
     platform = next(b for b in mechanism.bodies if b.name == "platform")
-    ET.SubElement(load, "pose").text = _pose_text(platform.position,
-                                                  (0, 0, 0))
+    offset = rotation_from_euler(platform.euler_xyz) @ np.asarray(
+        platform.payload_offset, float)
+    ET.SubElement(load, "pose").text = _pose_text(
+        np.asarray(platform.position, float) + offset, (0, 0, 0))
     _add_inertial(load, platform.payload_mass, (0, 0, 0))
     load_height = 0.4 * g.platform_width
     _add_visual(load, "visual",

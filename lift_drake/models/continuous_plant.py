@@ -156,6 +156,9 @@ class ClosedChain:
                 damping[start:start + joint.num_velocities()] = \
                     joint.default_damping_vector()
         self.damping = damping
+        self.applied_force = None
+        """A function (v, T) -> generalized forces added to the plant's
+        (e.g. friction the plant cannot model); None: none."""
         self._contexts = {float: plant.CreateDefaultContext()}
         self._plants = {float: plant}
         self._frames = {}
@@ -277,16 +280,23 @@ class ClosedChain:
 
     # --- dynamics ---------------------------------------------------------
 
+    def _forces(self, plant, context, v, u, T):
+        """tau_g - C v - D v + B u (+ ``applied_force``) at the state set
+        in ``context``."""
+        tau = (plant.CalcGravityGeneralizedForces(context)
+               - plant.CalcBiasTerm(context) - self.damping * v
+               + self.actuation @ np.asarray(u))
+        if self.applied_force is not None:
+            tau = tau + self.applied_force(v, T)
+        return tau
+
     def accelerations(self, x, u, T=float, return_multipliers=False):
         """v' of the closed chain at state x = [q; v] under actuation u
         (see the module docstring); with ``return_multipliers`` also the
         closure forces lambda on the independent rows (N)."""
         plant, context = self._plant_context(T, x=x)
-        v = x[self.n_q:]
         M = plant.CalcMassMatrix(context)
-        tau = (plant.CalcGravityGeneralizedForces(context)
-               - plant.CalcBiasTerm(context) - self.damping * v
-               + self.actuation @ np.asarray(u))
+        tau = self._forces(plant, context, x[self.n_q:], u, T)
         rows = self.partition.independent_rows
         J_r, bias_r = self.jacobian(T=T, with_bias=True, select=rows)
         n, m = self.n_v, len(rows)
@@ -313,10 +323,8 @@ class ClosedChain:
 
         vdot = self.accelerations(x, u)      # sets the plant's context
         plant, context = self._plant_context(float)
-        v = np.asarray(x[self.n_q:], float)
-        tau = (plant.CalcGravityGeneralizedForces(context)
-               - plant.CalcBiasTerm(context) - self.damping * v
-               + self.actuation @ np.asarray(u, float))
+        tau = self._forces(plant, context, np.asarray(x[self.n_q:], float),
+                           np.asarray(u, float), float)
         residual = plant.CalcMassMatrix(context) @ vdot - tau
         return minimum_norm_solve(self.jacobian().T, residual).reshape(-1, 3)
 
@@ -505,6 +513,13 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
         lift_probe = LiftPlant(probe, None, params)
         q0 = lift_probe.consistent_positions(params.physical.initial_height)
         chain = self.chain = ClosedChain(sdf, params.g, q0)
+        if params.friction.coulomb > 0:
+            from lift_drake.models.plant import (guide_friction,
+                                                 guide_velocity_indices)
+
+            indices = guide_velocity_indices(chain.plant)
+            chain.applied_force = lambda v, T: guide_friction(
+                v, indices, params.friction)
         builder = DiagramBuilder()
         dynamics = self._dynamics = builder.AddNamedSystem(
             "closed_chain", ClosedChainSystem(chain))

@@ -25,7 +25,7 @@ The load mass m_l is a numeric parameter of the context (the value of the
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.symbolic import Expression, Variable, cos, sin
+from pydrake.symbolic import Expression, Variable, cos, sin, tanh
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (ConstantVectorSource, MatrixGain,
                                         Multiplexer, SymbolicVectorSystem)
@@ -96,6 +96,14 @@ def minimal_model_expressions(params: LiftParameters, theta=None,
     f_b = (-m_v * L**2 * sin(2 * theta) * theta_dot**2
            - m_e * g * L * cos(theta)
            - params.sigma_e * L**2 * sin(theta) ** 2 * theta_dot)    # (59)
+    friction = params.friction
+    if friction.coulomb > 0:
+        # The 4 guides slide at s' = -L sin(theta) theta' (the top rollers
+        # relative to the platform as the bottom ones on the ground), each
+        # against -F_C tanh(s' / eps) along X; in theta: times ds/dtheta.
+        s_dot = -L * sin(theta) * theta_dot
+        f_b = f_b + 4 * friction.coulomb * L * sin(theta) * tanh(
+            s_dot / friction.regularization)
     f_c = -F_c * L * sin(theta)                                      # (59)
     return MinimalModelExpressions(
         theta=theta, theta_dot=theta_dot, control_force=F_c,
@@ -113,6 +121,18 @@ class MinimalLiftModel(Diagram, LiftModel):
     """
 
     label = "minimal model"
+
+    @classmethod
+    def check_scenario(cls, scenario) -> None:
+        load = scenario.lift.load
+        if not load.is_centred:
+            from lift_drake.errors import UserError
+
+            raise UserError(
+                f"lift.load = ({load.offset_x:g}, {load.offset_y:g}) m is "
+                "invalid for model 'minimal', which is planar and symmetric: "
+                "the load must be centred (0, 0); an eccentric load needs "
+                "plant, continuous_plant or redundant")
     linearization_note = ""
     marker = "^"
     expected_cost = 0.01

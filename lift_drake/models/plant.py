@@ -501,6 +501,45 @@ class PlantOutputs(LeafSystem):
         return calc
 
 
+def guide_velocity_indices(plant) -> list:
+    """The velocity indices of the 4 roller guides' slider joints (their
+    coordinates are s - s_0, so their speeds are s')."""
+    return [plant.GetJointByName(sdf).velocity_start()
+            for sdf, _, _, _ in TREE_JOINTS if sdf.startswith("slider_")]
+
+
+def guide_friction(v, indices, friction):
+    """The Coulomb friction of the guides as generalized forces on the
+    plant's velocities v (any scalar type): -F_C tanh(v_j / eps) on each
+    guide's slider (``parameters.Friction``)."""
+    tau = np.zeros(len(v), dtype=np.asarray(v).dtype)
+    speeds = np.asarray([v[j] for j in indices])
+    tau[indices] = -friction.coulomb * np.tanh(
+        speeds / friction.regularization)
+    return tau
+
+
+class GuideFriction(LeafSystem):
+    """Input ``plant_state``; output ``generalized_force``: the guides'
+    Coulomb friction (``guide_friction``), for the plant's applied
+    generalized force input (``MultibodyPlant`` models viscous joint
+    damping only)."""
+
+    def __init__(self, plant, friction):
+        super().__init__()
+        self._friction = friction
+        self._n_q = plant.num_positions()
+        self._indices = guide_velocity_indices(plant)
+        self.DeclareVectorInputPort("plant_state",
+                                    plant.num_multibody_states())
+        self.DeclareVectorOutputPort(
+            "generalized_force", plant.num_velocities(),
+            lambda context, out: out.SetFromVector(guide_friction(
+                self.get_input_port().Eval(context)[self._n_q:],
+                self._indices, self._friction)),
+            {self.all_input_ports_ticket()})
+
+
 class TreeJointForces(LeafSystem):
     """Inputs ``reaction_forces`` (the plant's: the spatial force on each
     joint's child body at the joint's child frame Jc, expressed in Jc) and
@@ -575,6 +614,13 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
         plant = lift.plant
         self._export_outputs(builder, lift, plant.get_state_output_port(),
                              plant.get_actuation_input_port())
+        if params.friction.coulomb > 0:
+            friction = builder.AddNamedSystem(
+                "guide_friction", GuideFriction(plant, params.friction))
+            builder.Connect(plant.get_state_output_port(),
+                            friction.get_input_port())
+            builder.Connect(friction.get_output_port(),
+                            plant.get_applied_generalized_force_input_port())
         reactions = builder.AddNamedSystem("joint_forces",
                                            TreeJointForces(plant))
         builder.Connect(plant.get_reaction_forces_output_port(),

@@ -124,7 +124,8 @@ class RedundantFormulation:
             self._add_joint(joint)
         self._damper_points = [
             (self._vector(d.body_i, d.u_i, True),
-             self._vector(d.body_j, d.u_j, True), d.damping)
+             self._vector(d.body_j, d.u_j, True), d.damping, d.coulomb,
+             d.regularization)
             for d in mechanism.dampers]
         a = mechanism.actuation
         self._control_point = self._vector(a.body, a.point, True)
@@ -214,6 +215,12 @@ class RedundantFormulation:
         """Each body's mass with its payload (the default of the methods'
         ``masses`` argument)."""
         self._moments = np.array([b.moments for b in self.mechanism.bodies])
+        self._base_masses = np.array([b.mass for b in self.mechanism.bodies])
+        # Payloads off their body's centroid: (body, offset in its frame).
+        self._offset_payloads = [
+            (k, np.asarray(b.payload_offset, float))
+            for k, b in enumerate(self.mechanism.bodies)
+            if np.any(np.asarray(b.payload_offset, float) != 0)]
         self._gravity_rows = N_P * np.arange(self.n_bodies) + 2
         self._c0 = np.zeros(len(self._rows))
         self._c0_unset = np.array([r[2] is None for r in self._rows])
@@ -326,7 +333,27 @@ class RedundantFormulation:
         M[translation, translation] = masses[:, None]
         M[self._theta_block] = np.einsum("bxi,bx,bxj->bij", G,
                                          self._moments, G)
+        for b, u, m, J_theta, _ in self._payload_terms(q, None, masses):
+            # m J_c^T J_c of the payload point, J_c = [I, J_theta]; m I is
+            # in the translational block already.
+            R, theta = N_P * b + np.arange(3), N_P * b + 3 + np.arange(4)
+            M[np.ix_(R, theta)] += m * J_theta
+            M[np.ix_(theta, R)] += m * J_theta.T
+            M[np.ix_(theta, theta)] += m * J_theta.T @ J_theta
         return M
+
+    def _payload_terms(self, q, v, masses):
+        """For each payload off its centroid: (body, offset, mass,
+        d(A u)/d theta (3, 4), 2 A(theta') u, the point's acceleration
+        beyond J_c q'' (None without v))."""
+        for b, u in self._offset_payloads:
+            m = masses[b] - self._base_masses[b]
+            theta = q[N_P * b + 3:N_P * b + 7]
+            J_theta = np.einsum("kij,j->ik", _rotation_derivatives(
+                theta[None])[0], u)
+            extra = None if v is None else 2 * _rotations(
+                v[N_P * b + 3:N_P * b + 7][None])[0] @ u
+            yield b, u, m, J_theta, extra
 
     def _G_bars(self, q) -> np.ndarray:
         """G-bar (n_bodies, 3, 4) of every body, eq. (103)."""
@@ -344,15 +371,24 @@ class RedundantFormulation:
         omega = np.einsum("bxi,bi->bx", G, v.reshape(-1, N_P)[:, 3:])
         gyroscopic = _cross(omega, self._moments * omega)           # (133)
         Q.reshape(-1, N_P)[:, 3:] -= np.einsum("bxi,bx->bi", G, gyroscopic)
-        for i, j, sigma in self._damper_points:                     # (123)
+        for i, j, sigma, coulomb, eps in self._damper_points:       # (123)
             l_vec = value[i] - value[j]
             l_dot = velocity[i] - velocity[j]
-            F = -sigma * (l_vec @ l_dot) / (l_vec @ l_vec) * l_vec
+            length = math.sqrt(l_vec @ l_vec)
+            rate = (l_vec @ l_dot) / length
+            # Viscous (eq. 123) and Coulomb along the element.
+            F = -(sigma * rate + coulomb * math.tanh(rate / eps)) \
+                * l_vec / length
             Q[self._v_cols[i]] += J[i].T @ F
             Q[self._v_cols[j]] -= J[j].T @ F
         k = self._control_point
         Q[self._v_cols[k]] += J[k].T @ (control_force
                                         * self._control_direction)
+        for b, u, m, J_theta, extra in self._payload_terms(q, v, masses):
+            # J_c^T (m g - m a_extra); m g on R is in the gravity rows.
+            weight = np.array([0.0, 0.0, -m * self.mechanism.gravity])
+            Q[N_P * b:N_P * b + 3] -= m * extra
+            Q[N_P * b + 3:N_P * b + 7] += J_theta.T @ (weight - m * extra)
         return Q
 
     def accelerations(self, q, v, control_force: float,
