@@ -426,7 +426,8 @@ def build_parser() -> argparse.ArgumentParser:
         "sweep", help="run a sweep or Monte Carlo of a scenario's fields, "
         "locally or on a Dask cluster")
     sweep.add_argument("spec", help="a sweep specification YAML file, or a "
-                       "shipped one: payload_gain, monte_carlo")
+                       "shipped one: payload_gain, payload_offset, "
+                       "monte_carlo")
     sweep.add_argument("--out", help="results folder (default: "
                        "output/sweeps/<name>)")
     backend = sweep.add_mutually_exclusive_group()

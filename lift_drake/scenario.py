@@ -280,20 +280,30 @@ class Scenario:
     def structural_difference(self, other: "Scenario") -> str | None:
         """The first field, as a dotted path, in which ``other`` differs
         from this scenario outside CONTEXT_FIELDS; None if none does."""
-        from pydrake.common.yaml import yaml_dump_typed, yaml_load_data
+        def names(data):
+            """The fields of a dataclass or of a Drake config struct
+            (``__fields__``); None for a value."""
+            if dataclasses.is_dataclass(data):
+                return [f.name for f in dataclasses.fields(data)]
+            if hasattr(type(data), "__fields__"):
+                return [f.name for f in type(data).__fields__]
+            return None
 
         def flatten(data, prefix=""):
-            if isinstance(data, dict):
-                for key, value in data.items():
-                    yield from flatten(value, f"{prefix}{key}.")
-            else:
-                yield prefix[:-1], data
+            # Attributes, not a YAML round trip: this runs for every case
+            # of a sweep (a dump and a load cost ~20 ms a scenario).
+            keys = names(data)
+            if keys is None:
+                yield prefix[:-1], repr(data)
+                return
+            for key in keys:
+                path = f"{prefix}{key}"
+                if not any(path == f or path.startswith(f + ".")
+                           for f in self.CONTEXT_FIELDS):
+                    yield from flatten(getattr(data, key), path + ".")
 
         def fields(scenario):
-            return {path: value for path, value in flatten(yaml_load_data(
-                yaml_dump_typed(scenario)))
-                if not any(path == f or path.startswith(f + ".")
-                           for f in self.CONTEXT_FIELDS)}
+            return dict(flatten(scenario))
 
         mine, theirs = fields(self), fields(other)
         for path in sorted(set(mine) | set(theirs)):

@@ -7,7 +7,9 @@ a seeded random distribution; ``mode: grid`` runs their full product,
 ``mode: random`` draws ``samples`` cases (a list or a range is then drawn
 from uniformly).
 
-Execution: one code path for every backend, futures and ``as_completed``:
+Execution: one code path for every backend, futures and ``as_completed``
+over batches of cases (``batches``: a scheduler's per-task cost is paid
+once per batch):
 a local process pool (``concurrent.futures``, one worker per core, each
 ending with its parent), a ``dask.distributed.LocalCluster`` of N workers,
 or an existing Dask scheduler. Every worker keeps one built diagram per
@@ -169,7 +171,9 @@ def set_path(scenario, path: str, value: float) -> None:
 def _grid_values(f: SweepField) -> list:
     if f.values is not None:
         return list(f.values)
-    return list(np.linspace(f.range.start, f.range.stop, f.range.num))
+    # 12 digits: linspace's round-off (0.20000000000000007) is noise.
+    return [float(f"{v:.12g}") for v in np.linspace(
+        f.range.start, f.range.stop, f.range.num)]
 
 
 def _draw(f: SweepField, rng, n: int) -> np.ndarray:
@@ -251,16 +255,35 @@ def case_scenarios(spec: SweepSpec, base) -> list:
 
 # --- one case, in a worker -------------------------------------------------
 
-def run_case(text: str) -> dict:
-    """Worker: a scenario as YAML in; its row (metrics, status) and its
-    downsampled series out (plain data for any executor)."""
+_BASES = {}
+"""A worker's parsed base scenarios, by their YAML text."""
+
+
+def case_scenario(base_text: str, name: str, inputs: dict):
+    """The case ``name``: the base scenario (YAML, parsed once per
+    worker: a parse costs more than a minimal-model run's integration)
+    with the case's field values."""
     from pydrake.common.yaml import yaml_load_typed
 
-    from lift_drake.metrics import run_metrics
     from lift_drake.scenario import Scenario
+
+    if base_text not in _BASES:
+        _BASES.clear()
+        _BASES[base_text] = yaml_load_typed(schema=Scenario, data=base_text)
+    scenario = _BASES[base_text].replace(name=name)
+    for path, value in inputs.items():
+        set_path(scenario, path, value)
+    return scenario.validate()
+
+
+def run_case(job: tuple) -> dict:
+    """Worker: (base scenario YAML, case name, {path: value}) in; the
+    case's row (metrics, status) and downsampled series out (plain data
+    for any executor)."""
+    from lift_drake.metrics import run_metrics
     from lift_drake.simulation import _reusing_simulate
 
-    scenario = yaml_load_typed(schema=Scenario, data=text)
+    scenario = case_scenario(*job)
     start = time.perf_counter()
     row = {name: math.nan for name in METRICS}
     try:
@@ -290,6 +313,19 @@ def run_case(text: str) -> dict:
     return {"case": scenario.name, "row": row, "series": series}
 
 
+def run_batch(jobs: list) -> list:
+    """Worker: several cases (``run_case``) in one task, so that a
+    scheduler's per-task cost (a few ms for Dask) is paid once for them."""
+    return [run_case(job) for job in jobs]
+
+
+def batches(items: list, workers: int) -> list:
+    """``items`` in chunks: about 8 per worker (load balance), at most 16
+    cases each (streaming granularity)."""
+    size = max(1, min(16, len(items) // (8 * max(1, workers))))
+    return [items[k:k + size] for k in range(0, len(items), size)]
+
+
 # --- executors -------------------------------------------------------------
 
 class LocalExecutor:
@@ -305,6 +341,7 @@ class LocalExecutor:
             max_workers=jobs, mp_context=multiprocessing.get_context("spawn"),
             initializer=_watch_parent, initargs=(os.getpid(),))
         self.label = f"a local pool of {jobs} processes"
+        self.workers = jobs
 
     def submit(self, function, argument):
         return self.pool.submit(function, argument)
@@ -343,6 +380,7 @@ class DaskExecutor:
                                         processes=True, dashboard_address=None)
             self.client = Client(self.cluster)
             self.label = f"a Dask LocalCluster of {workers} workers"
+            self.workers = workers
         else:
             try:
                 self.client = Client(address, timeout=10)
@@ -350,6 +388,8 @@ class DaskExecutor:
                 raise UserError(f"--scheduler {address}: cannot connect "
                                 f"({' '.join(str(e).split())})") from None
             self.label = f"the Dask scheduler at {address}"
+            self.workers = max(1, len(self.client.scheduler_info().get(
+                "workers", {})))
 
     def submit(self, function, argument):
         return self.client.submit(function, argument, pure=False)
@@ -381,6 +421,7 @@ class SerialExecutor:
     run as its row is about to be written: the same interface."""
 
     label = "this process"
+    workers = 1
 
     def submit(self, function, argument):
         return _Deferred(function, argument)
@@ -495,11 +536,14 @@ def run_sweep(spec: SweepSpec, folder, out, executor=None,
         if new_file:
             writer.writerow(header)
             stream.flush()
-        futures = [executor.submit(run_case, yaml_dump_typed(s))
-                   for s in todo]
+        base_text = yaml_dump_typed(base)
+        jobs = [(base_text, s.name, inputs[s.name]) for s in todo]
+        futures = [executor.submit(run_batch, batch)
+                   for batch in batches(jobs, executor.workers)]
+        answers = (answer for future in executor.as_completed(futures)
+                   for answer in future.result())
         try:
-            for future in executor.as_completed(futures):
-                answer = future.result()
+            for answer in answers:
                 case, row = answer["case"], answer["row"]
                 if answer["series"] is not None:
                     buffer = io.BytesIO()
