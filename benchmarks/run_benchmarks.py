@@ -312,6 +312,12 @@ def sweeps(progress) -> dict:
             (folder / f"{name}.yaml").write_text(
                 f"name: {name}\nmodel: {model}\n"
                 "controller_blocks: primitives\n")
+        # The same at accuracy 1e-6 (max |dh| 1.9e-6 m on B1, Table 7's
+        # 1e-8 gives 1.1e-7 m: enough for a sweep's metrics).
+        (folder / "minimal_1e-6.yaml").write_text(
+            "name: minimal_1e-6\nmodel: minimal\n"
+            "controller_blocks: primitives\nsimulator: {integration_scheme: "
+            "runge_kutta5, accuracy: 1.0e-6, max_step_size: 0.05}\n")
 
         def spec(base, samples):
             return SweepSpec(name=base, base=f"{base}.yaml", mode="random",
@@ -334,6 +340,9 @@ def sweeps(progress) -> dict:
         out["minimal_1000_pool_s"] = timed("minimal1000pool",
                                            spec("minimal", 1000),
                                            LocalExecutor(jobs))
+        out["minimal_1e-6_1000_pool_s"] = timed(
+            "minimal1e-6pool", spec("minimal_1e-6", 1000),
+            LocalExecutor(jobs))
         out["minimal_1000_dask_s"] = timed("minimal1000dask",
                                            spec("minimal", 1000),
                                            DaskExecutor(workers=jobs))
@@ -434,7 +443,9 @@ def markdown(results: dict) -> str:
                   f"controller blocks, metrics every 10 ms, {w['jobs']} "
                   f"workers): 1,000 minimal-model cases of 10 s in "
                   f"{w['minimal_1000_pool_s']:.1f} s on the process pool "
-                  f"(target 15 s) and {w['minimal_1000_dask_s']:.1f} s on "
+                  f"(target 15 s; {w.get('minimal_1e-6_1000_pool_s', 0):.1f}"
+                  " s at accuracy 1e-6 instead of Table 7's 1e-8) and "
+                  f"{w['minimal_1000_dask_s']:.1f} s on "
                   f"a Dask LocalCluster (overhead "
                   f"{w['dask_overhead'] * 100:+.0f} %, target 10 %); 200 "
                   f"cases {w['minimal_200_serial_s']:.1f} s serial, "

@@ -43,6 +43,27 @@ class ConfigError(UserError):
     """A configuration file that cannot be read; the message is one line."""
 
 
+def load_named_yaml(schema, name_or_path, shipped: Path, kind: str,
+                    exclude: tuple = ()):
+    """(object, path): ``schema`` read from a .yaml file, or from the one
+    shipped in ``shipped`` whose stem is ``name_or_path``; an unknown name
+    is a one-line error listing the shipped ones. An object whose ``name``
+    is still its schema's default takes the file's stem."""
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        path = shipped / f"{name_or_path}.yaml"
+        if not path.is_file():
+            names = sorted(p.stem for p in shipped.glob("*.yaml")
+                           if p.stem not in exclude)
+            raise ConfigError(
+                f"unknown {kind} {str(name_or_path)!r}: the shipped ones are "
+                f"{', '.join(names)}, or give a .yaml file")
+    data = load_yaml_typed(schema, path)
+    if getattr(data, "name", None) == getattr(schema(), "name", None):
+        data.name = path.stem
+    return data, path
+
+
 def load_yaml_typed(schema, filename: str | Path, child_name: str | None = None):
     """``pydrake.common.yaml.yaml_load_typed`` with one-line errors.
 

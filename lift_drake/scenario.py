@@ -25,7 +25,6 @@ from lift_drake.controllers import CONTROLLERS
 from lift_drake.controllers.actuator import ActuatorConfig
 from lift_drake.controllers.tracking import TrackingConfig
 from lift_drake.errors import UserError
-from lift_drake.io import ConfigError, load_yaml_typed
 from lift_drake.models import MODELS, check_mechanism_file
 from lift_drake.parameters import LiftParameterError, LiftParameters, \
     check_height, check_nonnegative, check_positive
@@ -330,18 +329,18 @@ def named_scenarios() -> list[str]:
                   if p.stem != "lift_paper")
 
 
-def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Loads a shipped scenario by name (e.g. ``B1``) or a YAML file."""
+def load_scenario(name_or_path: str | Path,
+                  folder: str | Path | None = None) -> Scenario:
+    """Loads a shipped scenario by name (e.g. ``B1``) or a YAML file (a
+    relative one from ``folder`` when given: a specification's own)."""
+    from lift_drake.io import load_named_yaml
+
     path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        path = SCENARIO_DIR / f"{name_or_path}.yaml"
-        if not path.is_file():
-            raise ConfigError(
-                f"unknown scenario {str(name_or_path)!r}: the named ones are "
-                f"{', '.join(named_scenarios())}, or give a .yaml file")
-    scenario = load_yaml_typed(Scenario, path)
-    if scenario.name == "custom":
-        scenario.name = path.stem
+    if folder is not None and path.suffix in (".yaml", ".yml") and \
+            not path.is_absolute():
+        name_or_path = Path(folder) / path
+    scenario, path = load_named_yaml(Scenario, name_or_path, SCENARIO_DIR,
+                                     "scenario", exclude=("lift_paper",))
     if scenario.mechanism is not None:
         scenario.mechanism = str((path.parent / scenario.mechanism)
                                  .resolve())

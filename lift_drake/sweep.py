@@ -199,39 +199,21 @@ def case_inputs(spec: SweepSpec) -> list[dict]:
             for k in range(spec.samples)]
 
 
-def named_sweeps() -> list[str]:
-    """The sweep specifications shipped with lift_drake."""
-    from lift_drake.paths import SCENARIO_DIR
-
-    return sorted(p.stem for p in (SCENARIO_DIR / "sweeps").glob("*.yaml"))
-
-
 def load_sweep_spec(name_or_path) -> tuple[SweepSpec, Path]:
     """A SweepSpec from a YAML file or a shipped one by name, and the
     folder its relative paths start from."""
-    from lift_drake.io import ConfigError, load_yaml_typed
+    from lift_drake.io import load_named_yaml
     from lift_drake.paths import SCENARIO_DIR
 
-    path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        path = SCENARIO_DIR / "sweeps" / f"{name_or_path}.yaml"
-        if not path.is_file():
-            raise ConfigError(
-                f"unknown sweep {str(name_or_path)!r}: the shipped ones are "
-                f"{', '.join(named_sweeps())}, or give a .yaml file")
-    spec = load_yaml_typed(SweepSpec, path)
-    if spec.name == "sweep":
-        spec.name = path.stem
+    spec, path = load_named_yaml(SweepSpec, name_or_path,
+                                 SCENARIO_DIR / "sweeps", "sweep")
     return spec.validate(), path.parent
 
 
 def base_scenario(spec: SweepSpec, folder: Path):
     from lift_drake.scenario import load_scenario
 
-    base = spec.base
-    if base.endswith((".yaml", ".yml")) and not Path(base).is_absolute():
-        base = str(Path(folder) / base)
-    scenario = load_scenario(base)
+    scenario = load_scenario(spec.base, folder)
     changes = {"output_period": spec.output_period}
     if spec.duration is not None:
         changes["duration"] = spec.duration

@@ -185,10 +185,7 @@ class Evaluation:
 def _load_base(spec: TuningSpec, folder: Path):
     from lift_drake.scenario import load_scenario
 
-    base = spec.base
-    if base.endswith((".yaml", ".yml")) and not Path(base).is_absolute():
-        base = str(folder / base)
-    return load_scenario(base)
+    return load_scenario(spec.base, folder)
 
 
 def plan_limits(spec: TuningSpec, scenario, fraction: float):
@@ -505,29 +502,14 @@ def tuned_scenario(result: TuningResult, folder: Path | str = "."):
     return scenario
 
 
-def named_specs() -> list[str]:
-    """The specifications shipped with lift_drake."""
-    from lift_drake.paths import SCENARIO_DIR
-
-    return sorted(p.stem for p in (SCENARIO_DIR / "specs").glob("*.yaml"))
-
-
 def load_spec(name_or_path) -> tuple[TuningSpec, Path]:
     """A TuningSpec from a YAML file or a shipped one by name, and the
     folder its relative paths start from."""
-    from lift_drake.io import ConfigError, load_yaml_typed
+    from lift_drake.io import load_named_yaml
     from lift_drake.paths import SCENARIO_DIR
 
-    path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        path = SCENARIO_DIR / "specs" / f"{name_or_path}.yaml"
-        if not path.is_file():
-            raise ConfigError(
-                f"unknown specification {str(name_or_path)!r}: the shipped "
-                f"ones are {', '.join(named_specs())}, or give a .yaml file")
-    spec = load_yaml_typed(TuningSpec, path)
-    if spec.name == "tuning":
-        spec.name = path.stem
+    spec, path = load_named_yaml(TuningSpec, name_or_path,
+                                 SCENARIO_DIR / "specs", "specification")
     return spec.validate(), path.parent
 
 

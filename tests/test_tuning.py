@@ -5,7 +5,6 @@ The example's values are re-run at the scenario's accuracy (Table 7) on
 the minimal model and on the SAP plant (1 ms), and every one must lie
 within its limit: no tolerance is added to a limit."""
 
-import math
 
 import pytest
 
