@@ -264,7 +264,7 @@ def _cmd_loads(args) -> None:
     if args.heights:
         heights = args.heights
         for h in heights:
-            check_height("--heights", h, lift.L)
+            check_height("--heights", h, lift.top_height)
     else:
         heights = np.linspace(lift.physical.initial_height,
                               lift.physical.final_height, args.points)

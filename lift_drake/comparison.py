@@ -20,9 +20,12 @@ from lift_drake.controllers.plans import smoothstep_plan
 from lift_drake.scenario import load_scenario
 
 LIMIT = 2.5e5
-"""N: the actuator's force limit of the limited runs."""
-BASES = ("A1", "B1")
-"""The paper's reference cases: minimal model and SAP plant."""
+"""N per stage: the actuator's force limit of the limited runs (the
+holding force grows about as the number of stages: 3.3e5 N at h_0 for
+three)."""
+BASES = ("A1", "B1", "A1_3stages")
+"""The paper's reference cases (minimal model and SAP plant) and case
+A1's lift with three stages (minimal model)."""
 CONTROLLERS = (("paper", "feedforward_feedback"), ("tracking", "tracking"))
 
 
@@ -35,7 +38,7 @@ class Case:
 
     @property
     def label(self) -> str:
-        limit = f"|F| <= {LIMIT:.3g} N" if self.limited else "no limit"
+        limit = "actuator" if self.limited else "no limit"
         return f"{self.base} {self.controller}, {limit}"
 
     def scenario(self, duration: float | None = None):
@@ -44,7 +47,8 @@ class Case:
                        f"{'_limited' if self.limited else ''}",
                        controller=dict(CONTROLLERS)[self.controller])
         if self.limited:
-            changes["actuator"] = ActuatorConfig(max_force=LIMIT)
+            changes["actuator"] = ActuatorConfig(
+                max_force=LIMIT * scenario.lift.stages)
         if duration is not None:
             changes["duration"] = duration
         scenario = scenario.replace(**changes)
@@ -102,7 +106,7 @@ def figure(rows):
     """h(t) and F(t) of every case, one column per base case."""
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, len(BASES), sharex=True, figsize=(11, 6.5))
+    fig, axes = plt.subplots(2, len(BASES), sharex=True, figsize=(15, 6.5))
     styles = {("paper", False): ("C0", "-"), ("paper", True): ("C0", "--"),
               ("tracking", False): ("C3", "-"),
               ("tracking", True): ("C3", "--")}
@@ -114,12 +118,14 @@ def figure(rows):
             color, style = styles[(case.controller, case.limited)]
             force = result["applied_force"] if case.limited \
                 else result["control_force"]
+            limit = LIMIT * result.scenario.lift.stages
             label = case.label.split(", ", 1)[0].split(" ", 1)[1] + (
-                f", |F| <= {LIMIT / 1e3:.0f} kN" if case.limited else "")
+                f", |F| <= {limit / 1e3:.0f} kN" if case.limited else "")
             top.plot(result.time, result["h"], color=color, ls=style,
                      label=label)
             bottom.plot(result.time, force / 1e3, color=color, ls=style)
-        top.set_title(f"{base} ({'minimal model' if base == 'A1' else 'SAP plant'})",
+        kind = "SAP plant" if base == "B1" else "minimal model"
+        top.set_title(f"{base} ({kind})",
                       fontsize=10)
         top.set_ylabel("h (m)")
         bottom.set_ylabel("F (kN)")

@@ -156,6 +156,11 @@ def paper_mechanism(params: LiftParameters,
     with h_0 replaced by it (None: h_0 itself).
     """
     params.validate()
+    if params.stages != 1:
+        raise LiftParameterError(
+            f"geometry.stages = {params.stages} is not built yet by the 3D "
+            "mechanism (one stage, Tables 4-6): the minimal model takes any "
+            "number of stages")
     g, i = params.geometry, params.inertia
     L, L5, W5, W = params.L, g.platform_length, g.platform_width, \
         g.platform_width

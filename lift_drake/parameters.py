@@ -59,13 +59,14 @@ def _check_moments(name: str, value) -> None:
         check_positive(f"{name}[I{axis}{axis}]", moment)
 
 
-def check_height(name: str, height, bar_length: float) -> None:
-    """Raises unless 0 < ``height`` < ``bar_length`` (a reachable height)."""
+def check_height(name: str, height, top: float) -> None:
+    """Raises unless 0 < ``height`` < ``top`` (a reachable height; top =
+    N L for a lift of N stages, ``LiftParameters.top_height``)."""
     if isinstance(height, bool) or not isinstance(height, (int, float)) \
-            or not math.isfinite(height) or not 0 < height < bar_length:
+            or not math.isfinite(height) or not 0 < height < top:
         raise LiftParameterError(
             f"{name} = {height!r} m is unreachable: must lie in the open "
-            f"interval (0, L) = (0, {bar_length}) m")
+            f"interval (0, N L) = (0, {top:g}) m")
 
 
 def check_angle(name: str, angle) -> None:
@@ -103,10 +104,21 @@ class Geometry:
     """D = D_r: roller diameter."""
     roller_width: float = 0.075
     """W_r: roller width (cylinder length, along global Y)."""
+    stages: int = 1
+    """N: scissor stages stacked one on the other (the paper's lift: 1).
+    Stage k's bars cross at their midpoints between heights (k - 1) h_1
+    and k h_1, h_1 = L sin(theta): the platform is at h = N L sin(theta),
+    the rollers at s = L cos(theta) as for one stage."""
 
     def validate(self, prefix: str = "geometry") -> None:
         for f in dataclasses.fields(self):
-            check_positive(f"{prefix}.{f.name}", getattr(self, f.name))
+            if f.name != "stages":
+                check_positive(f"{prefix}.{f.name}", getattr(self, f.name))
+        if isinstance(self.stages, bool) or not isinstance(
+                self.stages, int) or self.stages < 1:
+            raise LiftParameterError(
+                f"{prefix}.stages = {self.stages!r} is invalid: must be a "
+                "whole number >= 1")
 
 
 @dataclass
@@ -166,7 +178,8 @@ class Physical:
         check_positive(f"{prefix}.viscous_damping", self.viscous_damping)
         check_height(f"{prefix}.initial_height", self.initial_height,
                      bar_length)
-        check_height(f"{prefix}.final_height", self.final_height, bar_length)
+        check_height(f"{prefix}.final_height", self.final_height,
+                     bar_length)
 
 
 @dataclass
@@ -268,7 +281,7 @@ class LiftParameters:
         """Raises LiftParameterError naming the first invalid field."""
         self.geometry.validate()
         self.inertia.validate()
-        self.physical.validate(self.geometry.bar_length)
+        self.physical.validate(self.top_height)
         self.control.validate()
         self.friction.validate()
         self.load.validate(self.geometry)
@@ -284,15 +297,33 @@ class LiftParameters:
     def g(self) -> float:
         return self.physical.gravity
 
+    @property
+    def stages(self) -> int:
+        """N, the number of scissor stages."""
+        return self.geometry.stages
+
+    @property
+    def top_height(self) -> float:
+        """N L (m): the height the platform approaches fully open."""
+        return self.stages * self.L
+
     def lumped_masses(self, load_mass=None):
         """(m_w, m_e, m_v) of eqs. (49), (35), (57) for ``load_mass`` (any
         scalar type: float, AutoDiffXd, Expression; None: the load of
-        Table 2)."""
-        i = self.inertia
+        Table 2), for N stages: with the potential energy U = m_e g L
+        sin(theta) and the equivalent inertia I_e = A cos^2 + B sin^2 + C
+        (``models.minimal.equivalent_inertia``), m_v = (B - A) / (2 L^2)
+        so that dI_e/dtheta = 2 m_v L^2 sin(2 theta) (eq. 57's role). N = 1
+        gives the paper's m_e = m_w + 2 m_b + 2 m_r, m_v = m_r - m_w / 2."""
+        i, N = self.inertia, self.stages
         load = i.load_mass if load_mass is None else load_mass
         m_w = i.platform_mass + load                                  # (49)
-        m_e = m_w + 2 * i.bar_mass + 2 * i.roller_mass                # (35)
-        m_v = i.roller_mass - 0.5 * m_w                               # (57)
+        # Platform at N h_1, the stage-k bars' centres at (k - 1/2) h_1
+        # (sum: N^2 / 2 per bar, 4 bars a stage), rollers: 2 at the top.
+        m_e = N * m_w + 2 * N**2 * i.bar_mass + 2 * N * i.roller_mass  # (35)
+        m_v = 0.5 * (N * i.bar_mass + 4 * i.roller_mass - N**2 * m_w
+                     - N * (4 * N**2 - 1) / 3 * i.bar_mass
+                     - 2 * N**2 * i.roller_mass)                      # (57)
         return m_w, m_e, m_v
 
     @property
@@ -321,9 +352,16 @@ class LiftParameters:
         return self.inertia.bar_moments[2]
 
     def theta_of_height(self, height: float, name: str = "height") -> float:
-        """theta = asin(h / L), Section 4.1; raises for h outside (0, L)."""
-        check_height(name, height, self.L)
-        return math.asin(height / self.L)
+        """theta = asin(h / (N L)), Section 4.1 (N = 1); raises for h
+        outside (0, N L)."""
+        check_height(name, height, self.top_height)
+        return math.asin(height / self.top_height)
+
+    def height_of(self, theta):
+        """h = N L sin(theta) (any scalar type with a sin)."""
+        import numpy as np
+
+        return self.top_height * np.sin(theta)
 
     @property
     def theta_0(self) -> float:

@@ -157,6 +157,14 @@ class Scenario:
             if self.mechanism is not None:
                 self.load_mechanism()
             model.check_scenario(self)
+            if model.max_stages is not None and \
+                    self.lift.stages > model.max_stages:
+                raise UserError(
+                    f"lift.geometry.stages = {self.lift.stages} is invalid "
+                    f"for model {self.model!r}, which builds at most "
+                    f"{model.max_stages} stage(s): use "
+                    + ", ".join(n for n in MODELS.names()
+                                if MODELS.get(n).max_stages is None))
             if self.record_loads and not model.gives_loads:
                 raise UserError(
                     f"record_loads is invalid for model {self.model!r}, "
@@ -193,7 +201,7 @@ class Scenario:
                     f"{', '.join(DENSE_OUTPUT_SCHEMES)}")
             if self.initial_height is not None:
                 check_height("initial_height", self.initial_height,
-                             self.lift.L)
+                             self.lift.top_height)
         except UserError as e:
             raise LiftParameterError(prefix + str(e)) from None
         return self

@@ -252,9 +252,10 @@ def _first_problem(scenario: Scenario, time, signals):
             ((theta <= 0) | (h <= 0), "the platform is at or below the "
              "ground", "the lift collapsed: the controller does not hold it "
              "(gains too low?)"),
-            ((theta >= math.pi / 2) | (h >= lift.L), "the platform is at or "
-             f"above its full height L = {lift.L:g} m", "the lift was driven "
-             "past its range (gains or forces too large?)")]
+            ((theta >= math.pi / 2) | (h >= lift.top_height), "the platform "
+             f"is at or above its full height N L = {lift.top_height:g} m",
+             "the lift was driven past its range (gains or forces too "
+             "large?)")]
         gaps = signals.get("constraint_violation")
         if gaps is not None:
             tolerance = scenario.closure_tolerance
@@ -480,7 +481,13 @@ def _simulate_from_yaml(text: str) -> dict:
     data crosses the process boundary)."""
     from pydrake.common.yaml import yaml_load_typed
 
-    result = _reusing_simulate(yaml_load_typed(schema=Scenario, data=text))
+    try:
+        result = _reusing_simulate(yaml_load_typed(schema=Scenario,
+                                                   data=text))
+    except RunError as e:
+        # Its partial result holds the scenario, whose Drake configs do
+        # not pickle: the message crosses the process boundary alone.
+        raise RunError(str(e)) from None
     return {name: getattr(result, name) for name in _RESULT_FIELDS}
 
 

@@ -63,7 +63,7 @@ def test_statics_command():
     assert done.returncode == 0
     assert "-18726.3" in done.stdout and "-109338" in done.stdout
     done = run_cli("statics", "--heights", "1.3")
-    assert done.returncode == 2 and "(0, L) = (0, 1.2)" in done.stderr
+    assert done.returncode == 2 and "(0, N L) = (0, 1.2)" in done.stderr
 
 
 def test_html_recording_of_a_continuous_model(tmp_path):

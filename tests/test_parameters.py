@@ -56,7 +56,7 @@ def test_partial_yaml_keeps_defaults(tmp_path, paper):
     ("physical", "gravity", -9.8, "physical.gravity = -9.8"),
     ("physical", "initial_height", 0.0, "physical.initial_height = 0.0"),
     ("physical", "final_height", 1.2, "physical.final_height = 1.2"),
-    ("physical", "final_height", 2.0, "(0, L) = (0, 1.2)"),
+    ("physical", "final_height", 2.0, "(0, N L) = (0, 1.2)"),
     ("control", "actuation_time", 0.0, "control.actuation_time = 0.0"),
     ("control", "natural_frequency", -5.0, "control.natural_frequency"),
     ("control", "damping_ratio", math.nan, "control.damping_ratio = nan"),

@@ -116,8 +116,8 @@ def plan_reference(params: LiftParameters, platform: PiecewisePolynomial,
     plan through the kinematics and the minimal model's inverse dynamics,
     exactly (no sampling): what ``PlanReference_`` outputs.
 
-    With theta = asin(h / L): theta' = h' / (L cos theta) and
-    theta'' = (h'' + L sin(theta) theta'^2) / (L cos theta); then
+    With theta = asin(h / (N L)): theta' = h' / (N L cos theta) and
+    theta'' = (h'' + N L sin(theta) theta'^2) / (N L cos theta); then
     F_c = (f_b(theta, theta') - I_e(theta) theta'') / (L sin theta)."""
     held = not platform.start_time() <= t < platform.end_time()
     t = min(max(t, platform.start_time()), platform.end_time())
@@ -127,11 +127,11 @@ def plan_reference(params: LiftParameters, platform: PiecewisePolynomial,
     # carry on.
     h_dot = 0.0 if held else platform.EvalDerivative(t, 1)[0, 0]
     h_ddot = 0.0 if held else platform.EvalDerivative(t, 2)[0, 0]
-    L = params.L
-    theta = math.asin(h / L)
-    theta_dot = h_dot / (L * math.cos(theta))
-    theta_ddot = (h_ddot + L * math.sin(theta) * theta_dot**2) / (
-        L * math.cos(theta))
+    L, H = params.L, params.top_height            # H = N L, N stages
+    theta = math.asin(h / H)
+    theta_dot = h_dot / (H * math.cos(theta))
+    theta_ddot = (h_ddot + H * math.sin(theta) * theta_dot**2) / (
+        H * math.cos(theta))
     force = _inverse_dynamics(params, theta, theta_dot, theta_ddot,
                               load_mass)
     return (L * math.cos(theta), -L * math.sin(theta) * theta_dot,

@@ -58,6 +58,8 @@ class LiftModel:
     the integrator's dense output."""
     expected_cost = 0.01
     """Rough wall seconds per simulated second, for scheduling only."""
+    max_stages = 1
+    """The most scissor stages the model builds (None: any)."""
     linearization_note = "it does not support AutoDiffXd"
     """Why ``lift_drake.analysis`` cannot linearize the model with Drake's
     Linearize; empty for a model it can."""

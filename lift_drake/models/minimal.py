@@ -37,20 +37,34 @@ from lift_drake.parameters import LiftParameters
 def equivalent_inertia(params: LiftParameters, cos_theta, sin_theta,
                        load_mass=None):
     """I_e(theta), eq. (48), for any scalar type (eq. 54 misprints
-    2 m_v L^2 for 2 m_r L^2); ``load_mass`` None: the load of Table 2."""
-    L, m_r = params.L, params.inertia.roller_mass
+    2 m_v L^2 for 2 m_r L^2); ``load_mass`` None: the load of Table 2.
+
+    For N stages, I_e = A cos^2 + B sin^2 + C from the bodies' speeds: the
+    platform rises at N L cos(theta) theta'; stage k's 4 bars have their
+    centres at (L cos/2, (k - 1/2) L sin) and spin at theta'; the bottom
+    rollers move at L sin theta', the top ones also rise with the
+    platform:
+
+        A = N^2 m_w L^2 + N (4 N^2 - 1) / 3 m_b L^2 + 2 N^2 m_r L^2,
+        B = N m_b L^2 + 4 m_r L^2,    C = 4 N I_zz,b,
+
+    which for N = 1 is eq. (48)."""
+    L, m_r, m_b = params.L, params.inertia.roller_mass, \
+        params.inertia.bar_mass
+    N = params.stages
     m_w = params.lumped_masses(load_mass)[0]
-    return (m_w * L**2 * cos_theta**2 + params.inertia.bar_mass * L**2
-            + 4 * params.bar_Izz + 2 * m_r * L**2 * sin_theta**2
-            + 2 * m_r * L**2)
+    A = (N**2 * m_w + N * (4 * N**2 - 1) / 3 * m_b + 2 * N**2 * m_r) * L**2
+    B = (N * m_b + 4 * m_r) * L**2
+    return A * cos_theta**2 + B * sin_theta**2 + 4 * N * params.bar_Izz
 
 
 def lift_state_of(params: LiftParameters, theta, theta_dot, cos=np.cos,
                   sin=np.sin) -> list:
-    """[theta, theta', h, h', s, s'] with h = L sin(theta), s = L cos(theta)
-    (Section 4.1), for any scalar type given its cos and sin."""
-    L = params.L
-    return [theta, theta_dot, L * sin(theta), L * cos(theta) * theta_dot,
+    """[theta, theta', h, h', s, s'] with h = N L sin(theta), s =
+    L cos(theta) (Section 4.1, N stages), for any scalar type given its cos
+    and sin."""
+    L, H = params.L, params.top_height
+    return [theta, theta_dot, H * sin(theta), H * cos(theta) * theta_dot,
             L * cos(theta), -L * sin(theta) * theta_dot]
 
 
@@ -121,6 +135,7 @@ class MinimalLiftModel(Diagram, LiftModel):
     """
 
     label = "minimal model"
+    max_stages = None
 
     @classmethod
     def check_scenario(cls, scenario) -> None:
