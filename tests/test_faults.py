@@ -260,3 +260,19 @@ def test_concurrent_campaigns_leave_one_complete_result(tmp_path):
         len(campaign_scenarios())
     assert not list(tmp_path.glob(".campaign.*"))
     assert sorted(os.listdir(tmp_path)) == ["campaign"]
+
+
+def test_a_failed_run_in_a_worker_reaches_the_parent_as_a_run_error():
+    """simulate_many on 2 processes: a collapsing case's RunError arrives
+    with its message (its partial result holds Drake configs that do not
+    pickle, which used to surface as a TypeError)."""
+    from lift_drake.errors import RunError
+    from lift_drake.scenario import load_scenario
+    from lift_drake.simulation import simulate_many
+
+    good = load_scenario("A1").replace(duration=0.5)
+    bad = good.replace(name="weak")
+    bad.lift.control.proportional_gain = 1.0
+    bad.lift.control.derivative_gain = 1.0
+    with pytest.raises(RunError, match="'weak'.*collapsed"):
+        simulate_many([good, bad.replace(duration=2.0)], jobs=2)
