@@ -302,9 +302,11 @@ def run_batch(jobs: list) -> list:
 
 
 def batches(items: list, workers: int) -> list:
-    """``items`` in chunks: about 8 per worker (load balance), at most 16
-    cases each (streaming granularity)."""
-    size = max(1, min(16, len(items) // (8 * max(1, workers))))
+    """``items`` in chunks: about 8 per worker (load balance), at most 64
+    cases each (streaming granularity: a few seconds of minimal-model
+    cases). Dask's overhead on 1,000 minimal cases: 12 % at 16 a chunk,
+    4 % at 64."""
+    size = max(1, min(64, len(items) // (8 * max(1, workers))))
     return [items[k:k + size] for k in range(0, len(items), size)]
 
 
