@@ -2,10 +2,11 @@
 
     lift-drake campaign [--out DIR] [--duration T] [--jobs N] [--b-model M]
     lift-drake run SCENARIO [--model M] [--out DIR] [--meshcat] [--html FILE]
-    lift-drake analyze SCENARIO [--model M] [--out DIR]   poles, margins, Bode
-    lift-drake tune SPEC [--out DIR]       controller and plan for a specification
-    lift-drake loads SCENARIO [--heights H ...] [--out DIR]   pin and roller loads
-    lift-drake sweep SPEC [--jobs N | --dask-local N | --scheduler ADDR] [--resume]
+    lift-drake analyze SCENARIO [--model M] [--out DIR]   poles, margins
+    lift-drake tune SPEC [--out DIR]       controller and plan for a spec
+    lift-drake loads SCENARIO [--heights H ...] [--out DIR]   joint forces
+    lift-drake sweep SPEC [--jobs N | --dask-local N | --scheduler ADDR]
+                     [--resume] [--out DIR]
     lift-drake scenarios                   list the named scenarios
     lift-drake design [--params FILE]      Section 4 design summary
     lift-drake statics [--params FILE] [--heights H ...]   eq. 39 over the range
@@ -470,9 +471,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-EXIT_STATUSES = {0: "success", 1: "lift-drake tune: the specification "
-                 "cannot be met (the best compromise is written)", 2: "bad input or environment: a value, a "
-                 "file, a setting or an output path (one line says which)",
+EXIT_STATUSES = {0: "success",
+                 1: "lift-drake tune: the specification cannot be met (the "
+                 "best compromise is written)",
+                 2: "bad input or environment: a value, a file, a setting or "
+                 "an output path (one line says which)",
                  3: "the run failed as a run: it diverged, left the lift's "
                  "range, opened its closures, hit --max-wall or Drake's "
                  "solver failed (one line says when and why)",
