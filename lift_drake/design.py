@@ -15,9 +15,12 @@ from lift_drake.parameters import LiftParameters, check_angle
 
 def equilibrium_force(params: LiftParameters, theta: float) -> float:
     """F_c = -m_e g cot(theta), eq. (39): the constant roller force that holds
-    the lift at rest at bar angle ``theta`` (negative: it pushes A toward O)."""
+    the lift at rest at bar angle ``theta`` (negative: it pushes A toward O).
+    For any actuator, F = m_e g L cos(theta) / (dq/dtheta), q its
+    coordinate (the roller's dq/dtheta = -L sin(theta) gives eq. 39)."""
     check_angle("theta", theta)
-    return -params.m_e * params.g / math.tan(theta)
+    J = params.actuator.kinematics(params, theta)[1]
+    return params.m_e * params.g * params.L * math.cos(theta) / J
 
 
 def equilibrium_force_at_height(params: LiftParameters, height: float) -> float:
@@ -81,10 +84,16 @@ def linearize_at(params: LiftParameters, theta_e: float,
     loop, whose stiffness -m_e g L / sin(theta_e) is negative (unstable)."""
     check_angle("theta_e", theta_e)
     L, s = params.L, math.sin(theta_e)
-    stiffness = (-params.m_e * params.g * L
-                 * (s + math.cos(theta_e) / math.tan(theta_e))
-                 + k_c * L**2 * s**2)
-    damping = (params.sigma_e + sigma_c) * L**2 * s**2
+    # The PD acts on the actuated coordinate q, dq/dtheta = J: for the
+    # roller J = -L sin, and these are eqs. (70)-(71) as printed. In
+    # general k = -(m_e g L sin + F_e dJ/dtheta) + k_c J^2 and the roller
+    # guides' dampers stay on s.
+    J = params.actuator.kinematics(params, theta_e)[1]
+    F_e = equilibrium_force(params, theta_e)
+    stiffness = (-(params.m_e * params.g * L * s
+                   + F_e * params.actuator.jacobian_rate(params, theta_e))
+                 + k_c * J**2)
+    damping = params.sigma_e * L**2 * s**2 + sigma_c * J**2
     return Linearization(equivalent_inertia(params, theta_e), damping,
                          stiffness)
 
@@ -119,7 +128,7 @@ def closed_form_margins(params: LiftParameters, k_c: float,
 
     and the phase margin is 180 deg + arg L(j w_c)."""
     theta_e = params.theta_e
-    a = params.L**2 * math.sin(theta_e)**2
+    a = params.actuator.kinematics(params, theta_e)[1]**2    # J^2
     open_loop = linearize_at(params, theta_e, 0.0, 0.0)
     I, sigma_o, k_o = open_loop.inertia, open_loop.damping, \
         open_loop.stiffness
@@ -139,15 +148,17 @@ def design_gains(params: LiftParameters, natural_frequency: float,
                  damping_ratio: float) -> tuple[float, float]:
     """(k_c, sigma_c) that give the loop linearized at theta_e the requested
     natural frequency (Hz) and damping ratio: eqs. (72)-(75)."""
-    theta_e, L = params.theta_e, params.L
+    theta_e = params.theta_e
     inertia = equivalent_inertia(params, theta_e)
     k_bar = 4 * math.pi**2 * inertia * natural_frequency**2          # (74)
     sigma_bar = 2 * math.sqrt(k_bar * inertia) * damping_ratio        # (75)
-    csc = 1 / math.sin(theta_e)
-    cot = 1 / math.tan(theta_e)
-    k_c = (k_bar / L**2 * csc**2
-           + params.m_e * params.g / L * csc * (1 + cot**2))          # (72)
-    sigma_c = sigma_bar / L**2 * csc**2 - params.sigma_e              # (73)
+    # Eqs. (72)-(73) solved from linearize_at for any actuator: for the
+    # roller k_c = k/(L^2 sin^2) + m_e g csc (1 + cot^2) / L and sigma_c =
+    # sigma/(L^2 sin^2) - sigma_e, as printed.
+    open_loop = linearize_at(params, theta_e, 0.0, 0.0)
+    J = params.actuator.kinematics(params, theta_e)[1]
+    k_c = (k_bar - open_loop.stiffness) / J**2                        # (72)
+    sigma_c = (sigma_bar - open_loop.damping) / J**2                  # (73)
     return k_c, sigma_c
 
 

@@ -156,6 +156,11 @@ def paper_mechanism(params: LiftParameters,
     with h_0 replaced by it (None: h_0 itself).
     """
     params.validate()
+    if params.actuator.type != "roller":
+        raise LiftParameterError(
+            f"actuator.type = {params.actuator.type!r} is not built yet by "
+            "the 3D mechanism (the paper's roller force): the minimal model "
+            "takes a cylinder")
     if params.stages != 1:
         raise LiftParameterError(
             f"geometry.stages = {params.stages} is not built yet by the 3D "

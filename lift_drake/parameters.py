@@ -22,6 +22,7 @@ import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 from pydrake.common.yaml import yaml_dump_typed
 
 from lift_drake.errors import UserError
@@ -229,6 +230,78 @@ class LoadPlacement:
         return self.offset_x == 0 and self.offset_y == 0
 
 
+ACTUATOR_TYPES = ("roller", "cylinder")
+
+
+@dataclass
+class Actuation:
+    """What drives the lift (``lift.actuator``).
+
+    ``roller`` (the paper's): a horizontal force on the bottom roller A, the
+    actuated coordinate s = L cos(theta). ``cylinder``: a linear actuator
+    pinned between the ground at G = ``base_pin`` (x_G, z_G) and the bar
+    OB of the first stage at distance d = ``bar_pin_distance`` from O, in
+    the pantographs' plane (the total force F, positive extending it): the
+    actuated coordinate is its length l(theta) = |P(theta) - G|, P = d
+    (cos theta, sin theta). A cylinder must lengthen as the lift rises
+    (dl/dtheta > 0) and stay within [closed_length, open_length] over the
+    heights h_0 .. h_e."""
+
+    type: str = "roller"
+    base_pin: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    """(x_G, z_G) (m), cylinder only."""
+    bar_pin_distance: float = 0.0
+    """d (m) from O along bar OB, in (0, L]; cylinder only."""
+    closed_length: float = 0.0
+    """m: the cylinder's shortest pin-to-pin length."""
+    open_length: float = 0.0
+    """m: its longest."""
+
+    def validate(self, bar_length: float, prefix: str = "actuator") -> None:
+        from lift_drake.errors import check_choice
+
+        check_choice(f"{prefix}.type", self.type, ACTUATOR_TYPES)
+        if self.type == "roller":
+            return
+        if len(self.base_pin) != 2 or not all(
+                isinstance(v, (int, float)) and math.isfinite(v)
+                for v in self.base_pin):
+            raise LiftParameterError(
+                f"{prefix}.base_pin = {self.base_pin!r} is invalid: must be "
+                "[x_G, z_G], two finite numbers (m)")
+        if not 0 < self.bar_pin_distance <= bar_length:
+            raise LiftParameterError(
+                f"{prefix}.bar_pin_distance = {self.bar_pin_distance!r} is "
+                f"invalid: must lie in (0, L] = (0, {bar_length:g}] m")
+        check_positive(f"{prefix}.closed_length", self.closed_length)
+        if not self.open_length > self.closed_length:
+            raise LiftParameterError(
+                f"{prefix}.open_length = {self.open_length!r} is invalid: "
+                f"must exceed closed_length = {self.closed_length!r} m")
+
+    def kinematics(self, params, theta, cos=np.cos, sin=np.sin):
+        """(q, dq/dtheta) of the actuated coordinate at ``theta`` (any
+        scalar type given its cos and sin): (s, -L sin) for the roller,
+        (l, (P - G) . dP/dtheta / l) for the cylinder."""
+        c, s = cos(theta), sin(theta)
+        if self.type == "roller":
+            return params.L * c, -params.L * s
+        d, (x_G, z_G) = self.bar_pin_distance, self.base_pin
+        vx, vz = d * c - x_G, d * s - z_G
+        length = (vx * vx + vz * vz) ** 0.5
+        return length, d * (-vx * s + vz * c) / length
+
+    def jacobian_rate(self, params, theta: float) -> float:
+        """d^2 q / dtheta^2 at ``theta`` (float): -L cos for the roller;
+        for the cylinder (d^2 - (P - G) . P - J^2) / l."""
+        if self.type == "roller":
+            return -params.L * math.cos(theta)
+        length, J = self.kinematics(params, theta)
+        d, (x_G, z_G) = self.bar_pin_distance, self.base_pin
+        P = d * np.array([math.cos(theta), math.sin(theta)])
+        return float((d**2 - (P - [x_G, z_G]) @ P - J**2) / length)
+
+
 @dataclass
 class Control:
     """Controller parameters of Table 3 (and Table 10).
@@ -273,6 +346,8 @@ class LiftParameters:
     """Coulomb friction on the roller guides (none in the paper)."""
     load: LoadPlacement = field(default_factory=LoadPlacement)
     """The load's place on the platform (centred in the paper)."""
+    actuator: Actuation = field(default_factory=Actuation)
+    """The paper's roller force, or a cylinder."""
 
     def __post_init__(self):
         self.validate()
@@ -285,7 +360,50 @@ class LiftParameters:
         self.control.validate()
         self.friction.validate()
         self.load.validate(self.geometry)
+        self.actuator.validate(self.L)
+        if self.actuator.type == "cylinder":
+            self._check_cylinder()
         return self
+
+    def _check_cylinder(self) -> None:
+        """dl/dtheta > 0 and closed <= l <= open from h_0 to h_e."""
+        a = self.actuator
+        heights = (self.physical.initial_height, self.physical.final_height)
+        thetas = np.linspace(*sorted(math.asin(h / self.top_height)
+                                     for h in heights), 201)
+        lengths, rates = np.array([a.kinematics(self, t) for t in thetas]).T
+        if not np.all(rates > 0):
+            worst = thetas[np.argmin(rates)]
+            raise LiftParameterError(
+                f"actuator mounting is invalid: the cylinder shortens as the "
+                f"lift rises (dl/dtheta = {rates.min():.4g} m/rad at theta = "
+                f"{worst:.4f} rad): move base_pin or bar_pin_distance so that "
+                "dl/dtheta > 0 from h_0 to h_e")
+        for bound, value, ok in (
+                ("closed_length", lengths.min(),
+                 lengths.min() >= a.closed_length),
+                ("open_length", lengths.max(),
+                 lengths.max() <= a.open_length)):
+            if not ok:
+                raise LiftParameterError(
+                    f"actuator.{bound} = {getattr(a, bound)!r} m is invalid: "
+                    f"the stroke from h_0 to h_e needs l from "
+                    f"{lengths.min():.4g} to {lengths.max():.4g} m, which "
+                    f"must lie within [closed_length, open_length]")
+
+    def actuator_position(self, theta: float) -> float:
+        """q(theta): s for the roller, l for the cylinder (m)."""
+        return float(self.actuator.kinematics(self, theta)[0])
+
+    @property
+    def actuator_initial(self) -> float:
+        """q_0: the actuated coordinate at h_0 (s_0 for the roller)."""
+        return self.actuator_position(self.theta_0)
+
+    @property
+    def actuator_final(self) -> float:
+        """q_e: the actuated coordinate at h_e (s_e for the roller)."""
+        return self.actuator_position(self.theta_e)
 
     # Shorthands of the paper's symbols.
     @property

@@ -157,6 +157,14 @@ class Scenario:
             if self.mechanism is not None:
                 self.load_mechanism()
             model.check_scenario(self)
+            if self.lift.actuator.type not in model.actuator_types:
+                raise UserError(
+                    f"lift.actuator.type = {self.lift.actuator.type!r} is "
+                    f"invalid for model {self.model!r}, which builds "
+                    f"{', '.join(model.actuator_types)}: use "
+                    + ", ".join(n for n in MODELS.names() if
+                                self.lift.actuator.type
+                                in MODELS.get(n).actuator_types))
             if model.max_stages is not None and \
                     self.lift.stages > model.max_stages:
                 raise UserError(

@@ -302,7 +302,8 @@ class PaperController(Diagram, LiftController):
         Table 10) and s_e (Section 4.1)."""
         k_c, sigma_c = cls.linear_gains(lift)
         return ([initial_force(lift), final_force(lift),
-                 lift.control.actuation_time], [k_c, sigma_c, lift.s_e])
+                 lift.control.actuation_time],
+                [k_c, sigma_c, lift.actuator_final])
 
     @classmethod
     def linear_gains(cls, lift: LiftParameters) -> tuple[float, float]:
@@ -326,7 +327,7 @@ class EquilibriumForceController(PaperController):
     def parameter_values(cls, lift: LiftParameters):
         F_e = final_force(lift)
         return ([F_e, F_e, lift.control.actuation_time],
-                [0.0, 0.0, lift.s_e])
+                [0.0, 0.0, lift.actuator_final])
 
     @classmethod
     def linear_gains(cls, lift: LiftParameters) -> tuple[float, float]:

@@ -127,15 +127,15 @@ def plan_reference(params: LiftParameters, platform: PiecewisePolynomial,
     # carry on.
     h_dot = 0.0 if held else platform.EvalDerivative(t, 1)[0, 0]
     h_ddot = 0.0 if held else platform.EvalDerivative(t, 2)[0, 0]
-    L, H = params.L, params.top_height            # H = N L, N stages
+    H = params.top_height                          # N L, N stages
     theta = math.asin(h / H)
     theta_dot = h_dot / (H * math.cos(theta))
     theta_ddot = (h_ddot + H * math.sin(theta) * theta_dot**2) / (
         H * math.cos(theta))
     force = _inverse_dynamics(params, theta, theta_dot, theta_ddot,
                               load_mass)
-    return (L * math.cos(theta), -L * math.sin(theta) * theta_dot,
-            float(force))
+    q, dq = params.actuator.kinematics(params, theta)    # s, -L sin
+    return (float(q), float(dq * theta_dot), float(force))
 
 
 def _inverse_dynamics(p: LiftParameters, theta, theta_dot, theta_ddot,
@@ -149,7 +149,9 @@ def _inverse_dynamics(p: LiftParameters, theta, theta_dot, theta_ddot,
     f_b = (-m_v * L**2 * np.sin(2 * theta) * theta_dot**2
            - m_e * g * L * np.cos(theta)
            - p.sigma_e * L**2 * np.sin(theta)**2 * theta_dot)
-    return (f_b - inertia * theta_ddot) / (L * np.sin(theta))
+    # I_e theta'' = f_b + F dq/dtheta (eq. 58 with any actuator).
+    return (inertia * theta_ddot - f_b) / p.actuator.kinematics(
+        p, theta)[1]
 
 
 @TemplateSystem.define("PlanReference_")

@@ -60,6 +60,8 @@ class LiftModel:
     """Rough wall seconds per simulated second, for scheduling only."""
     max_stages = 1
     """The most scissor stages the model builds (None: any)."""
+    actuator_types = ("roller",)
+    """The actuators (``lift.actuator.type``) the model builds."""
     linearization_note = "it does not support AutoDiffXd"
     """Why ``lift_drake.analysis`` cannot linearize the model with Drake's
     Linearize; empty for a model it can."""

@@ -118,7 +118,9 @@ def minimal_model_expressions(params: LiftParameters, theta=None,
         s_dot = -L * sin(theta) * theta_dot
         f_b = f_b + 4 * friction.coulomb * L * sin(theta) * tanh(
             s_dot / friction.regularization)
-    f_c = -F_c * L * sin(theta)                                      # (59)
+    # f_c = F dq/dtheta: -F_c L sin(theta) for the roller, eq. (59).
+    actuator_rate = params.actuator.kinematics(params, theta, cos, sin)[1]
+    f_c = F_c * actuator_rate                                        # (59)
     return MinimalModelExpressions(
         theta=theta, theta_dot=theta_dot, control_force=F_c,
         inertia=inertia, uncontrolled_force=f_b, controlled_force=f_c,
@@ -136,6 +138,7 @@ class MinimalLiftModel(Diagram, LiftModel):
 
     label = "minimal model"
     max_stages = None
+    actuator_types = ("roller", "cylinder")
 
     @classmethod
     def check_scenario(cls, scenario) -> None:
@@ -162,11 +165,12 @@ class MinimalLiftModel(Diagram, LiftModel):
             params, theta=self.theta_reference + offset, load_mass=load_mass)
         theta = terms.theta
         lift_state = lift_state_of(params, theta, terms.theta_dot, cos, sin)
+        q, dq = params.actuator.kinematics(params, theta, cos, sin)
         dynamics = SymbolicVectorSystem(
             state=[offset, terms.theta_dot],
             input=[terms.control_force, load_mass],
             dynamics=[terms.theta_dot, terms.acceleration],
-            output=lift_state)
+            output=lift_state + [q, dq * terms.theta_dot])
 
         builder = DiagramBuilder()
         builder.AddNamedSystem("minimal_dynamics", dynamics)
@@ -176,15 +180,19 @@ class MinimalLiftModel(Diagram, LiftModel):
         builder.Connect(self._load_mass.get_output_port(),
                         inputs.get_input_port(1))
         builder.Connect(inputs.get_output_port(), dynamics.get_input_port())
+        # Outputs: lift_state (6), then the actuated coordinate q and q'
+        # (the roller's s, s'; a cylinder's length and its rate).
         select_state = builder.AddNamedSystem(
-            "select_state", MatrixGain(np.eye(6)[0:2, :]))
+            "select_state", MatrixGain(np.eye(8)[0:2, :]))
+        select_lift = builder.AddNamedSystem(
+            "select_lift_state", MatrixGain(np.eye(8)[0:6, :]))
         select_actuator = builder.AddNamedSystem(
-            "select_actuator", MatrixGain(np.eye(6)[4:6, :]))
-        for select in (select_state, select_actuator):
+            "select_actuator", MatrixGain(np.eye(8)[6:8, :]))
+        for select in (select_state, select_lift, select_actuator):
             builder.Connect(dynamics.get_output_port(),
                             select.get_input_port())
         builder.ExportInput(inputs.get_input_port(0), "control_force")
-        builder.ExportOutput(dynamics.get_output_port(), "lift_state")
+        builder.ExportOutput(select_lift.get_output_port(), "lift_state")
         builder.ExportOutput(select_actuator.get_output_port(),
                              "actuator_state")
         builder.ExportOutput(select_state.get_output_port(), "state")
