@@ -159,7 +159,9 @@ def set_path(scenario, path: str, value: float) -> None:
                                                        (int, float))):
                 raise UserError(f"sweep field {path!r} is not a number "
                                 f"(it is {current!r})")
-            setattr(obj, part, float(value))
+            # A whole-number field (the stages) keeps its type.
+            keep_int = isinstance(current, int) and float(value).is_integer()
+            setattr(obj, part, int(value) if keep_int else float(value))
         else:
             obj = getattr(obj, part)
             if obj is None:

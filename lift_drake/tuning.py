@@ -397,6 +397,8 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None) -> \
     spec.validate()
     start = time.perf_counter()
     base = _load_base(spec, Path(folder))
+    # The check model must take this lift before any tuning is spent.
+    base.replace(model=spec.verify_model).validate()
     counters = {"simulations": 0, "seconds": 0.0}
 
     def counted(scenario, max_wall=None):

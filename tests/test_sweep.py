@@ -124,6 +124,17 @@ def test_bad_paths(path, match):
         set_path(load_scenario("A1"), path, 1.0)
 
 
+def test_a_whole_number_field_stays_whole():
+    from lift_drake.scenario import load_scenario
+
+    scenario = load_scenario("A1_3stages")
+    set_path(scenario, "lift.geometry.stages", 2.0)
+    assert scenario.lift.geometry.stages == 2 and isinstance(
+        scenario.lift.geometry.stages, int)
+    set_path(scenario, "lift.inertia.load_mass", 1500)
+    assert isinstance(scenario.lift.inertia.load_mass, float)
+
+
 def test_bad_specs():
     with pytest.raises(UserError, match="give exactly one of values"):
         SweepSpec(fields=[SweepField(path="duration")]).validate()

@@ -100,3 +100,9 @@ def test_unknown_spec_name():
     with pytest.raises(UserError, match="unknown specification 'nope': the "
                        "shipped ones are raise_2000kg, too_fast"):
         load_spec("nope")
+
+
+def test_a_check_model_that_cannot_take_the_lift_is_refused_first():
+    with pytest.raises(UserError, match="'cylinder' is invalid for model "
+                       "'plant'"):
+        tune(TuningSpec(base="A1_cylinder", verify_model="plant"))
