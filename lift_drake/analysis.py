@@ -162,20 +162,15 @@ def _linearize(system, context) -> StateSpace:
 def _check_linearizable(scenario) -> None:
     from lift_drake.models import model_class
 
+    from lift_drake.models import MODELS
+
     model = model_class(scenario.model)
     if model.linearization_note:
-        linearizable = [name for name in _model_names()
-                        if not model_class(name).linearization_note]
+        linearizable = MODELS.names(where=lambda m: not m.linearization_note)
         raise UserError(
             f"model = {scenario.model!r} cannot be linearized by Drake's "
             f"Linearize ({model.linearization_note}): use one of "
             f"{', '.join(linearizable)}")
-
-
-def _model_names():
-    from lift_drake.models import MODELS
-
-    return MODELS.names()
 
 
 def _sides(scenario):

@@ -404,8 +404,8 @@ def build_parser() -> argparse.ArgumentParser:
         "height range (eq. 39 held) and along the scenario's run")
     loads.add_argument("scenario", help="a named scenario or a scenario "
                        "YAML file (its lift, heights and run)")
-    loads.add_argument("--model", choices=[
-        name for name in MODELS_CHOICES if MODELS.get(name).gives_loads],
+    loads.add_argument("--model", choices=MODELS.names(
+        where=lambda model: model.gives_loads),
         default="redundant", help="the model of the run (default: "
         "redundant, Section 5, whose multipliers give every joint)")
     loads.add_argument("--heights", type=float, nargs="+",

@@ -30,8 +30,11 @@ class Registry:
         self.kind = kind
         self._entries = {entry.name: entry for entry in entries}
 
-    def names(self) -> tuple[str, ...]:
-        return tuple(self._entries)
+    def names(self, where=None) -> tuple[str, ...]:
+        """The registered names, in order; ``where``: only those whose
+        factory satisfies it (e.g. ``lambda model: model.gives_loads``)."""
+        return tuple(name for name in self._entries
+                     if where is None or where(self.get(name)))
 
     def __contains__(self, name) -> bool:
         return name in self._entries

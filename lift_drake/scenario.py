@@ -162,23 +162,22 @@ class Scenario:
                     f"lift.actuator.type = {self.lift.actuator.type!r} is "
                     f"invalid for model {self.model!r}, which builds "
                     f"{', '.join(model.actuator_types)}: use "
-                    + ", ".join(n for n in MODELS.names() if
-                                self.lift.actuator.type
-                                in MODELS.get(n).actuator_types))
+                    + ", ".join(MODELS.names(where=lambda m: (
+                        self.lift.actuator.type in m.actuator_types))))
             if model.max_stages is not None and \
                     self.lift.stages > model.max_stages:
                 raise UserError(
                     f"lift.geometry.stages = {self.lift.stages} is invalid "
                     f"for model {self.model!r}, which builds at most "
                     f"{model.max_stages} stage(s): use "
-                    + ", ".join(n for n in MODELS.names()
-                                if MODELS.get(n).max_stages is None))
+                    + ", ".join(MODELS.names(
+                        where=lambda m: m.max_stages is None)))
             if self.record_loads and not model.gives_loads:
                 raise UserError(
                     f"record_loads is invalid for model {self.model!r}, "
                     "which gives no joint forces: use one of "
-                    + ", ".join(n for n in MODELS.names()
-                                if MODELS.get(n).gives_loads))
+                    + ", ".join(MODELS.names(
+                        where=lambda m: m.gives_loads)))
             controller.check_scenario(self)
             if self.actuator is not None:
                 self.actuator.validate()

@@ -137,8 +137,8 @@ def check_mechanism_file(model: type, scenario) -> None:
         raise UserError(
             f"mechanism = {scenario.mechanism!r} cannot be used with model "
             f"{scenario.model!r}: it is built from the lift's parameters "
-            f"(mechanism files are read by: "
-            f"{', '.join(n for n in MODELS.names() if MODELS.get(n).reads_mechanism_files)})")
+            "(mechanism files are read by: " + ", ".join(MODELS.names(
+                where=lambda m: m.reads_mechanism_files)) + ")")
 
 
 MODELS = Registry(
