@@ -36,7 +36,8 @@ import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import (DiagramBuilder, InputPortSelection,
+                                       OutputPortSelection)
 from pydrake.systems.primitives import Linearize
 
 from lift_drake.errors import UserError
@@ -111,10 +112,8 @@ class LoopAnalysis:
 
     def loop_response(self, omega) -> np.ndarray:
         """L(j w) = -C(j w) P(j w) for each w (complex)."""
-        omega = np.atleast_1d(np.asarray(omega, float))
-        P = self.plant.response(omega)
-        C = self.controller_side.response(omega)
-        return -np.einsum("kij,kjl->k", C, P)
+        return _loop(self.plant, self.controller_side,
+                     np.asarray(omega, float))
 
     def summary(self) -> dict:
         data = {k: v for k, v in asdict(self).items()
@@ -263,15 +262,9 @@ def analyze_loop(scenario) -> LoopAnalysis:
     _set_actuator(built.actuator, context, force)
     context.SetTime(t_op)
     whole = Linearize(built.diagram, context,
-                      input_port_index=_NO_INPUT,
-                      output_port_index=_NO_OUTPUT).A()
-    poles = np.sort_complex(np.linalg.eigvals(whole).astype(complex))
-    # A state no derivative depends on (a zero column: an integrator whose
-    # gain is 0) adds a pole at 0 that nothing sees; it is left out.
-    kept = np.any(whole, axis=0)
-    decoupled = int(np.sum(~kept))
-    poles = np.sort_complex(np.linalg.eigvals(
-        whole[np.ix_(kept, kept)]).astype(complex))
+                      input_port_index=InputPortSelection.kNoInput,
+                      output_port_index=OutputPortSelection.kNoOutput).A()
+    poles, decoupled = _seen_poles(whole)
 
     low, high = _gain_margins(plant, control)
     margin, crossover = _phase_margin(plant, control)
@@ -286,14 +279,13 @@ def analyze_loop(scenario) -> LoopAnalysis:
         plant=plant, controller_side=control)
 
 
-def _import_selections():
-    from pydrake.systems.framework import (InputPortSelection,
-                                           OutputPortSelection)
-
-    return InputPortSelection.kNoInput, OutputPortSelection.kNoOutput
-
-
-_NO_INPUT, _NO_OUTPUT = _import_selections()
+def _seen_poles(A) -> tuple[np.ndarray, int]:
+    """(sorted eigenvalues of A without its decoupled states, how many
+    were left out): a state no derivative depends on (a zero column: an
+    integrator whose gain is 0) adds a pole at 0 that nothing sees."""
+    kept = np.any(A, axis=0)
+    poles = np.linalg.eigvals(A[np.ix_(kept, kept)]).astype(complex)
+    return np.sort_complex(poles), int(np.sum(~kept))
 
 
 def scaled_loop(plant: StateSpace, control: StateSpace,
@@ -310,9 +302,8 @@ def scaled_loop(plant: StateSpace, control: StateSpace,
 
 
 def _closed_stable(plant, control, gain) -> bool:
-    A = scaled_loop(plant, control, gain)
-    kept = np.any(A, axis=0)
-    return bool(np.all(np.linalg.eigvals(A[np.ix_(kept, kept)]).real < 0))
+    poles, _ = _seen_poles(scaled_loop(plant, control, gain))
+    return bool(np.all(poles.real < 0))
 
 
 def _loop(plant, control, omega):
