@@ -28,6 +28,19 @@ def equilibrium_force_at_height(params: LiftParameters, height: float) -> float:
     return equilibrium_force(params, params.theta_of_height(height))
 
 
+def peak_holding_force(params: LiftParameters, low: float, high: float,
+                       points: int = 101) -> tuple[float, float]:
+    """(largest |F| of eq. 39 over the heights from ``low`` to ``high``,
+    the height where it is): what the actuator must hold the lift with
+    anywhere on its way. The roller's is at the lowest height; a
+    cylinder's can peak in between, so the range is sampled (its ends
+    included)."""
+    heights = np.linspace(min(low, high), max(low, high), points)
+    forces = [abs(equilibrium_force_at_height(params, h)) for h in heights]
+    k = int(np.argmax(forces))
+    return float(forces[k]), float(heights[k])
+
+
 def initial_force(params: LiftParameters) -> float:
     """F_0: eq. (39) at theta_0."""
     return equilibrium_force(params, params.theta_0)

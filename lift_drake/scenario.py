@@ -225,14 +225,14 @@ class Scenario:
                 "stability limit) and ignores accuracy, so its error is not "
                 "bounded; runge_kutta5 is the default")
         if self.actuator is not None:
-            from lift_drake.design import equilibrium_force_at_height
+            from lift_drake.design import peak_holding_force
 
-            lowest = min(self.start_height, self.lift.physical.final_height)
-            holding = abs(equilibrium_force_at_height(self.lift, lowest))
+            holding, where = peak_holding_force(
+                self.lift, self.start_height, self.lift.physical.final_height)
             if self.actuator.max_force < holding:
                 notes.append(
                     f"actuator.max_force = {self.actuator.max_force:g} N is "
-                    f"below the force that holds the lift at h = {lowest:g} m"
+                    f"below the force that holds the lift at h = {where:g} m"
                     f" ({holding:.4g} N, eq. 39): it cannot hold the lift, "
                     "which will sink")
         T_a = self.lift.control.actuation_time

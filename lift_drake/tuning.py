@@ -416,12 +416,12 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None) -> \
 
     start_design = Design(base.lift.control.natural_frequency,
                           base.lift.control.damping_ratio, 1.0, 0.5)
-    holding = _holding_force(spec, base)
+    holding, where = _holding_force(spec, base)
     if holding >= spec.max_force:
         return TuningResult(
             spec=spec, design=start_design, feasible=False, tuned=[],
             binding=f"max_force: {holding:.6g} N (eq. 39) holds the "
-            f"heaviest payload at the lowest height, more than the "
+            f"heaviest payload at h = {where:g} m, more than the "
             f"{spec.max_force:g} N allowed",
             wall_time=time.perf_counter() - start)
     cache = {}
@@ -480,14 +480,15 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None) -> \
     return result
 
 
-def _holding_force(spec: TuningSpec, base) -> float:
-    """|F| of eq. (39) for the heaviest payload at the lowest height."""
-    from lift_drake.design import equilibrium_force_at_height
+def _holding_force(spec: TuningSpec, base) -> tuple[float, float]:
+    """(largest |F| of eq. 39 for the heaviest payload over h_0 .. h_e,
+    the height where it is)."""
+    from lift_drake.design import peak_holding_force
 
     lift = base.replace().lift
     lift.inertia.load_mass = spec.payload_range[1]
-    lowest = min(lift.physical.initial_height, lift.physical.final_height)
-    return abs(equilibrium_force_at_height(lift, lowest))
+    return peak_holding_force(lift, lift.physical.initial_height,
+                              lift.physical.final_height)
 
 
 def tuned_scenario(result: TuningResult, folder: Path | str = "."):
