@@ -87,17 +87,16 @@ class JointLoads:
             + np.arange(3)[None, None, :]
 
     def multipliers(self, q, v, qdd, control_force: float, masses=None,
-                    extra_force=None):
-        """(lambda, relative residual): the minimum-norm multipliers of
-        C_q^T lambda = Q - M q'' (``extra_force``: further generalized
-        forces, added to Q)."""
-        f = self.formulation
-        _, Cq, _, vectors = f.constraint_terms(q, v, True)
-        G = g_bar_matrices(q.reshape(-1, N_P)[:, 3:])
-        Q = f.generalized_forces(q, v, control_force, vectors, G, masses)
+                    extra_force=None, terms=None):
+        """(lambda, relative residual, C_q): the minimum-norm multipliers
+        of C_q^T lambda = Q - M q'' (``extra_force``: further generalized
+        forces, added to Q; ``terms``: ``dynamics_terms`` at (q, v), when
+        the caller has them)."""
+        Cq, _, M, Q = terms or self.formulation.dynamics_terms(
+            q, v, control_force, masses)
         if extra_force is not None:
             Q = Q + extra_force
-        rhs = Q - f.mass_matrix(q, G, masses) @ qdd
+        rhs = Q - M @ qdd
         lam = minimum_norm_solve(Cq.T, rhs)
         residual = np.linalg.norm(Cq.T @ lam - rhs) / max(
             np.linalg.norm(rhs), 1e-300)

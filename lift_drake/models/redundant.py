@@ -391,10 +391,20 @@ class RedundantFormulation:
             Q[N_P * b + 3:N_P * b + 7] += J_theta.T @ (weight - m * extra)
         return Q
 
+    def dynamics_terms(self, q, v, control_force: float, masses=None):
+        """(C_q, kappa, M, Q_b + Q_c) at (q, v), all the constraint rows:
+        what eq. (164) is assembled from (``accelerations``) and what the
+        joints' forces are split from (``loads.JointLoads``)."""
+        _, Cq, kappa, vectors = self.constraint_terms(q, v, True)
+        G = self._G_bars(q)
+        return (Cq, kappa, self.mass_matrix(q, G, masses),
+                self.generalized_forces(q, v, control_force, vectors, G,
+                                        masses))
+
     def accelerations(self, q, v, control_force: float,
                       analysis: ConstraintAnalysis,
                       method: str = "augmented",
-                      masses=None) -> np.ndarray:
+                      masses=None, terms=None) -> np.ndarray:
         """q'' of the index-1 equations (163) on the independent rows.
 
         ``method='augmented'``: the augmented system of eq. (164),
@@ -407,14 +417,13 @@ class RedundantFormulation:
         and q'' = B q_i'' + g, g_d = C_d^-1 Q_d; premultiplying eq. (163) by
         B^T (B^T C^T = 0) leaves (B^T M B) q_i'' = B^T (Q - M g): one LU of
         C_d (62 x 62) and an n_f x n_f system instead of the 125 x 125 one.
-        Both give the same q'' (a test checks it).
+        Both give the same q'' (a test checks it). ``terms``: those of
+        ``dynamics_terms`` at (q, v), when the caller has them.
         """
         rows = analysis.independent_rows
-        C, Cq, kappa, vectors = self.constraint_terms(q, v, True)
+        Cq, kappa, M, Q = terms or self.dynamics_terms(q, v, control_force,
+                                                       masses)
         Cq, Qd = Cq[rows], -kappa[rows]
-        G = self._G_bars(q)
-        M = self.mass_matrix(q, G, masses)
-        Q = self.generalized_forces(q, v, control_force, vectors, G, masses)
         if method == "augmented":
             n, m = self.n_q, len(rows)
             Ma = np.zeros((n + m, n + m))
@@ -648,9 +657,12 @@ class RedundantLiftModel(LeafSystem, LiftModel):
         q, v = z[:n], z[n:]
         force = self.get_input_port().Eval(context)[0]
         masses = self._masses(context)
+        # One assembly of eq. (164)'s terms for both solves.
+        terms = self.formulation.dynamics_terms(q, v, force, masses)
         qdd = self.formulation.accelerations(q, v, force, self.analysis,
-                                             self.method, masses)
-        lam, _, Cq = self._loads.multipliers(q, v, qdd, force, masses)
+                                             self.method, masses, terms)
+        lam, _, Cq = self._loads.multipliers(q, v, qdd, force, masses,
+                                             terms=terms)
         output.SetFromVector(self._loads.body_i_forces(lam, Cq).ravel())
 
     def _project(self, context, state):
