@@ -182,12 +182,6 @@ class Evaluation:
         return name, margins[name]
 
 
-def _load_base(spec: TuningSpec, folder: Path):
-    from lift_drake.scenario import load_scenario
-
-    return load_scenario(spec.base, folder)
-
-
 def plan_limits(spec: TuningSpec, scenario, fraction: float):
     """The S-curve limits of a design (see the module docstring)."""
     from scipy.optimize import brentq
@@ -392,11 +386,12 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None) -> \
     from scipy.optimize import minimize
 
     from lift_drake.design import feedback_gains
+    from lift_drake.scenario import load_scenario
     from lift_drake.simulation import simulate
 
     spec.validate()
     start = time.perf_counter()
-    base = _load_base(spec, Path(folder))
+    base = load_scenario(spec.base, folder)
     # The check model must take this lift before any tuning is spent.
     base.replace(model=spec.verify_model).validate()
     counters = {"simulations": 0, "seconds": 0.0}
@@ -446,8 +441,9 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None) -> \
         "initial_simplex": simplex, "maxfev": spec.max_evaluations,
         # Margins are read to 1e-3 (2 ms samples, accuracy 1e-6).
         "xatol": 1e-2, "fatol": 1e-3})
-    best_value, tuned = min(cache.values(), key=lambda item: item[0])
-    best = Design.from_vector(min(cache, key=lambda k: cache[k][0]))
+    winner = min(cache, key=lambda key: cache[key][0])
+    best_value, tuned = cache[winner]
+    best = Design.from_vector(winner)
 
     worst = min(tuned, key=lambda e: e.smallest[1])
     result = TuningResult(
@@ -494,7 +490,9 @@ def _holding_force(spec: TuningSpec, base) -> tuple[float, float]:
 def tuned_scenario(result: TuningResult, folder: Path | str = "."):
     """The winner as a scenario (at the heaviest payload) for
     ``lift-drake run``."""
-    base = _load_base(result.spec, Path(folder))
+    from lift_drake.scenario import load_scenario
+
+    base = load_scenario(result.spec.base, folder)
     scenario = design_scenario(result.spec, base, result.design,
                                result.spec.payload_range[1])
     scenario.name = f"{result.spec.name}_tuned"
