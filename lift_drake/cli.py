@@ -137,19 +137,25 @@ def _progress(t, duration, elapsed, eta) -> None:
           f"about {eta:.0f} s to go", end=end, file=sys.stderr, flush=True)
 
 
+def _scenario_from(args, **changes):
+    """The scenario ``args.scenario`` names, with the command line's
+    --model and --duration (where the command has them and they are
+    given) and ``changes``, validated."""
+    from lift_drake.scenario import load_scenario
+
+    for name in ("model", "duration"):
+        if getattr(args, name, None) is not None:
+            changes.setdefault(name, getattr(args, name))
+    return load_scenario(args.scenario).replace(**changes).validate()
+
+
 def _cmd_run(args) -> None:
     from lift_drake.errors import RunError
     from lift_drake.metrics import run_metrics
     from lift_drake.models import model_class
-    from lift_drake.scenario import load_scenario
     from lift_drake.simulation import estimate_wall_time, simulate
 
-    scenario = load_scenario(args.scenario)
-    if args.model is not None:
-        scenario = scenario.replace(model=args.model)
-    if args.duration is not None:
-        scenario = scenario.replace(duration=args.duration)
-    scenario.validate()
+    scenario = _scenario_from(args)
     out = Path(args.out)
     label = f"{scenario.name}_{scenario.model}"
     csv = out / f"{label}.csv"
@@ -206,11 +212,8 @@ def _cmd_run(args) -> None:
 
 def _cmd_analyze(args) -> None:
     from lift_drake.analysis import analyze_loop, write_analysis
-    from lift_drake.scenario import load_scenario
 
-    scenario = load_scenario(args.scenario)
-    if args.model is not None:
-        scenario = scenario.replace(model=args.model)
+    scenario = _scenario_from(args)
     out = Path(args.out)
     check_writable(out / f"{scenario.name}_loop.json")
     analysis = analyze_loop(scenario)
@@ -246,14 +249,9 @@ def _cmd_loads(args) -> None:
     from lift_drake.loads import (run_rows, static_loads, static_rows,
                                   summary, summary_text, write_loads)
     from lift_drake.parameters import check_height
-    from lift_drake.scenario import load_scenario
     from lift_drake.simulation import simulate
 
-    scenario = load_scenario(args.scenario)
-    changes = {"model": args.model, "record_loads": True}
-    if args.duration is not None:
-        changes["duration"] = args.duration
-    scenario = scenario.replace(**changes).validate()
+    scenario = _scenario_from(args, record_loads=True)
     if scenario.mechanism is not None:
         from lift_drake.errors import UserError
 
