@@ -222,19 +222,29 @@ def base_scenario(spec: SweepSpec, folder: Path):
     return scenario.replace(**changes).validate()
 
 
-def case_scenarios(spec: SweepSpec, base) -> list:
-    """The validated scenario of every case (a bad value is a one-line
-    error naming the case and the field)."""
-    scenarios = []
-    for k, inputs in enumerate(case_inputs(spec)):
-        scenario = base.replace(name=f"case{k:05d}")
-        for path, value in inputs.items():
-            set_path(scenario, path, value)
+def named_cases(spec: SweepSpec) -> dict:
+    """Case name -> its {path: value}, in case order."""
+    return {f"case{k:05d}": values
+            for k, values in enumerate(case_inputs(spec))}
+
+
+def make_case(base, name: str, inputs: dict):
+    """The validated scenario of case ``name``: ``base`` with the case's
+    field values."""
+    scenario = base.replace(name=name)
+    for path, value in inputs.items():
+        set_path(scenario, path, value)
+    return scenario.validate()
+
+
+def check_cases(base, cases: dict) -> None:
+    """Builds every case once, so that a bad value is a one-line error
+    naming the case and the field before any case runs."""
+    for name, inputs in cases.items():
         try:
-            scenarios.append(scenario.validate())
+            make_case(base, name, inputs)
         except UserError as e:
-            raise UserError(f"case {k} ({inputs}): {e}") from None
-    return scenarios
+            raise UserError(f"{name} ({inputs}): {e}") from None
 
 
 # --- one case, in a worker -------------------------------------------------
@@ -254,10 +264,7 @@ def case_scenario(base_text: str, name: str, inputs: dict):
     if base_text not in _BASES:
         _BASES.clear()
         _BASES[base_text] = yaml_load_typed(schema=Scenario, data=base_text)
-    scenario = _BASES[base_text].replace(name=name)
-    for path, value in inputs.items():
-        set_path(scenario, path, value)
-    return scenario.validate()
+    return make_case(_BASES[base_text], name, inputs)
 
 
 def run_case(job: tuple) -> dict:
@@ -492,7 +499,8 @@ def run_sweep(spec: SweepSpec, folder, out, executor=None,
     spec.validate()
     out = Path(out)
     base = base_scenario(spec, Path(folder))
-    scenarios = case_scenarios(spec, base)
+    inputs = named_cases(spec)
+    check_cases(base, inputs)
     header = columns(spec)
     results = out / "results.csv"
     spec_text = yaml_dump_typed(spec)
@@ -507,14 +515,12 @@ def run_sweep(spec: SweepSpec, folder, out, executor=None,
     (out / "series").mkdir(exist_ok=True)
     write_text_atomic(out / "spec.yaml", spec_text)
     done = {row["case"]: row for row in read_rows(results, header)}
-    todo = [s for s in scenarios if s.name not in done]
-    inputs = {f"case{k:05d}": values
-              for k, values in enumerate(case_inputs(spec))}
+    todo = [name for name in inputs if name not in done]
     if resume and done:
-        print(f"resuming: {len(done)} of {len(scenarios)} cases done, "
+        print(f"resuming: {len(done)} of {len(inputs)} cases done, "
               f"{len(todo)} to run", file=sys.stderr)
     executor = executor or SerialExecutor()
-    bar = Progress(len(scenarios), len(done)) if progress else None
+    bar = Progress(len(inputs), len(done)) if progress else None
     failed = sum(row["status"] != "ok" for row in done.values())
     new_file = not results.exists()
     with open(results, "a", newline="") as stream:
@@ -523,7 +529,7 @@ def run_sweep(spec: SweepSpec, folder, out, executor=None,
             writer.writerow(header)
             stream.flush()
         base_text = yaml_dump_typed(base)
-        jobs = [(base_text, s.name, inputs[s.name]) for s in todo]
+        jobs = [(base_text, name, inputs[name]) for name in todo]
         futures = [executor.submit(run_batch, batch)
                    for batch in batches(jobs, executor.workers)]
         answers = (answer for future in executor.as_completed(futures)
@@ -549,7 +555,7 @@ def run_sweep(spec: SweepSpec, folder, out, executor=None,
     executor.close()
     if bar:
         bar.close()
-    rows = [done[s.name] for s in scenarios]
+    rows = [done[name] for name in inputs]
     write_report(spec, rows, out)
     return rows
 
