@@ -116,8 +116,7 @@ def figure(rows):
             if case.base != base:
                 continue
             color, style = styles[(case.controller, case.limited)]
-            force = result["applied_force"] if case.limited \
-                else result["control_force"]
+            force = result.lift_force
             limit = LIMIT * result.scenario.lift.stages
             label = case.label.split(", ", 1)[0].split(" ", 1)[1] + (
                 f", |F| <= {limit / 1e3:.0f} kN" if case.limited else "")

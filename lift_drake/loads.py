@@ -342,8 +342,7 @@ def run_rows(result) -> list:
             joint = columns[k].rsplit(".", 1)[0]
             series.append((joint, names[joints[joint].body_i],
                            values[:, k:k + 3]))
-    applied = result["applied_force"] if "applied_force" in \
-        result.signal_columns else result["control_force"]
+    applied = result.lift_force
     direction = np.asarray(mechanism.actuation.direction, float)
     series.append((ACTUATOR, names[mechanism.actuation.body],
                    applied[:, None] * direction))

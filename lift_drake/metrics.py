@@ -60,6 +60,12 @@ def settling_time(t, y, final_value, band: float = 0.05) -> float:
     return float(t[k] + (e0 - tolerance) * (t[k + 1] - t[k]) / (e0 - e1))
 
 
+def peak_acceleration(t, speed) -> float:
+    """max |y''| from samples of y' (central differences, one-sided at
+    the ends)."""
+    return float(np.max(np.abs(np.gradient(speed, t))))
+
+
 def steady_state_error(y, final_value) -> float:
     """|y(T_s) - y_e|."""
     return float(abs(y[-1] - final_value))
@@ -140,8 +146,7 @@ def motion_metrics(result, plan) -> MotionMetrics:
     (a ``PiecewisePolynomial`` h_ref(t), held at its end value after it)."""
     t, h = result.time, result["h"]
     h_e = result.scenario.lift.physical.final_height
-    force = result["applied_force"] if "applied_force" in \
-        result.signal_columns else result["control_force"]
+    force = result.lift_force
     end = plan.end_time()
     reference = np.array([plan.value(min(max(time, plan.start_time()),
                                          end))[0, 0] for time in t])
@@ -152,8 +157,7 @@ def motion_metrics(result, plan) -> MotionMetrics:
         settling_time=settling_time(t, h, h_e),
         peak_force=float(np.max(np.abs(force))),
         peak_force_rate=float(np.max(np.abs(np.gradient(force, t)))),
-        peak_acceleration=float(np.max(np.abs(np.gradient(result["h_dot"],
-                                                          t)))),
+        peak_acceleration=peak_acceleration(t, result["h_dot"]),
         rms_tracking_error=float(np.sqrt(np.mean((h - reference)**2))),
         actuator_energy=float(np.sum(0.5 * (power[1:] + power[:-1])
                                      * np.diff(t))))

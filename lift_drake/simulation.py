@@ -95,6 +95,14 @@ class RunResult:
         return None if value is None else value[:, 0]
 
     @property
+    def lift_force(self) -> np.ndarray:
+        """(N,): the force applied to the lift (N): the actuator model's
+        output when the scenario has one, else the controller's command."""
+        name = "applied_force" if "applied_force" in self.signals \
+            else "control_force"
+        return self.signals[name][:, 0]
+
+    @property
     def platform_tilt(self) -> np.ndarray | None:
         """(N,): the platform's largest of |roll|, |pitch| (rad)."""
         value = self.signals.get("platform_tilt")

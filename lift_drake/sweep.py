@@ -284,8 +284,7 @@ def run_case(job: tuple) -> dict:
                    wall_time=time.perf_counter() - start)
         return {"case": scenario.name, "row": row, "series": None}
     m = run_metrics(result)
-    force = result["applied_force"] if "applied_force" in \
-        result.signal_columns else result["control_force"]
+    force = result.lift_force
     row.update(rise_time=m.rise_time, maximum_overshoot=m.maximum_overshoot,
                settling_time=m.settling_time,
                steady_state_error=m.steady_state_error,

@@ -242,7 +242,8 @@ def design_scenario(spec: TuningSpec, base, design: Design, payload: float,
 def run_values(spec: TuningSpec, result) -> dict:
     """The values the limits bound, from one run."""
     from lift_drake.controllers.tracking import platform_plan
-    from lift_drake.metrics import maximum_overshoot, settling_time
+    from lift_drake.metrics import (maximum_overshoot, peak_acceleration,
+                                    settling_time)
 
     scenario = result.scenario
     h_e = scenario.lift.physical.final_height
@@ -254,8 +255,7 @@ def run_values(spec: TuningSpec, result) -> dict:
         "max_overshoot": maximum_overshoot(h, h_e),
         "max_settling_time": (math.inf if math.isnan(settled)
                               else max(0.0, settled - motion_end)),
-        "max_acceleration": float(np.max(np.abs(
-            np.gradient(result["h_dot"], t)))),
+        "max_acceleration": peak_acceleration(t, result["h_dot"]),
         "motion_time": motion_end,
     }
 
