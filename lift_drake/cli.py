@@ -9,7 +9,7 @@
                      [--resume] [--out DIR]
     lift-drake scenarios                   list the named scenarios
     lift-drake design [--params FILE]      Section 4 design summary
-    lift-drake statics [--params FILE] [--heights H ...]   eq. 39 over the range
+    lift-drake statics [LIFT] [--heights H ...] [--out DIR]  eq. 39 and stroke
     lift-drake write-sdf [--params FILE] [--out FILE]
 
 Every error a user can cause (a bad file, an invalid value) is printed as one
@@ -64,16 +64,41 @@ def _cmd_design(args) -> None:
     print(design_summary(_load_params(args.params)).to_text())
 
 
-def _cmd_statics(args) -> None:
-    from lift_drake.design import statics_table, statics_text
+def _lift_of(lift, params_file) -> LiftParameters:
+    """The lift of a scenario (a name or a file) or of a lift parameters
+    file; --params, or the paper's when neither is given."""
+    from lift_drake.io import ConfigError
+    from lift_drake.scenario import load_scenario
 
-    params = _load_params(args.params)
-    L = params.L
-    if args.heights:
-        heights = args.heights
-    else:
-        heights = [L * k / (args.points + 1) for k in range(1, args.points + 1)]
-    print(statics_text(statics_table(params, heights)))
+    if lift is not None and params_file is not None:
+        raise UserError("give a lift or --params, not both")
+    if lift is None:
+        return _load_params(params_file)
+    try:
+        return load_scenario(lift).lift
+    except ConfigError as as_scenario:
+        if Path(lift).suffix not in (".yaml", ".yml"):
+            raise
+        try:
+            return load_lift_parameters(lift)
+        except ConfigError:
+            raise as_scenario from None
+
+
+def _cmd_statics(args) -> None:
+    from lift_drake.design import statics_text
+    from lift_drake.sizing import statics_rows, write_statics
+
+    params = _lift_of(args.lift, args.params)
+    if args.out:
+        check_writable(Path(args.out) / "statics.csv")
+    rows = statics_rows(params, args.heights, args.points)
+    print(f"{params.stages} stage(s), {params.actuator.type}: the force "
+          "that holds the lift at rest (eq. 39) and the actuator's stroke")
+    print(statics_text(rows, params.actuator.type))
+    if args.out:
+        for path in write_statics(args.out, params, rows):
+            print(f"wrote {path}")
 
 
 def _cmd_write_sdf(args) -> None:
@@ -269,7 +294,7 @@ def _cmd_loads(args) -> None:
                               lift.physical.final_height, args.points)
     statics = [static_loads(lift, float(h), args.actuation)
                for h in heights]
-    static = static_rows(statics, lift, args.actuation)
+    static = static_rows(statics)
     run = None
     if args.actuation == "front":
         print(f"running {scenario.name} on the {scenario.model} model for "
@@ -450,14 +475,19 @@ def build_parser() -> argparse.ArgumentParser:
     _add_params_argument(design)
     design.set_defaults(func=_cmd_design)
 
-    statics = sub.add_parser("statics", help="holding force (eq. 39) and "
-                             "open-loop stiffness over the platform's range")
+    statics = sub.add_parser("statics", help="actuator force holding the "
+                             "lift (eq. 39) and stroke over its range")
+    statics.add_argument("lift", nargs="?", help="a scenario (name or "
+                         "file) or a lift parameters YAML (default: the "
+                         "paper's lift)")
     _add_params_argument(statics)
     statics.add_argument("--heights", type=float, nargs="+",
-                         help="platform heights (m), each in (0, L)")
+                         help="platform heights (m), each in (0, N L)")
     statics.add_argument("--points", type=_positive_int, default=11,
-                         help="evenly spaced heights in (0, L) when "
+                         help="evenly spaced heights from h_0 to h_e when "
                          "--heights is not given (default 11)")
+    statics.add_argument("--out", help="folder for statics.csv and "
+                         "statics.png (default: print only)")
     statics.set_defaults(func=_cmd_statics)
 
     sdf = sub.add_parser("write-sdf", help="write the lift's SDF for a set "

@@ -240,31 +240,52 @@ def design_summary(params: LiftParameters) -> DesignSummary:
         k_c=k_c, sigma_c=sigma_c)
 
 
+STATICS_COLUMNS = ("height", "theta", "actuator_position", "stroke",
+                   "lever", "holding_force", "open_loop_stiffness",
+                   "e_folding_time")
+"""The keys of a ``statics_table`` row, in the CSV's order."""
+
+
 def statics_table(params: LiftParameters, heights) -> list[dict]:
-    """For each platform height: bar angle, roller position, the holding
-    force of eq. (39) and the open-loop stiffness of eq. (71) (k_c = 0):
-    what an actuator must deliver over the stroke, and how unstable each
-    equilibrium is without feedback."""
+    """For each platform height: bar angle, the actuated coordinate q (the
+    roller's s or the cylinder's length l), the stroke q - q_0 from h_0,
+    the lever dq/dtheta, the holding force of eq. (39) (any number of
+    stages, either actuator) and the open-loop stiffness of eq. (71)
+    (k_c = 0): what an actuator must deliver over the stroke, and how
+    unstable each equilibrium is without feedback."""
     rows = []
+    q_0 = params.actuator_initial
     for h in heights:
         theta = params.theta_of_height(h)
         open_loop = linearize_at(params, theta, 0.0, 0.0)
+        q, lever = params.actuator.kinematics(params, theta)
         rows.append({
-            "height": h, "theta": theta, "roller_position": params.L
-            * math.cos(theta), "holding_force": equilibrium_force(params,
-                                                                  theta),
+            "height": h, "theta": theta, "actuator_position": float(q),
+            "stroke": float(q - q_0), "lever": float(lever),
+            "holding_force": equilibrium_force(params, theta),
             "open_loop_stiffness": open_loop.stiffness,
             "e_folding_time": math.sqrt(open_loop.inertia
                                         / -open_loop.stiffness)})
     return rows
 
 
-def statics_text(rows) -> str:
-    lines = ["   h (m)   theta (rad)    s (m)   F_c eq.39 (N)"
-             "   k_open, no feedback (N m/rad)   e-folding (s)"]
+def statics_text(rows, actuator: str = "roller") -> str:
+    """The table of ``statics_table`` rows (``actuator``: names the
+    actuated coordinate, s or l)."""
+    q = "s" if actuator == "roller" else "l"
+    lines = [f"   h (m)   theta (rad)    {q} (m)  stroke (m)  d{q}/dtheta (m)"
+             "   F eq.39 (N)   k_open, no feedback (N m/rad)   e-folding (s)"]
     for r in rows:
         lines.append(f"{r['height']:8.3f} {r['theta']:12.4f} "
-                     f"{r['roller_position']:9.4f} {r['holding_force']:15.6g}"
-                     f" {r['open_loop_stiffness']:32.6g}"
+                     f"{r['actuator_position']:9.4f} {r['stroke']:11.4f} "
+                     f"{r['lever']:15.4f} {r['holding_force']:13.6g}"
+                     f" {r['open_loop_stiffness']:31.6g}"
                      f" {r['e_folding_time']:15.4f}")
     return "\n".join(lines)
+
+
+def statics_csv(rows) -> str:
+    """The rows as CSV (``STATICS_COLUMNS``, SI units)."""
+    lines = [",".join(STATICS_COLUMNS)]
+    lines += [",".join(f"{r[c]:.9g}" for c in STATICS_COLUMNS) for r in rows]
+    return "\n".join(lines) + "\n"

@@ -37,6 +37,8 @@ from lift_drake.models.redundant import N_P, RedundantFormulation, \
     g_bar_matrices, rotation_matrix
 
 GROUND = "ground"
+ACTUATOR = "actuator"
+"""The row name of an actuator's force on its body."""
 ACTUATIONS = ("front", "shared")
 """Where the actuator pushes: the paper's front bottom roller, or both
 bottom rollers with half the force each (``static_loads``)."""
@@ -87,15 +89,12 @@ class JointLoads:
             + np.arange(3)[None, None, :]
 
     def multipliers(self, q, v, qdd, control_force: float, masses=None,
-                    extra_force=None, terms=None):
+                    terms=None):
         """(lambda, relative residual, C_q): the minimum-norm multipliers
-        of C_q^T lambda = Q - M q'' (``extra_force``: further generalized
-        forces, added to Q; ``terms``: ``dynamics_terms`` at (q, v), when
-        the caller has them)."""
+        of C_q^T lambda = Q - M q'' (``terms``: ``dynamics_terms`` at
+        (q, v), when the caller has them)."""
         Cq, _, M, Q = terms or self.formulation.dynamics_terms(
             q, v, control_force, masses)
-        if extra_force is not None:
-            Q = Q + extra_force
         rhs = Q - M @ qdd
         lam = minimum_norm_solve(Cq.T, rhs)
         residual = np.linalg.norm(Cq.T @ lam - rhs) / max(
@@ -152,18 +151,34 @@ class JointLoads:
         return result
 
 
-def _shared_actuation(formulation: RedundantFormulation, force: float):
-    """Generalized force of the rear bottom roller's half of a shared
-    actuator; the front half is the mechanism's own actuation."""
-    names = [b.name for b in formulation.mechanism.bodies]
-    if "rear_bottom_roller" not in names:
-        raise UserError("actuation = 'shared' needs a body named "
-                        "'rear_bottom_roller' (the paper's lift)")
-    Q = np.zeros(formulation.n_q)
-    body = names.index("rear_bottom_roller")
-    Q[N_P * body:N_P * body + 3] = 0.5 * force * np.asarray(
-        formulation.mechanism.actuation.direction, float)
-    return Q
+def _share_roller(mechanism) -> None:
+    """Puts half the roller force on each bottom roller (``actuation =
+    'shared'``) instead of the front one alone."""
+    from lift_drake.mechanism import Actuation
+
+    mechanism.actuators = [
+        Actuation(mechanism.body_number(name), [0.0, 0.0, 0.0],
+                  [1.0, 0.0, 0.0], share=0.5)
+        for name in ("front_bottom_roller", "rear_bottom_roller")]
+
+
+def actuator_forces(mechanism, force: float) -> list:
+    """JointForce (joint ``actuator``) of each of the mechanism's
+    actuators on its body at the mechanism's configuration: share x F along
+    its direction, or for a cylinder along P - G."""
+    from lift_drake.rotations import rotation_from_euler
+
+    rows = []
+    for a in mechanism.actuators:
+        body = mechanism.bodies[a.body - 1]
+        direction = np.asarray(a.direction, float)
+        if a.anchor is not None:
+            P = np.asarray(body.position, float) + rotation_from_euler(
+                body.euler_xyz) @ np.asarray(a.point, float)
+            direction = (P - a.anchor) / np.linalg.norm(P - a.anchor)
+        rows.append(JointForce(ACTUATOR, body.name,
+                               a.share * force * direction, np.zeros(3)))
+    return rows
 
 
 @dataclass
@@ -178,32 +193,34 @@ class StaticLoads:
     residual: float
     """|C_q^T lambda - Q| / |Q|: how closely the statics close."""
     determinate: dict
+    actuator_forces: list
+    """JointForce of each actuator on its body."""
 
 
 def static_loads(lift, height: float, actuation: str = "front") -> \
         StaticLoads:
-    """The redundant model of the paper's lift at rest at ``height``, held
-    by eq. (39)'s force (see the module docstring)."""
+    """The redundant model of the lift (any number of stages, either
+    actuator) at rest at ``height``, held by eq. (39)'s force (see the
+    module docstring). ``actuation`` places the roller force; a cylinder
+    always acts on both pantographs."""
     from lift_drake.design import equilibrium_force_at_height
     from lift_drake.errors import check_choice
-    from lift_drake.mechanism import paper_mechanism
+    from lift_drake.mechanism import lift_mechanism
     from lift_drake.models.redundant import mechanism_positions
 
     check_choice("actuation", actuation, ACTUATIONS)
-    mechanism = paper_mechanism(lift, height)
+    mechanism = lift_mechanism(lift, height)
+    if actuation == "shared" and lift.actuator.type == "roller":
+        _share_roller(mechanism)
     formulation = RedundantFormulation(mechanism)
     loads = JointLoads(formulation)
     q = mechanism_positions(mechanism)
     zero = np.zeros(formulation.n_q)
     force = equilibrium_force_at_height(lift, height)
-    if actuation == "shared":
-        lam, residual, Cq = loads.multipliers(
-            q, zero, zero, 0.5 * force,
-            extra_force=_shared_actuation(formulation, force))
-    else:
-        lam, residual, Cq = loads.multipliers(q, zero, zero, force)
+    lam, residual, Cq = loads.multipliers(q, zero, zero, force)
     return StaticLoads(height, force, loads.joint_forces(q, lam, Cq),
-                       residual, loads.determinate(Cq))
+                       residual, loads.determinate(Cq),
+                       actuator_forces(mechanism, force))
 
 
 # --- the planar free-body solution ---------------------------------------
@@ -294,34 +311,20 @@ def planar_loads(lift, height: float, pantographs: int = 2,
 
 # --- tables, files, figures ----------------------------------------------
 
-ACTUATOR = "actuator"
-"""The row name of the actuator's force (on the bottom roller(s))."""
 CSV_COLUMNS = ("joint", "body", "fx", "fy", "fz", "magnitude")
 
 
-def _actuator_rows(lift, force: float, actuation: str) -> list:
-    bodies = ["front_bottom_roller"] + (
-        ["rear_bottom_roller"] if actuation == "shared" else [])
-    share = force / len(bodies)
-    return [JointForce(ACTUATOR, body, np.array([share, 0.0, 0.0]),
-                       np.zeros(3)) for body in bodies]
-
-
-def static_rows(statics: list, lift, actuation: str) -> list:
+def static_rows(statics: list) -> list:
     """(height, JointForce) of every joint on each body, and the
     actuator, for a list of StaticLoads."""
-    rows = []
-    for s in statics:
-        for f in s.forces + _actuator_rows(lift, s.actuator_force,
-                                           actuation):
-            rows.append((s.height, f))
-    return rows
+    return [(s.height, f) for s in statics
+            for f in s.forces + s.actuator_forces]
 
 
 def run_rows(result) -> list:
     """(time, JointForce) of every joint on its body i, and the actuator,
     from a run that recorded ``joint_forces``."""
-    from lift_drake.mechanism import paper_mechanism
+    from lift_drake.mechanism import lift_mechanism
 
     from lift_drake.models import model_class
 
@@ -330,7 +333,7 @@ def run_rows(result) -> list:
     if not signals:
         raise UserError("the run recorded no joint forces: run it with "
                         "record_loads on a model that gives them")
-    mechanism = result.scenario.load_mechanism() or paper_mechanism(
+    mechanism = result.scenario.load_mechanism() or lift_mechanism(
         result.scenario.lift)
     names = [GROUND] + [b.name for b in mechanism.bodies]
     joints = {joint.name: joint for joint in mechanism.joints}
@@ -343,9 +346,19 @@ def run_rows(result) -> list:
             series.append((joint, names[joints[joint].body_i],
                            values[:, k:k + 3]))
     applied = result.lift_force
-    direction = np.asarray(mechanism.actuation.direction, float)
-    series.append((ACTUATOR, names[mechanism.actuation.body],
-                   applied[:, None] * direction))
+    theta = result.signals["lift_state"][:, 0]
+    for a in mechanism.actuators:
+        direction = np.broadcast_to(np.asarray(a.direction, float),
+                                    (len(theta), 3))
+        if a.anchor is not None:
+            # The cylinder's pin P on bar a_1, d from O, at each theta.
+            d = a.point[0] + result.scenario.lift.L / 2
+            line = np.column_stack([d * np.cos(theta),
+                                    np.full_like(theta, a.anchor[1]),
+                                    d * np.sin(theta)]) - a.anchor
+            direction = line / np.linalg.norm(line, axis=1)[:, None]
+        series.append((ACTUATOR, names[a.body],
+                       a.share * applied[:, None] * direction))
     return [(t, JointForce(joint, body, forces[k], np.zeros(3)))
             for k, t in enumerate(result.time)
             for joint, body, forces in series]

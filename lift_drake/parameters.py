@@ -176,7 +176,7 @@ class Physical:
 
     def validate(self, bar_length: float, prefix: str = "physical") -> None:
         check_positive(f"{prefix}.gravity", self.gravity)
-        check_positive(f"{prefix}.viscous_damping", self.viscous_damping)
+        check_nonnegative(f"{prefix}.viscous_damping", self.viscous_damping)
         check_height(f"{prefix}.initial_height", self.initial_height,
                      bar_length)
         check_height(f"{prefix}.final_height", self.final_height,
@@ -394,6 +394,12 @@ class LiftParameters:
     def actuator_position(self, theta: float) -> float:
         """q(theta): s for the roller, l for the cylinder (m)."""
         return float(self.actuator.kinematics(self, theta)[0])
+
+    def actuator_state(self, theta, theta_dot) -> np.ndarray:
+        """[q, q'] of the actuated coordinate at (theta, theta'), rigid
+        kinematics (arrays of angles give arrays: columns)."""
+        q, rate = self.actuator.kinematics(self, theta)
+        return np.stack([q, rate * theta_dot], axis=-1)
 
     @property
     def actuator_initial(self) -> float:

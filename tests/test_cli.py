@@ -108,3 +108,23 @@ def test_analyze_command(tmp_path):
     assert "phase margin: 86.43 deg" in done.stdout
     assert (tmp_path / "A1_loop.json").is_file()
     assert (tmp_path / "A1_bode.png").is_file()
+
+
+def test_statics_of_a_cylinder_lift(tmp_path):
+    """The sizing table of a scenario's lift over its own range h_0..h_e:
+    the cylinder's length, its stroke from h_0 and the holding force, and
+    the CSV and figure it writes."""
+    done = run_cli("statics", "N3_cylinder", "--points", "3",
+                   "--out", str(tmp_path))
+    assert done.returncode == 0, done.stderr
+    assert "3 stage(s), cylinder" in done.stdout
+    # l from 0.3526 to 0.7570 m, F from 2.62e5 to 9.64e4 N (eq. 39).
+    assert "0.3526" in done.stdout and "262036" in done.stdout
+    assert "0.7570" in done.stdout and "96359.9" in done.stdout
+    lines = (tmp_path / "statics.csv").read_text().splitlines()
+    assert lines[0].startswith("height,theta,actuator_position,stroke")
+    assert len(lines) == 4
+    assert (tmp_path / "statics.png").stat().st_size > 10_000
+    done = run_cli("statics", "N3_cylinder", "--params",
+                   "scenarios/lift_paper.yaml")
+    assert done.returncode == 2 and "not both" in done.stderr

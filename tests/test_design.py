@@ -86,8 +86,12 @@ def test_statics_table(paper):
     for row in rows:
         theta = math.asin(row["height"] / paper.L)
         assert row["theta"] == pytest.approx(theta, rel=1e-15)
-        assert row["roller_position"] == pytest.approx(
+        assert row["actuator_position"] == pytest.approx(
             paper.L * math.cos(theta), rel=1e-15)
+        assert row["stroke"] == pytest.approx(
+            paper.L * math.cos(theta) - paper.s_0, abs=1e-15)
+        assert row["lever"] == pytest.approx(-paper.L * math.sin(theta),
+                                             rel=1e-15)
         assert row["holding_force"] == pytest.approx(
             -paper.m_e * paper.g / math.tan(theta), rel=1e-14)
         assert row["open_loop_stiffness"] == pytest.approx(

@@ -14,7 +14,7 @@ import pytest
 from lift_drake.errors import UserError
 from lift_drake.loads import (GROUND, PLANAR_JOINTS, planar_loads,
                               static_loads)
-from lift_drake.mechanism import paper_mechanism
+from lift_drake.mechanism import lift_mechanism
 from lift_drake.parameters import LiftParameters
 
 HEIGHTS = (0.3, 0.45, 0.6, 0.8, 1.0)
@@ -44,7 +44,7 @@ def _by_body(loads):
 def test_every_body_balances(lift, actuation):
     """Newton-Euler at rest, body by body: the joints' forces and moments,
     the weight (with the payload on the platform) and the actuator."""
-    mechanism = paper_mechanism(lift, 0.6)
+    mechanism = lift_mechanism(lift, 0.6)
     loads = static_loads(lift, 0.6, actuation)
     assert loads.residual < 1e-12
     bodies = _by_body(loads)
@@ -62,7 +62,7 @@ def test_every_body_balances(lift, actuation):
 
 
 def test_ground_carries_the_weight_and_balances_the_actuator(lift):
-    mechanism = paper_mechanism(lift, 0.6)
+    mechanism = lift_mechanism(lift, 0.6)
     loads = static_loads(lift, 0.6)
     on_ground = sum(f.force for f in loads.forces if f.body == GROUND)
     weight = sum(b.total_mass for b in mechanism.bodies) * lift.g
@@ -184,7 +184,8 @@ TWINS = {"continuous_plant": (("E", "E'"), ("B", "B'")),
     # SAP: the loop settles 3e-6 m off h_e, which leaves the actuator
     # k_c x 1e-7 m = 0.13 N off eq. 39 (7e-6 relative measured).
     ("plant", 1e-4)])
-def test_plant_loads_at_rest_sum_to_the_static_ones(lift, model, tolerance):
+@pytest.mark.parametrize("case", ["B1", "A1_cylinder"])
+def test_plant_loads_at_rest_sum_to_the_static_ones(model, tolerance, case):
     """The SDF plants' own joint forces (the continuous plant's closure
     multipliers; the SAP plant's tree-joint reactions) at rest at the end
     of B1: each model splits the load between front and rear its own way
@@ -193,8 +194,12 @@ def test_plant_loads_at_rest_sum_to_the_static_ones(lift, model, tolerance):
     from lift_drake.scenario import load_scenario
     from lift_drake.simulation import simulate
 
-    run = simulate(load_scenario("B1").replace(
-        model=model, duration=6.0, record_loads=True))
+    scenario = load_scenario(case)
+    lift = scenario.lift
+    # With the cylinder, the SAP plant applies its pin force on bar a_1 as
+    # a torque on pivot O: TreeJointForces takes it out of O's reaction.
+    run = simulate(scenario.replace(model=model, duration=6.0,
+                                    record_loads=True))
     columns = run.signal_columns[model_signal(model)][::3]
     forces = dict(zip((c.rsplit(".", 1)[0] for c in columns),
                       run.signals[model_signal(model)][-1].reshape(-1, 3)))

@@ -52,7 +52,7 @@ def test_partial_yaml_keeps_defaults(tmp_path, paper):
     ("inertia", "platform_moments", [1.0, -2.0, 3.0],
      "inertia.platform_moments[Iyy] = -2.0"),
     ("inertia", "roller_moments", [1.0, 2.0], "inertia.roller_moments"),
-    ("physical", "viscous_damping", 0.0, "physical.viscous_damping = 0.0"),
+    ("physical", "viscous_damping", -1.0, "physical.viscous_damping = -1.0"),
     ("physical", "gravity", -9.8, "physical.gravity = -9.8"),
     ("physical", "initial_height", 0.0, "physical.initial_height = 0.0"),
     ("physical", "final_height", 1.2, "physical.final_height = 1.2"),

@@ -13,6 +13,7 @@ SCRIPTS = {
     "simulate_plant.py": ["--duration", "0.3", "--out", "{tmp}/b1.png"],
     "gain_sweep.py": ["--duration", "0.3", "--scales", "1", "2"],
     "controller_comparison.py": ["--duration", "0.3", "--out", "{tmp}"],
+    "sizing_chart.py": ["--out", "{tmp}/sizing_chart.png"],
 }
 
 

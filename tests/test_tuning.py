@@ -102,7 +102,13 @@ def test_unknown_spec_name():
         load_spec("nope")
 
 
-def test_a_check_model_that_cannot_take_the_lift_is_refused_first():
+def test_a_check_model_that_cannot_take_the_lift_is_refused_first(
+        monkeypatch):
+    # Every shipped model builds a cylinder: one is made to declare it
+    # cannot, and the tuner must refuse before any run.
+    from lift_drake.models.plant import PlantLiftModel
+
+    monkeypatch.setattr(PlantLiftModel, "actuator_types", ("roller",))
     with pytest.raises(UserError, match="'cylinder' is invalid for model "
                        "'plant'"):
         tune(TuningSpec(base="A1_cylinder", verify_model="plant"))

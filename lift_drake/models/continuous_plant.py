@@ -11,8 +11,8 @@ the closures as exact constraints:
     [ M   J_r^T ] [ v' ]   [ tau_g - C v - D v + B u ]
     [ J_r   0   ] [ -l ] = [ -(J v)'_bias, rows r    ]
 
-J stacks the 3 rows of every closure (the lift: 15 rows of rank
-n_q - 1 = 8). It is rank deficient, so the rows r are chosen once, at the
+J stacks the 3 rows of every closure (the lift of one stage: 15 rows of
+rank n_q - 1 = 8; of N stages 3 (2 N + 3) rows of rank n_q - 1 = 8 N). It is rank deficient, so the rows r are chosen once, at the
 initial configuration, by Gaussian elimination with full pivoting
 (``linalg.partition``), which also splits the coordinates into dependent
 ones (a pivot each) and independent ones (the lift: one). The choice is
@@ -496,6 +496,8 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
         "discrete state")
     marker = "D"
     expected_cost = 0.1
+    max_stages = None
+    actuator_types = ("roller", "cylinder")
     agreement_tolerance = 1e-6
     """Integrated with error control at Table 7's accuracy like the minimal
     model, with the closures exact to 1e-12 m: the two agree to the
@@ -526,12 +528,12 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
         self._export_outputs(builder, LiftPlant(chain.plant, None, params),
                              dynamics.GetOutputPort("state"),
                              dynamics.GetInputPort("actuation"))
-        from lift_drake.sdf_model import CLOSURES
+        from lift_drake.sdf_model import closures
 
         builder.ExportOutput(dynamics.GetOutputPort("closure_forces"),
                              "closure_forces")
         self.load_outputs = {"closure_forces": tuple(
-            f"{joint}.{axis}" for joint in CLOSURES
+            f"{joint}.{axis}" for joint in closures(params.stages)
             for axis in ("fx", "fy", "fz"))}
         builder.BuildInto(self)
         self.set_name("continuous_plant_model")

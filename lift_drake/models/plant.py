@@ -35,15 +35,17 @@ from pydrake.visualization import ApplyVisualizationConfig, \
     VisualizationConfig
 
 from lift_drake.errors import UserError
-from lift_drake.mechanism import paper_mechanism
+from lift_drake.mechanism import lift_mechanism
 from lift_drake.models import LiftModel
 from lift_drake.parameters import LiftParameters, check_height
 from lift_drake.rotations import rotation_from_euler
-from lift_drake.sdf_model import (ACTUATED_JOINT, GROUND, TREE_JOINTS,
-                                  ball_constraints, lift_sdf_text)
+from lift_drake.sdf_model import (GROUND, actuated_joints, ball_constraints,
+                                  lift_sdf_text, tree_joints)
 
 THETA_JOINT = "pivot_O"
 """The tree joint whose angle is theta - theta_0 (bar 1 on the ground)."""
+ROLLER_JOINT = "slider_A"
+"""The tree joint whose position is s - s_0 (the front bottom roller)."""
 PLATFORM = "platform"
 LOAD = "load"
 
@@ -207,7 +209,8 @@ class LiftPlant:
         plant = self.plant
         self._platform = plant.GetBodyByName(PLATFORM)
         self._pivot = plant.GetJointByName(THETA_JOINT)
-        self._slider = plant.GetJointByName(ACTUATED_JOINT)
+        self._slider = plant.GetJointByName(ROLLER_JOINT)
+        self._cylinder = self.params.actuator.type == "cylinder"
         self._balls = [
             (plant.GetBodyByName(name_A), np.array(p_AP, float),
              plant.GetBodyByName(name_B), np.array(p_BQ, float))
@@ -219,14 +222,11 @@ class LiftPlant:
         self._ball_p_BQ = np.array([p for *_, p in self._balls])
         self.kinematics = TreeKinematics(plant)
         self._tree_joints = [(plant.GetJointByName(name), table6, side)
-                             for name, table6, side, _ in TREE_JOINTS]
+                             for name, table6, side, _ in
+                             tree_joints(self.params.stages)]
 
     def joint(self, name: str):
         return self.plant.GetJointByName(name)
-
-    @property
-    def actuated_joint(self):
-        return self.joint(ACTUATED_JOINT)
 
     def state_index(self, joint_name: str) -> tuple[int, int]:
         """(position index, velocity index) of a 1-DOF joint in the plant's
@@ -241,9 +241,9 @@ class LiftPlant:
         """Joint positions q with the platform at ``height`` and every loop
         closed: each tree joint's displacement between the mechanism posed
         at h_0 (Table 4, the joints' zero) and posed at ``height``
-        (``paper_mechanism(params, height)``, eqs. 17-21)."""
-        check_height("height", height, self.params.L)
-        poses = [_body_poses(paper_mechanism(self.params, h))
+        (``lift_mechanism(params, height)``, eqs. 17-21)."""
+        check_height("height", height, self.params.top_height)
+        poses = [_body_poses(lift_mechanism(self.params, h))
                  for h in (self.params.physical.initial_height, height)]
         q = np.zeros(self.plant.num_positions())
         for joint, _, _ in self._tree_joints:
@@ -274,7 +274,7 @@ class LiftPlant:
 
     def set_height(self, plant_context, height: float) -> None:
         """Puts the plant at rest at platform ``height``, all constraints
-        satisfied (h must lie in (0, L))."""
+        satisfied (h must lie in (0, N L))."""
         self.plant.SetPositions(plant_context,
                                 self.consistent_positions(height))
         self.plant.SetVelocities(plant_context,
@@ -332,7 +332,9 @@ class LiftPlant:
 
     def outputs_from_states(self, states: np.ndarray) -> dict:
         """For plant states x = [q; v] as rows: ``lift_state`` (N, 6),
-        ``closure_gaps`` (N, 5) of the ball constraints,
+        ``actuator_state`` (N, 2) (the roller's [s, s'] from its slider, the
+        cylinder's [l, l'] from theta), ``closure_gaps`` (N, n_closures) of
+        the ball constraints,
         ``constraint_violation`` (N, 1) their largest and ``platform_tilt``
         (N, 1), the largest of |roll| and |pitch|; vectorized."""
         states = np.atleast_2d(states)
@@ -353,7 +355,13 @@ class LiftPlant:
                          self._ball_p_BQ) + p[:, self._ball_B]
         gaps = np.linalg.norm(p_WP - p_WQ, axis=2)
         tilt = np.abs(_roll_pitch(R[:, k])).max(axis=1)
-        return {"lift_state": lift_state, "closure_gaps": gaps,
+        if self._cylinder:
+            actuator = params.actuator_state(lift_state[:, 0],
+                                             lift_state[:, 1])
+        else:
+            actuator = lift_state[:, 4:6]
+        return {"lift_state": lift_state, "actuator_state": actuator,
+                "closure_gaps": gaps,
                 "constraint_violation": gaps.max(axis=1)[:, None],
                 "platform_tilt": tilt[:, None]}
 
@@ -366,6 +374,21 @@ class LiftPlant:
                 names[joint.position_start() + k] = f"q_{joint.name()}"
         return tuple(names)
 
+    def actuator_state_system(self):
+        """A system from the plant state x = [q; v] to the actuator's
+        state: [s, s'] of the roller's slider (an AffineSystem), or
+        [l(theta), l'] of the cylinder from pivot O (``CylinderState``)."""
+        n = self.plant.num_multibody_states()
+        if self._cylinder:
+            return CylinderState(self)
+        i_q, i_v = self.state_index(ROLLER_JOINT)
+        D = np.zeros((2, n))
+        D[0, i_q] = 1.0
+        D[1, i_v] = 1.0
+        return AffineSystem(A=np.zeros((0, 0)), B=np.zeros((0, n)),
+                            f0=np.zeros(0), C=np.zeros((2, 0)), D=D,
+                            y0=[self.params.s_0, 0.0])
+
     def add_position_output(self, builder, state_port) -> object:
         """A MatrixGain selecting q from [q; v]: the ``plant_positions``
         output that replays a run on the plant's geometry exactly."""
@@ -375,13 +398,6 @@ class LiftPlant:
         builder.Connect(state_port, select.get_input_port())
         return select.get_output_port()
 
-    def actuator_state_gain(self) -> tuple[np.ndarray, np.ndarray]:
-        """(D, y0) with [s, s'] = D x + y0 for the plant state x = [q; v]."""
-        i_q, i_v = self.state_index(ACTUATED_JOINT)
-        D = np.zeros((2, self.plant.num_multibody_states()))
-        D[0, i_q] = 1.0
-        D[1, i_v] = 1.0
-        return D, np.array([self.params.s_0, 0.0])
 
 
 def _body_poses(mechanism) -> dict:
@@ -422,20 +438,25 @@ class PlantOutputsModel(LiftModel):
 def export_plant_outputs(builder, lift: LiftPlant, state_port,
                          actuation_port) -> None:
     """The plant models' ports on ``builder``: input ``control_force``
-    (``actuation_port``); outputs ``lift_state``, ``actuator_state`` (an
-    AffineSystem of the state), ``constraint_violation``,
+    (``actuation_port``, through a ``CylinderDrive`` for a cylinder);
+    outputs ``lift_state``, ``actuator_state``, ``constraint_violation``,
     ``platform_tilt`` (``PlantOutputs``), ``plant_positions`` and
     ``state`` (``state_port``, the plant's [q; v])."""
-    D, y0 = lift.actuator_state_gain()
-    n = lift.plant.num_multibody_states()
-    actuator = builder.AddNamedSystem("actuator_state", AffineSystem(
-        A=np.zeros((0, 0)), B=np.zeros((0, n)), f0=np.zeros(0),
-        C=np.zeros((2, 0)), D=D, y0=y0))
     outputs = builder.AddNamedSystem("outputs", PlantOutputs(lift))
-    for system in (actuator, outputs):
-        builder.Connect(state_port, system.get_input_port())
-    builder.ExportInput(actuation_port, "control_force")
+    # The controller reads the actuator's state at every step: its own
+    # system, not the whole kinematics of PlantOutputs.
+    actuator = builder.AddNamedSystem("actuator_state",
+                                      lift.actuator_state_system())
+    for system in (outputs, actuator):
+        builder.Connect(state_port, system.get_input_port(0))
     builder.ExportOutput(actuator.get_output_port(), "actuator_state")
+    if lift.params.actuator.type == "cylinder":
+        drive = builder.AddNamedSystem("cylinder_drive",
+                                       CylinderDrive(lift))
+        builder.Connect(state_port, drive.GetInputPort("plant_state"))
+        builder.Connect(drive.GetOutputPort("actuation"), actuation_port)
+        actuation_port = drive.GetInputPort("control_force")
+    builder.ExportInput(actuation_port, "control_force")
     for name in PlantOutputs.NAMES:
         builder.ExportOutput(outputs.GetOutputPort(name), name)
     builder.ExportOutput(lift.add_position_output(builder, state_port),
@@ -446,8 +467,6 @@ def export_plant_outputs(builder, lift: LiftPlant, state_port,
 def plant_batch_outputs(lift: LiftPlant, states: np.ndarray) -> dict:
     """The plant models' state-only outputs for plant states as rows."""
     outputs = lift.outputs_from_states(states)
-    D, y0 = lift.actuator_state_gain()
-    outputs["actuator_state"] = states @ D.T + y0
     outputs["plant_positions"] = states[:, :lift.plant.num_positions()]
     return outputs
 
@@ -504,8 +523,72 @@ class PlantOutputs(LeafSystem):
 def guide_velocity_indices(plant) -> list:
     """The velocity indices of the 4 roller guides' slider joints (their
     coordinates are s - s_0, so their speeds are s')."""
-    return [plant.GetJointByName(sdf).velocity_start()
-            for sdf, _, _, _ in TREE_JOINTS if sdf.startswith("slider_")]
+    joints = [plant.get_joint(index) for index in plant.GetJointIndices()]
+    return [joint.velocity_start() for joint in joints
+            if joint.name().startswith("slider_")]
+
+
+class CylinderState(LeafSystem):
+    """Input ``plant_state``; output ``actuator_state`` [l, l'] of the
+    cylinder at the front pivot's theta and theta' (rigid kinematics,
+    ``Actuation.kinematics``)."""
+
+    def __init__(self, lift: "LiftPlant"):
+        super().__init__()
+        self._params = lift.params
+        self._indices = lift.state_index(THETA_JOINT)
+        self.DeclareVectorInputPort("plant_state",
+                                    lift.plant.num_multibody_states())
+        self.DeclareVectorOutputPort("actuator_state", 2, self._calc,
+                                     {self.all_input_ports_ticket()})
+
+    def _calc(self, context, output: BasicVector):
+        x = self.get_input_port().Eval(context)
+        i_q, i_v = self._indices
+        output.SetFromVector(self._params.actuator_state(
+            self._params.theta_0 + x[i_q], x[i_v]))
+
+
+class CylinderDrive(LeafSystem):
+    """Inputs ``control_force`` (the cylinder's force F, N) and
+    ``plant_state``; output ``actuation``: the torques on the actuated
+    pivots O and O' (``sdf_model.actuated_joints``). The cylinder is a
+    massless two-force member from the ground pin G to the pin P on bar a_1
+    of each pantograph, F/2 on each; bar a_1 hangs from the ground by its
+    pivot, so the generalized force of F/2 along P - G is exactly the
+    torque F/2 dl/dtheta on that pivot (virtual work: F/2 dl =
+    F/2 dl/dtheta dtheta, and the pivot's angle is theta - theta_0)."""
+
+    def __init__(self, lift: "LiftPlant"):
+        super().__init__()
+        plant, params = lift.plant, lift.params
+        self._params = params
+        self._n_q = plant.num_positions()
+        joints = [plant.GetJointByName(name)
+                  for name in actuated_joints("cylinder")]
+        self._positions = [joint.position_start() for joint in joints]
+        # The actuation vector's order: the actuators' joints.
+        actuation_order = [
+            plant.get_joint_actuator(index).joint().index()
+            for index in plant.GetJointActuatorIndices()]
+        self._order = [actuation_order.index(joint.index())
+                       for joint in joints]
+        self.DeclareVectorInputPort("control_force", 1)
+        self.DeclareVectorInputPort("plant_state",
+                                    plant.num_multibody_states())
+        self.DeclareVectorOutputPort("actuation", len(joints), self._calc,
+                                     {self.all_input_ports_ticket()})
+
+    def _calc(self, context, output: BasicVector):
+        force = self.get_input_port(0).Eval(context)[0]
+        q = self.get_input_port(1).Eval(context)[:self._n_q]
+        params = self._params
+        torques = np.zeros(len(self._positions))
+        for k, i_q in zip(self._order, self._positions):
+            rate = params.actuator.kinematics(params,
+                                              params.theta_0 + q[i_q])[1]
+            torques[k] = 0.5 * force * rate
+        output.SetFromVector(torques)
 
 
 def guide_friction(v, indices, friction):
@@ -543,20 +626,37 @@ class GuideFriction(LeafSystem):
 class TreeJointForces(LeafSystem):
     """Inputs ``reaction_forces`` (the plant's: the spatial force on each
     joint's child body at the joint's child frame Jc, expressed in Jc) and
-    ``plant_state``; output ``joint_forces``: the force each tree joint of
-    ``TREE_JOINTS`` applies to its Table 6 body i, in the world frame. A
-    discrete SAP plant includes its ball constraints' forces in these
-    reactions; Drake reports the constraints' own forces nowhere. A slider's
-    reaction includes what acts along it (its actuation and damping): the
-    guide itself carries only the part across it, which is what is
-    output (the actuator is reported on its own)."""
+    ``plant_state``; output ``joint_forces``: the force each tree joint
+    (``sdf_model.tree_joints``) applies to its mechanism body i, in the
+    world frame. A discrete SAP plant includes its ball constraints' forces
+    in these reactions; Drake reports the constraints' own forces nowhere.
+    A slider's reaction includes what acts along it (its actuation and
+    damping): the guide itself carries only the part across it, which is
+    what is output (the actuator is reported on its own). With a cylinder
+    (input ``control_force``), whose pin force on bar a_1 the plant applies
+    as a torque on pivot O (``CylinderDrive``), the pin O's force is the
+    reaction less the cylinder's force F/2 (P - G)/|P - G|."""
 
-    def __init__(self, plant):
+    def __init__(self, plant, params: LiftParameters):
         super().__init__()
         self._plant = plant
         self._context = plant.CreateDefaultContext()
         self._joints = []
-        for sdf, _, side, _ in TREE_JOINTS:
+        self._cylinder = None
+        if params.actuator.type == "cylinder":
+            actuator = params.actuator
+            pin = np.array([actuator.bar_pin_distance - params.L / 2, 0, 0])
+            x_G, z_G = actuator.base_pin
+            W = params.geometry.platform_width
+            self._cylinder = {
+                name: (plant.GetBodyByName(bar), pin,
+                       np.array([x_G, y, z_G]))
+                for name, bar, y in (("pivot_O", "front_left_bar", 0.0),
+                                     ("pivot_O_rear", "rear_left_bar", W))}
+        self.load_columns = tuple(
+            f"{joint}.{axis}" for _, joint, _, _ in tree_joints(
+                params.stages) for axis in ("fx", "fy", "fz"))
+        for sdf, _, side, _ in tree_joints(params.stages):
             joint = plant.GetJointByName(sdf)
             axis = (np.asarray(joint.translation_axis(), float)
                     if isinstance(joint, PrismaticJoint) else None)
@@ -566,8 +666,10 @@ class TreeJointForces(LeafSystem):
             plant.get_reaction_forces_output_port().Allocate())
         self.DeclareVectorInputPort("plant_state",
                                     plant.num_multibody_states())
-        self.DeclareVectorOutputPort("joint_forces", 3 * len(TREE_JOINTS),
-                                     self._calc,
+        if self._cylinder is not None:
+            self.DeclareVectorInputPort("control_force", 1)
+        self.DeclareVectorOutputPort("joint_forces",
+                                     len(self.load_columns), self._calc,
                                      {self.all_input_ports_ticket()})
 
     def _calc(self, context, output: BasicVector):
@@ -582,6 +684,14 @@ class TreeJointForces(LeafSystem):
             if axis is not None:
                 along = R_WJc @ axis
                 force = force - (force @ along) * along
+            if self._cylinder is not None and \
+                    joint.name() in self._cylinder:
+                bar, pin, anchor = self._cylinder[joint.name()]
+                P = self._plant.EvalBodyPoseInWorld(self._context,
+                                                    bar).multiply(pin)
+                line = P - anchor
+                F = self.get_input_port(2).Eval(context)[0]
+                force = force - 0.5 * F * line / np.linalg.norm(line)
             forces.append(sign * force)
         output.SetFromVector(np.concatenate(forces))
 
@@ -598,11 +708,8 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
     expected_cost = 0.15
     gives_loads = True
     load_signals = ("joint_forces",)
-    load_outputs = {"joint_forces": tuple(
-        f"{joint}.{axis}" for _, joint, _, _ in TREE_JOINTS
-        for axis in ("fx", "fy", "fz"))}
-    """The tree joints' reactions (``TreeJointForces``); the ball
-    closures' forces are not reported by Drake."""
+    max_stages = None
+    actuator_types = ("roller", "cylinder")
 
     def __init__(self, params: LiftParameters,
                  plant_config: MultibodyPlantConfig | None = None,
@@ -622,7 +729,12 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
             builder.Connect(friction.get_output_port(),
                             plant.get_applied_generalized_force_input_port())
         reactions = builder.AddNamedSystem("joint_forces",
-                                           TreeJointForces(plant))
+                                           TreeJointForces(plant, params))
+        # The tree joints' reactions; the ball closures' forces are not
+        # reported by Drake.
+        self.load_outputs = {"joint_forces": reactions.load_columns}
+        if params.actuator.type == "cylinder":
+            builder.ConnectInput("control_force", reactions.get_input_port(2))
         builder.Connect(plant.get_reaction_forces_output_port(),
                         reactions.get_input_port(0))
         builder.Connect(plant.get_state_output_port(),
@@ -678,7 +790,7 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
         constraints (the SAP plant's continuous-time limit): M a = tau +
         J^T lambda with J a = 0 at zero velocity, tau the gravity, the
         actuation and the joint damping (zero at rest). J is rank
-        deficient (15 rows, rank 8): a least-squares solve for lambda."""
+        deficient (one stage: 15 rows, rank 8): a least-squares solve for lambda."""
         plant = self.lift.plant
         own = plant.GetMyMutableContextFromRoot(context)
         plant.SetVelocities(own, np.zeros(plant.num_velocities()))

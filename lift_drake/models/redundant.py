@@ -26,7 +26,7 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from lift_drake.errors import UserError, check_choice
 from lift_drake.linalg import Partition, partition
-from lift_drake.mechanism import Mechanism, paper_mechanism
+from lift_drake.mechanism import Mechanism, lift_mechanism
 from lift_drake.models import LiftModel
 from lift_drake.rotations import (euler_parameters_from_rotation, joint_triad,
                                   rotation_from_euler, skew)
@@ -127,9 +127,11 @@ class RedundantFormulation:
              self._vector(d.body_j, d.u_j, True), d.damping, d.coulomb,
              d.regularization)
             for d in mechanism.dampers]
-        a = mechanism.actuation
-        self._control_point = self._vector(a.body, a.point, True)
-        self._control_direction = np.asarray(a.direction, float)
+        self._actuators = [
+            (self._vector(a.body, a.point, True), a.share,
+             np.asarray(a.direction, float),
+             None if a.anchor is None else np.asarray(a.anchor, float))
+            for a in mechanism.actuators]
         self._prepare_arrays()
         self.n_c = self.n_bodies + len(self._rows)
 
@@ -381,9 +383,13 @@ class RedundantFormulation:
                 * l_vec / length
             Q[self._v_cols[i]] += J[i].T @ F
             Q[self._v_cols[j]] -= J[j].T @ F
-        k = self._control_point
-        Q[self._v_cols[k]] += J[k].T @ (control_force
-                                        * self._control_direction)
+        for k, share, direction, anchor in self._actuators:     # (136)
+            if anchor is not None:
+                # A cylinder pinned at the anchor: along its own line.
+                line = value[k] - anchor
+                direction = line / math.sqrt(line @ line)
+            Q[self._v_cols[k]] += J[k].T @ (share * control_force
+                                            * direction)
         for b, u, m, J_theta, extra in self._payload_terms(q, v, masses):
             # J_c^T (m g - m a_extra); m g on R is in the gravity rows.
             weight = np.array([0.0, 0.0, -m * self.mechanism.gravity])
@@ -506,11 +512,15 @@ class RedundantLiftModel(LeafSystem, LiftModel):
     marker = "s"
     expected_cost = 0.6
     reads_mechanism_files = True
+    max_stages = None
+    actuator_types = ("roller", "cylinder")
 
     def __init__(self, mechanism: Mechanism, bar="front_left_bar",
                  platform="platform", roller="front_bottom_roller",
-                 method: str = "augmented", rest_positions=None):
+                 method: str = "augmented", rest_positions=None,
+                 actuator_state=None):
         LeafSystem.__init__(self)
+        self._actuator_state = actuator_state
         check_choice("redundant_method", method, ACCELERATION_METHODS)
         self.method = method
         self.formulation = f = RedundantFormulation(mechanism)
@@ -560,10 +570,13 @@ class RedundantLiftModel(LeafSystem, LiftModel):
         mechanism = scenario.load_mechanism()
         if mechanism is not None:
             return cls(mechanism, method=scenario.redundant_method)
-        return cls(paper_mechanism(lift, scenario.start_height),
+        cylinder = lift.actuator.type == "cylinder"
+        return cls(lift_mechanism(lift, scenario.start_height),
                    method=scenario.redundant_method,
                    rest_positions=lambda h: mechanism_positions(
-                       paper_mechanism(lift, h)))
+                       lift_mechanism(lift, h)),
+                   actuator_state=(lambda state: lift.actuator_state(
+                       state[0], state[1])) if cylinder else None)
 
     def SetRestState(self, context, height: float) -> None:
         if self._rest_positions is None:
@@ -633,6 +646,10 @@ class RedundantLiftModel(LeafSystem, LiftModel):
         output.SetFromVector(self.lift_state_of(self._state(context)))
 
     def _calc_actuator_state(self, context, output: BasicVector):
+        if self._actuator_state is not None:
+            output.SetFromVector(self._actuator_state(
+                self.lift_state_of(self._state(context))))
+            return
         z = context.get_continuous_state_vector()
         r = N_P * self._roller
         output.SetFromVector([z.GetAtIndex(r),

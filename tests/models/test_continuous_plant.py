@@ -7,7 +7,7 @@ import pytest
 from pydrake.symbolic import Variable, cos
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import (AffineSystem, Linearize,
+from pydrake.systems.primitives import (Linearize,
                                         LogVectorOutput, SymbolicVectorSystem)
 
 from lift_drake.design import design_summary
@@ -169,11 +169,7 @@ def test_linearize_through_the_closed_chain(paper):
     chain = model.chain
     builder = DiagramBuilder()
     system = builder.AddSystem(ClosedChainSystem(chain, statistics=False))
-    D, y0 = model.lift.actuator_state_gain()
-    n = chain.n_q + chain.n_v
-    actuator = builder.AddSystem(AffineSystem(
-        A=np.zeros((0, 0)), B=np.zeros((0, n)), f0=np.zeros(0),
-        C=np.zeros((2, 0)), D=D, y0=y0))
+    actuator = builder.AddSystem(model.lift.actuator_state_system())
     controller = builder.AddSystem(PaperController(paper))
     builder.Connect(system.GetOutputPort("state"), actuator.get_input_port())
     builder.Connect(actuator.get_output_port(),

@@ -103,8 +103,42 @@ def test_bad_cylinders(changes, match):
         lift.validate()
 
 
-def test_the_3d_models_refuse_a_cylinder():
+def test_a_model_that_builds_no_cylinder_refuses_it(monkeypatch):
+    # Every shipped model builds a cylinder; a model declaring it cannot
+    # (``LiftModel.actuator_types``) refuses one in one line.
+    from lift_drake.models.plant import PlantLiftModel
+
+    monkeypatch.setattr(PlantLiftModel, "actuator_types", ("roller",))
     with pytest.raises(UserError, match="lift.actuator.type = 'cylinder' is "
                        "invalid for model 'plant', which builds roller: use "
                        "minimal"):
         load_scenario("A1_cylinder").replace(model="plant").validate()
+
+
+@pytest.mark.parametrize("stages", [1, 2, 3])
+def test_force_is_largest_at_the_bottom_of_the_stroke(stages):
+    """The cylinder's mechanical advantage: F(theta) = m_e g L cos(theta)
+    / (dl/dtheta), with the closed-form lever dl/dtheta = d (x_G
+    sin(theta) - z_G cos(theta)) / l of the pins (z_G = 0 here: it
+    vanishes as the bar lies flat), falls from h_0 to h_e; eq. (39)'s
+    generalization gives it to round-off."""
+    from lift_drake.design import equilibrium_force_at_height
+    from lift_drake.sizing import with_stages
+
+    lift = with_stages(load_scenario("N3_cylinder").lift, stages)
+    (x_G, z_G), d = lift.actuator.base_pin, lift.actuator.bar_pin_distance
+
+    def closed_form(height):
+        theta = math.asin(height / (stages * lift.L))
+        length = math.hypot(d * math.cos(theta) - x_G,
+                            d * math.sin(theta) - z_G)
+        lever = d * (x_G * math.sin(theta) - z_G * math.cos(theta)) / length
+        return lift.m_e * lift.g * lift.L * math.cos(theta) / lever
+
+    heights = np.linspace(lift.physical.initial_height,
+                          lift.physical.final_height, 8)
+    forces = [equilibrium_force_at_height(lift, h) for h in heights]
+    np.testing.assert_allclose(forces, [closed_form(h) for h in heights],
+                               rtol=1e-12)
+    assert np.all(np.diff(forces) < 0)          # falls all the way up
+    assert forces[0] > 2.5 * forces[-1]         # 2.7 x for these pins

@@ -6,7 +6,7 @@ import pytest
 
 from lift_drake.errors import UserError
 from lift_drake.loads import static_loads
-from lift_drake.mechanism import paper_mechanism
+from lift_drake.mechanism import lift_mechanism
 from lift_drake.parameters import LiftParameters
 from lift_drake.scenario import load_scenario
 
@@ -73,7 +73,7 @@ def test_eccentric_statics_balance_with_the_payloads_moment():
     assert loads.residual < 1e-12
     on_platform = [f for f in loads.forces if f.body == "platform"]
     weight = np.array([0.0, 0.0, -lift.g])
-    platform = next(b for b in paper_mechanism(lift, 0.6).bodies
+    platform = next(b for b in lift_mechanism(lift, 0.6).bodies
                     if b.name == "platform")
     scale = max(np.linalg.norm(f.force) for f in loads.forces)
     force = sum(f.force for f in on_platform) + platform.total_mass * weight

@@ -9,7 +9,7 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from lift_drake.design import equilibrium_force_at_height
 from lift_drake.diagram import build_diagram
 from lift_drake.mechanism import (dump_mechanism, load_mechanism,
-                                  paper_mechanism)
+                                  lift_mechanism)
 from lift_drake.parameters import LiftParameterError
 from lift_drake.paths import PAPER_MECHANISM_YAML
 from lift_drake.models.redundant import (RedundantFormulation,
@@ -21,7 +21,7 @@ from lift_drake.simulation import simulate
 
 @pytest.fixture
 def formulation(paper):
-    return RedundantFormulation(paper_mechanism(paper))
+    return RedundantFormulation(lift_mechanism(paper))
 
 
 def test_counts_and_rank(paper, formulation):
@@ -31,7 +31,7 @@ def test_counts_and_rank(paper, formulation):
     assert len(formulation.constraints(q0)) == 79
     for height in (paper.physical.initial_height,
                    paper.physical.final_height):
-        f = RedundantFormulation(paper_mechanism(paper, height))
+        f = RedundantFormulation(lift_mechanism(paper, height))
         analysis = f.analyse(f.initial_positions())
         assert analysis.rank == 62                    # Section 5.4
         assert len(analysis.independent_rows) == 62   # n_c-bar
@@ -85,7 +85,7 @@ def test_jacobian_and_quadratic_term(formulation):
 
 @pytest.mark.parametrize("height", [0.2, 0.6, 1.0, 1.15])
 def test_statics_residual_accelerations(paper, height):
-    f = RedundantFormulation(paper_mechanism(paper, height))
+    f = RedundantFormulation(lift_mechanism(paper, height))
     q = f.initial_positions()
     analysis = f.analyse(q)
     F = equilibrium_force_at_height(paper, height)
@@ -113,10 +113,10 @@ def test_partitioned_solve_equals_augmented(formulation):
 
 
 def test_mechanism_yaml(paper, tmp_path):
-    assert load_mechanism(PAPER_MECHANISM_YAML) == paper_mechanism(paper)
+    assert load_mechanism(PAPER_MECHANISM_YAML) == lift_mechanism(paper)
     path = tmp_path / "m.yaml"
-    dump_mechanism(paper_mechanism(paper), path)
-    assert load_mechanism(path) == paper_mechanism(paper)
+    dump_mechanism(lift_mechanism(paper), path)
+    assert load_mechanism(path) == lift_mechanism(paper)
     path.write_text("joints: [{type: spherical}]\nbodies: [{mass: 1}]\n")
     with pytest.raises(LiftParameterError, match="type = 'spherical'"):
         load_mechanism(path)
@@ -164,4 +164,4 @@ def test_model_rejects_an_unknown_method(paper):
     from lift_drake.models.redundant import RedundantLiftModel
 
     with pytest.raises(ValueError, match="method = 'lu' is invalid"):
-        RedundantLiftModel(paper_mechanism(paper), method="lu")
+        RedundantLiftModel(lift_mechanism(paper), method="lu")

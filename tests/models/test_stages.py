@@ -110,12 +110,61 @@ def test_three_stage_runs(controller):
         assert np.sqrt(np.mean(error**2)) < 1e-4
 
 
-def test_the_3d_models_refuse_more_stages():
+def test_a_model_of_fewer_stages_refuses_more(monkeypatch):
+    # Every shipped model builds any N; a model declaring a limit
+    # (``LiftModel.max_stages``) refuses more stages in one line.
+    from lift_drake.models.plant import PlantLiftModel
+
+    monkeypatch.setattr(PlantLiftModel, "max_stages", 1)
     with pytest.raises(UserError, match="lift.geometry.stages = 3 is "
                        "invalid for model 'plant', which builds at most 1 "
-                       "stage.*use minimal"):
+                       "stage.*use "):
         load_scenario("A1_3stages").replace(model="plant").validate()
     with pytest.raises(UserError, match="geometry.stages = 0 is invalid"):
         bad = LiftParameters()
         bad.geometry.stages = 0
         bad.validate()
+
+
+@pytest.mark.parametrize("stages", [2, 3])
+def test_energy_is_conserved_unforced_and_undamped(stages):
+    """With F = 0 and no damping (Table 5's sigma = 0) the N-stage lift
+    falls from h_e converting U into T: T + U stays constant (eq. 53),
+    to the integrator's relative accuracy 1e-10 on the energy scale."""
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import (LogVectorOutput,
+                                            SymbolicVectorSystem)
+
+    from lift_drake.models.minimal import minimal_model_expressions
+    from lift_drake.sizing import with_stages
+
+    lift = with_stages(LiftParameters(), stages)
+    lift.physical.viscous_damping = 0.0
+    terms = minimal_model_expressions(lift)
+    acc = terms.acceleration.Substitute(terms.control_force, 0.0)
+    system = SymbolicVectorSystem(
+        state=[terms.theta, terms.theta_dot],
+        dynamics=[terms.theta_dot, acc],
+        output=[terms.kinetic_energy + terms.potential_energy])
+    builder = DiagramBuilder()
+    builder.AddSystem(system)
+    log = LogVectorOutput(system.get_output_port(), builder, 1e-3)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    context.SetContinuousState([lift.theta_e, 0.0])
+    simulator = Simulator(diagram, context)
+    simulator.get_mutable_integrator().set_target_accuracy(1e-10)
+    simulator.AdvanceTo(0.4)
+    energy = log.FindLog(context).data()[0]
+    theta = context.get_continuous_state_vector().GetAtIndex(0)
+    assert theta < lift.theta_e - 0.3               # it really fell
+    speed = context.get_continuous_state_vector().GetAtIndex(1)
+    kinetic = 0.5 * equivalent_inertia(lift, math.cos(theta),
+                                       math.sin(theta)) * speed**2
+    # U became T: what the platform and bars lost in height they gained
+    # in speed (U = m_e g L sin(theta) for N stages).
+    drop = lift.m_e * lift.g * lift.L * (math.sin(lift.theta_e)
+                                         - math.sin(theta))
+    assert kinetic == pytest.approx(drop, rel=1e-8)
+    assert np.max(np.abs(energy - energy[0])) < 1e-9 * abs(energy[0])
