@@ -19,9 +19,11 @@
    on the process pool and on a 2-worker Dask LocalCluster, 200 of them
    serially and on the pool (parallel efficiency), and 100 SAP-plant
    cases at 1 ms on the pool.
+6. N stages: N = 1..5 (and N = 3 with the cylinder) on every model, 10 s:
+   wall time, accuracy, per-step or per-evaluation cost, growth with N.
 
 ``--only SECTION ...`` runs some sections (models, work_precision,
-closed_chain_costs, campaign, sweep, tuning) and keeps the others' figures
+closed_chain_costs, campaign, sweep, tuning, sweeps, stages) and keeps the others' figures
 from the existing results.json.
 
 ``--baseline DIR`` times every configuration of 1. on another checkout too
@@ -32,6 +34,7 @@ Writes results.json and results.md (and work_precision.png) into --out.
 
 import argparse
 import json
+import math
 import resource
 import statistics
 import subprocess
@@ -361,6 +364,92 @@ def sweeps(progress) -> dict:
     return out
 
 
+STAGE_MODELS = (
+    # (label, model, scenario changes, accuracy)
+    ("minimal", "minimal", {}, None),
+    ("plant 1 ms", "plant", {}, None),
+    ("continuous plant, accuracy 1e-7", "continuous_plant", {}, 1e-7),
+    ("continuous plant, accuracy 1e-8", "continuous_plant", {}, 1e-8),
+    ("redundant augmented", "redundant", {}, None),
+    ("redundant partitioned", "redundant",
+     {"redundant_method": "partitioned"}, None),
+)
+
+
+def _stage_scenario(stages: int, actuator: str, model: str, changes: dict,
+                    accuracy=None):
+    from lift_drake.scenario import load_scenario
+    from lift_drake.sizing import with_stages
+
+    base = load_scenario(f"N3_{actuator}")
+    scenario = base.replace(lift=with_stages(base.lift, stages),
+                            model=model, controller_blocks="primitives",
+                            **changes)
+    if accuracy is not None:
+        scenario.simulator.accuracy = accuracy
+    return scenario
+
+
+def _stage_runs(stages, actuator, model, changes, accuracy, repeats):
+    """Worker (a fresh process): the reference (minimal model, accuracy
+    1e-12, steps <= 2 ms), a warm-up and ``repeats`` timed 10 s runs."""
+    from lift_drake.simulation import simulate
+
+    reference = _stage_scenario(stages, actuator, "minimal", {}, 1e-12)
+    reference.simulator.max_step_size = 2e-3
+    ref = simulate(reference)
+    scenario = _stage_scenario(stages, actuator, model, changes, accuracy)
+    simulate(scenario.replace(duration=0.2))                 # warm-up
+    runs = [simulate(scenario) for _ in range(repeats)]
+    r = runs[-1]
+    wall = statistics.median(run.wall_time for run in runs)
+    evaluations = r.statistics.get("derivative_evaluations")
+    steps = round(scenario.duration / scenario.plant.time_step) \
+        if model == "plant" else None
+    return {"wall_s": wall, "repeats": repeats,
+            "repartitions": r.statistics.get("repartitions"),
+            "max_abs_dh": float(np.abs(r["h"] - ref["h"]).max()),
+            "derivative_evaluations": evaluations,
+            "us_per_evaluation": (1e6 * wall / evaluations
+                                  if evaluations else None),
+            "us_per_step": 1e6 * wall / steps if steps else None}
+
+
+def stages(progress, repeats: int, only=None, previous=None) -> dict:
+    """Case B1's controller on N = 1..5 stages of the paper's lift (the
+    N3_roller scenario's lift with N stages over the same bar angles) on
+    every model, 10 s, each configuration in a fresh process: wall time,
+    accuracy against the minimal model at 1e-12, per-step (SAP) or
+    per-evaluation cost; N = 3 also with the cylinder (N3_cylinder). The
+    redundant model (10-40 s a run) is timed once after its warm-up.
+    ``only``: re-measure the configurations whose label contains it and
+    keep the others' rows from ``previous`` (the last results)."""
+    rows = []
+    cases = [(n, "roller") for n in range(1, 6)] + [(3, "cylinder")]
+    kept = {(r["configuration"], r["stages"], r["actuator"]): r
+            for r in (previous or {}).get("rows", [])}
+    for label, model, changes, accuracy in STAGE_MODELS:
+        for n, actuator in cases:
+            if only and only not in label and (label, n, actuator) in kept:
+                rows.append(kept[label, n, actuator])
+                continue
+            progress(f"  {label}, N = {n}, {actuator} ...")
+            row = in_fresh_process(_stage_runs, n, actuator, model, changes,
+                                   accuracy,
+                                   1 if model == "redundant" else repeats)
+            rows.append({"configuration": label, "model": model,
+                         "stages": n, "actuator": actuator, **row})
+    return {"rows": rows}
+
+
+def _stage_growth(rows, label, key):
+    """(cost at N = 3 / cost at N = 1, exponent p of cost ~ N^p from N = 1
+    to N = 5) of the roller rows of ``label``."""
+    by_n = {r["stages"]: r[key] for r in rows
+            if r["configuration"] == label and r["actuator"] == "roller"}
+    return by_n[3] / by_n[1], math.log(by_n[5] / by_n[1]) / math.log(5)
+
+
 def markdown(results: dict) -> str:
     m = results["machine"]
     lines = [f"Machine: {m['cpu']}, {m['cores']} cores, Python {m['python']},"
@@ -453,6 +542,32 @@ def markdown(results: dict) -> str:
                   f"efficiency {w['parallel_efficiency']:.2f}, target "
                   f"0.8); 100 SAP-plant cases at 1 ms in "
                   f"{w['plant_100_pool_s']:.1f} s (target 60 s)."]
+    if "stages" in results:
+        rows = results["stages"]["rows"]
+        lines += ["", "**N stages** (case B1's PD, gains designed for each "
+                  "lift, 10 s, primitive controller blocks; max abs(dh) "
+                  "against the minimal model at 1e-12; targets: SAP per step "
+                  "at N = 3 <= 2.5 x N = 1, continuous plant at N = 3 within "
+                  "1e-6 m in <= 1.5 s, redundant at N = 3 <= 15 s)", "",
+                  "| model | N | actuator | wall (s) | max abs(dh) (m) |"
+                  " per step / evaluation (us) | evaluations |",
+                  "|---|---|---|---|---|---|---|"]
+        for r in rows:
+            cost = r["us_per_step"] or r["us_per_evaluation"]
+            lines.append(
+                f"| {r['configuration']} | {r['stages']} | {r['actuator']} |"
+                f" {r['wall_s']:.3f} | {r['max_abs_dh']:.2e} | "
+                f"{cost:.0f} | {r['derivative_evaluations'] or '-'} |")
+        growth = []
+        for label, _, _, _ in STAGE_MODELS:
+            key = "us_per_step" if label.startswith("plant") else (
+                "us_per_evaluation")
+            ratio, power = _stage_growth(rows, label, key)
+            wall_ratio, wall_power = _stage_growth(rows, label, "wall_s")
+            growth.append(f"{label}: cost per {key[7:]} x{ratio:.2f} at "
+                          f"N = 3, ~N^{power:.2f} over 1..5 (10 s run "
+                          f"x{wall_ratio:.2f}, ~N^{wall_power:.2f})")
+        lines += ["", "Growth with N: " + "; ".join(growth) + "."]
     if "tuning" in results:
         t = results["tuning"]
         lines += ["", f"**Tuning** `lift-drake tune {t['spec']}`: "
@@ -492,7 +607,7 @@ def work_precision_png(results: dict, filename: Path) -> None:
 
 
 SECTIONS = ("models", "work_precision", "closed_chain_costs", "campaign",
-            "sweep", "tuning", "sweeps")
+            "sweep", "tuning", "sweeps", "stages")
 
 
 def main() -> None:
@@ -506,6 +621,9 @@ def main() -> None:
     parser.add_argument("--only", nargs="+", choices=SECTIONS,
                         help="run only these sections, keeping the others "
                         "from the existing results.json")
+    parser.add_argument("--stage-configurations", metavar="TEXT",
+                        help="the stages section: re-measure only the "
+                        "configurations whose label contains TEXT")
     args = parser.parse_args()
     if args.repeats < 1:
         parser.error(f"--repeats {args.repeats} is invalid: must be >= 1")
@@ -542,6 +660,11 @@ def main() -> None:
                            ("tuning", tuning), ("sweeps", sweeps)):
         if name in sections:
             results[name] = function(progress)
+    if "stages" in sections:
+        progress("N stages:")
+        results["stages"] = stages(progress, args.repeats,
+                                   args.stage_configurations,
+                                   results.get("stages"))
     write_text_atomic(out / "results.json", json.dumps(results, indent=2)
                       + "\n")
     write_text_atomic(out / "results.md", markdown(results))

@@ -56,16 +56,16 @@ HEADER_COMMENT = """
   pivot O, so a cylinder pinned to the ground and to a_1 acts on that
   pivot alone. From there two zig-zag chains climb the stages (a_1, b_2,
   a_3, ... from O and b_1, a_2, b_3, ... from A, through the pins C_k and
-  F_k), so every bar is a tree body at depth k at most; the front chain
-  that reaches the top of b_N carries the platform through pivot D and
-  gives it its motion directly, and the top rollers hang from the platform
-  by their sliders. What is left closes each pantograph: the scissor
-  pivots E_k and the top roller B (one ball each per stage plus one). The
-  rear pantograph repeats the front one, but its platform joint D' must be
-  a closure since the platform already has a parent. All tree joints keep
-  the motion in the X-Z plane, so a ball closes a planar revolute exactly;
-  the rear closures are redundant by 2 equations, as Table 6 itself is
-  (79 equations, rank 62, for one stage).
+  F_k), so every bar of stage k is a tree body at depth k + 1 at most;
+  the front chain that reaches the top of b_N carries the platform through
+  pivot D and gives it its motion directly, and the top rollers hang from
+  the platform by their sliders. What is left closes each pantograph:
+  the scissor pivots E_k and the top roller B (one ball per stage plus
+  one). The rear pantograph repeats the front one, but its platform joint
+  D' must be a closure since the platform already has a parent. All tree
+  joints keep the motion in the X-Z plane, so a ball closes a planar
+  revolute exactly; the rear closures are redundant by 2 equations, as
+  Table 6 itself is (79 equations, rank 62, for one stage).
 
   Joint zero is Table 4's configuration (h = h_0): pivot angles are
   theta - theta_0, the inter-stage pins' 2 (theta - theta_0), slider
@@ -175,7 +175,8 @@ def _header(params: LiftParameters, mechanism: Mechanism, tree) -> str:
     """HEADER_COMMENT filled in for this lift."""
     actuated = actuated_joints(params.actuator.type)
     if params.actuator.type == "roller":
-        drive = "Driven by the paper's horizontal force on roller A (slider_A)."
+        drive = ("Driven by the paper's horizontal force on roller A "
+                 "(slider_A).")
     else:
         drive = ("Driven by a cylinder from G = ({:g}, {:g}) to bar a_1 at "
                  "{:g} m from O, half its force on each pantograph: a "

@@ -73,6 +73,21 @@ def test_html_recording_of_a_continuous_model(tmp_path):
     assert len(html.read_text()) > 100_000     # the geometry is embedded
 
 
+@pytest.mark.parametrize("model", ["plant", "minimal"])
+def test_three_stage_cylinder_lift_runs_and_is_drawn(tmp_path, model):
+    """N3_cylinder on the SAP plant (drawn while it runs) and on the
+    minimal model (replayed on the plant's geometry): the recording of the
+    three stages' 12 bars is larger than that of one stage's 4."""
+    sizes = {}
+    for scenario in ("N3_cylinder", "A1_cylinder"):
+        html = tmp_path / f"{scenario}.html"
+        assert main(["run", scenario, "--model", model, "--duration",
+                     "0.05", "--out", str(tmp_path), "--html",
+                     str(html)]) == 0
+        sizes[scenario] = len(html.read_text())
+    assert sizes["N3_cylinder"] > sizes["A1_cylinder"] + 2_000
+
+
 def test_a_pipe_that_closes_ends_quietly():
     done = subprocess.run(
         f"{sys.executable} -m lift_drake.cli scenarios | head -n 1",

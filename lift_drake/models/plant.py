@@ -399,7 +399,6 @@ class LiftPlant:
         return select.get_output_port()
 
 
-
 def _body_poses(mechanism) -> dict:
     """name -> (R_WB, p_WB) of the mechanism's bodies (and the ground)."""
     poses = {GROUND: (np.eye(3), np.zeros(3))}
@@ -790,7 +789,8 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
         constraints (the SAP plant's continuous-time limit): M a = tau +
         J^T lambda with J a = 0 at zero velocity, tau the gravity, the
         actuation and the joint damping (zero at rest). J is rank
-        deficient (one stage: 15 rows, rank 8): a least-squares solve for lambda."""
+        deficient (one stage: 15 rows, rank 8): a least-squares solve for
+        lambda."""
         plant = self.lift.plant
         own = plant.GetMyMutableContextFromRoot(context)
         plant.SetVelocities(own, np.zeros(plant.num_velocities()))

@@ -464,6 +464,10 @@ class RedundantFormulation:
         C, Cq, _ = self.constraint_terms(q)
         C, Cq = C[rows], Cq[rows]
         Cd_inverse = np.linalg.inv(Cq[:, dep])
+        # 1-norm condition number of the dependent block: the partition
+        # chosen at one configuration can degenerate at another.
+        self.last_condition = float(np.abs(Cq[:, dep]).sum(axis=0).max()
+                                    * np.abs(Cd_inverse).sum(axis=0).max())
         for _ in range(max_iterations):
             residual = np.abs(C).max()
             if residual < tolerance:
@@ -475,6 +479,14 @@ class RedundantFormulation:
                 f"GCP did not converge: constraint residual {residual:.3e}")
         v[dep] = -Cd_inverse @ (Cq[:, ind] @ v[ind])
         return q, v, residual
+
+
+MAX_CONDITION = 1e6
+"""Largest 1-norm condition number of the dependent block C_d of the
+chosen partition before the model chooses another at the current
+configuration (``RedundantLiftModel``). Along a run it stays between 1e2
+and 2e4 for one to five stages (measured), except where the partition
+degenerates (four stages under the paper's PD: 1e8 within a few steps)."""
 
 
 # --- the Drake System -----------------------------------------------------
@@ -532,6 +544,8 @@ class RedundantLiftModel(LeafSystem, LiftModel):
             names.index(bar), names.index(platform), names.index(roller))
         self.q0 = mechanism_positions(mechanism)
         self.analysis = f.analyse(self.q0)
+        self.repartitions = 0
+        """How often the partition was chosen again (``_repartition``)."""
         self.DeclareVectorInputPort("control_force", 1)
         self.DeclareContinuousState(
             BasicVector(np.concatenate([self.q0, np.zeros(f.n_q)])),
@@ -578,7 +592,13 @@ class RedundantLiftModel(LeafSystem, LiftModel):
                    actuator_state=(lambda state: lift.actuator_state(
                        state[0], state[1])) if cylinder else None)
 
+    def run_statistics(self, context) -> dict:
+        """How often the partition was chosen again since the last
+        ``SetRestState``."""
+        return {"repartitions": self.repartitions}
+
     def SetRestState(self, context, height: float) -> None:
+        self.repartitions = 0
         if self._rest_positions is None:
             # A mechanism given as data is posed at one configuration only.
             posed = self.lift_state_of(np.concatenate(
@@ -655,13 +675,27 @@ class RedundantLiftModel(LeafSystem, LiftModel):
         output.SetFromVector([z.GetAtIndex(r),
                               z.GetAtIndex(self.formulation.n_q + r)])
 
+    def _repartition(self, q) -> None:
+        """Chooses the independent rows and dependent coordinates again at
+        ``q``: the ones chosen at the initial configuration can lose rank
+        elsewhere (measured on four stages: C_d's smallest singular value
+        4e-8 after 0.1 s). Any full-rank choice gives the same motion."""
+        self.analysis = self.formulation.analyse(q)
+        self.repartitions += 1
+
     def DoCalcTimeDerivatives(self, context, derivatives):
         z = self._state(context)
         n = self.formulation.n_q
         force = self.get_input_port().Eval(context)[0]
-        qdd = self.formulation.accelerations(z[:n], z[n:], force,
-                                             self.analysis, self.method,
-                                             self._masses(context))
+        try:
+            qdd = self.formulation.accelerations(
+                z[:n], z[n:], force, self.analysis, self.method,
+                self._masses(context))
+        except np.linalg.LinAlgError:
+            self._repartition(z[:n])
+            qdd = self.formulation.accelerations(
+                z[:n], z[n:], force, self.analysis, self.method,
+                self._masses(context))
         derivatives.get_mutable_vector().SetFromVector(
             np.concatenate([z[n:], qdd]))
 
@@ -685,7 +719,13 @@ class RedundantLiftModel(LeafSystem, LiftModel):
     def _project(self, context, state):
         z = self._state(context)
         n = self.formulation.n_q
-        q, v, _ = self.formulation.project(z[:n], z[n:], self.analysis)
+        try:
+            q, v, _ = self.formulation.project(z[:n], z[n:], self.analysis)
+        except np.linalg.LinAlgError:
+            self._repartition(z[:n])
+            q, v, _ = self.formulation.project(z[:n], z[n:], self.analysis)
+        if self.formulation.last_condition > MAX_CONDITION:
+            self._repartition(q)
         state.get_mutable_continuous_state().SetFromVector(
             np.concatenate([q, v]))
         return EventStatus.Succeeded()

@@ -154,3 +154,22 @@ def test_every_model_builds_any_lift():
     assert set(MODELS.names(
         where=lambda m: "cylinder" in m.actuator_types)) == set(
         MODELS.names())
+
+
+def test_redundant_model_chooses_a_new_partition_when_it_degenerates():
+    """Four stages under the paper's PD (its peak force 1.1e7 N): the rows
+    and coordinates partitioned at h_0 lose rank 0.1 s in (C_d's smallest
+    singular value 4e-8); the model chooses them again at the current
+    configuration and goes on, on the minimal model's path to within
+    1e-5 m (the 3D models' agreement bound above)."""
+    from lift_drake.simulation import simulate
+
+    # (With the Python controller blocks the run passes elsewhere and C_d's
+    # condition stays below 2e4: the primitive blocks' run is the one
+    # measured.)
+    scenario = scenario_of(4, "roller").replace(
+        duration=0.2, controller_blocks="primitives")
+    redundant = simulate(scenario.replace(model="redundant"))
+    minimal = simulate(scenario.replace(model="minimal"))
+    assert redundant.statistics["repartitions"] >= 1
+    assert np.abs(redundant["h"] - minimal["h"]).max() < 1e-5
