@@ -165,19 +165,22 @@ def _share_roller(mechanism) -> None:
 def actuator_forces(mechanism, force: float) -> list:
     """JointForce (joint ``actuator``) of each of the mechanism's
     actuators on its body at the mechanism's configuration: share x F along
-    its direction, or for a cylinder along P - G."""
+    its direction, or for a cylinder along P - G, and its moment about the
+    body's centroid."""
     from lift_drake.rotations import rotation_from_euler
 
     rows = []
     for a in mechanism.actuators:
         body = mechanism.bodies[a.body - 1]
+        arm = rotation_from_euler(body.euler_xyz) @ np.asarray(a.point,
+                                                               float)
         direction = np.asarray(a.direction, float)
         if a.anchor is not None:
-            P = np.asarray(body.position, float) + rotation_from_euler(
-                body.euler_xyz) @ np.asarray(a.point, float)
-            direction = (P - a.anchor) / np.linalg.norm(P - a.anchor)
-        rows.append(JointForce(ACTUATOR, body.name,
-                               a.share * force * direction, np.zeros(3)))
+            line = np.asarray(body.position, float) + arm - a.anchor
+            direction = line / np.linalg.norm(line)
+        applied = a.share * force * direction
+        rows.append(JointForce(ACTUATOR, body.name, applied,
+                               np.cross(arm, applied)))
     return rows
 
 

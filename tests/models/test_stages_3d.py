@@ -173,3 +173,32 @@ def test_redundant_model_chooses_a_new_partition_when_it_degenerates():
     minimal = simulate(scenario.replace(model="minimal"))
     assert redundant.statistics["repartitions"] >= 1
     assert np.abs(redundant["h"] - minimal["h"]).max() < 1e-5
+
+
+@pytest.mark.parametrize("actuator, pin", [("roller", None),
+                                           ("cylinder", None),
+                                           ("cylinder", 0.9)])
+def test_every_body_of_three_stages_balances(actuator, pin):
+    """Newton-Euler at rest for each of the 17 bodies of N3_roller and
+    N3_cylinder (and its cylinder pinned 0.9 m from O, off the bar's
+    centre, G = (1.2, 0)): the joints' forces and moments about the
+    centroid, the weight and the actuators' (the cylinder's at P on bar
+    a_1, its moment included) sum to zero within 1e-9 of the largest joint
+    force (the statics residual is round-off, 1e-15 relative)."""
+    lift = load_scenario(f"N3_{actuator}").lift
+    if pin is not None:
+        lift.actuator.bar_pin_distance, lift.actuator.base_pin = pin, [1.2,
+                                                                     0.0]
+        lift.actuator.closed_length, lift.actuator.open_length = 0.2, 1.2
+        lift.validate()
+    loads = static_loads(lift, 1.5)
+    mechanism = lift_mechanism(lift, 1.5)
+    scale = max(np.linalg.norm(f.force) for f in loads.forces)
+    g = np.array([0.0, 0.0, -lift.g])
+    for body in mechanism.bodies:
+        on_body = [f for f in loads.forces + loads.actuator_forces
+                   if f.body == body.name]
+        force = sum(f.force for f in on_body) + body.total_mass * g
+        moment = sum(f.moment for f in on_body)
+        assert np.abs(force).max() < 1e-9 * scale, body.name
+        assert np.abs(moment).max() < 1e-9 * scale * lift.L, body.name
