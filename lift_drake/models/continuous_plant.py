@@ -12,7 +12,8 @@ the closures as exact constraints:
     [ J_r   0   ] [ -l ] = [ -(J v)'_bias, rows r    ]
 
 J stacks the 3 rows of every closure (the lift of one stage: 15 rows of
-rank n_q - 1 = 8; of N stages 3 (2 N + 3) rows of rank n_q - 1 = 8 N). It is rank deficient, so the rows r are chosen once, at the
+rank n_q - 1 = 8; of N stages 3 (2 N + 3) rows of rank n_q - 1 = 8 N).
+It is rank deficient, so the rows r are chosen once, at the
 initial configuration, by Gaussian elimination with full pivoting
 (``linalg.partition``), which also splits the coordinates into dependent
 ones (a pivot each) and independent ones (the lift: one). The choice is

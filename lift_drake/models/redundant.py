@@ -457,7 +457,8 @@ class RedundantFormulation:
         the dependent ones: Newton at position level (the Jacobian of the
         first iterate reused, a chord method: after an integration step the
         drift is tiny), then the linear velocity-level equations.
-        Returns (q, v, position residual)."""
+        Returns (q, v, position residual); keeps the dependent block's
+        1-norm condition number in ``last_condition``."""
         q, v = q.copy(), v.copy()
         rows, dep = analysis.independent_rows, analysis.dependent_coordinates
         ind = analysis.independent_coordinates
@@ -683,19 +684,22 @@ class RedundantLiftModel(LeafSystem, LiftModel):
         self.analysis = self.formulation.analyse(q)
         self.repartitions += 1
 
+    def _partitioned(self, q, solve):
+        """``solve()``, with the partition chosen again at ``q`` first if
+        the present one makes its system singular."""
+        try:
+            return solve()
+        except np.linalg.LinAlgError:
+            self._repartition(q)
+            return solve()
+
     def DoCalcTimeDerivatives(self, context, derivatives):
         z = self._state(context)
         n = self.formulation.n_q
         force = self.get_input_port().Eval(context)[0]
-        try:
-            qdd = self.formulation.accelerations(
-                z[:n], z[n:], force, self.analysis, self.method,
-                self._masses(context))
-        except np.linalg.LinAlgError:
-            self._repartition(z[:n])
-            qdd = self.formulation.accelerations(
-                z[:n], z[n:], force, self.analysis, self.method,
-                self._masses(context))
+        qdd = self._partitioned(z[:n], lambda: self.formulation.accelerations(
+            z[:n], z[n:], force, self.analysis, self.method,
+            self._masses(context)))
         derivatives.get_mutable_vector().SetFromVector(
             np.concatenate([z[n:], qdd]))
 
@@ -710,8 +714,8 @@ class RedundantLiftModel(LeafSystem, LiftModel):
         masses = self._masses(context)
         # One assembly of eq. (164)'s terms for both solves.
         terms = self.formulation.dynamics_terms(q, v, force, masses)
-        qdd = self.formulation.accelerations(q, v, force, self.analysis,
-                                             self.method, masses, terms)
+        qdd = self._partitioned(q, lambda: self.formulation.accelerations(
+            q, v, force, self.analysis, self.method, masses, terms))
         lam, _, Cq = self._loads.multipliers(q, v, qdd, force, masses,
                                              terms=terms)
         output.SetFromVector(self._loads.body_i_forces(lam, Cq).ravel())
@@ -719,11 +723,8 @@ class RedundantLiftModel(LeafSystem, LiftModel):
     def _project(self, context, state):
         z = self._state(context)
         n = self.formulation.n_q
-        try:
-            q, v, _ = self.formulation.project(z[:n], z[n:], self.analysis)
-        except np.linalg.LinAlgError:
-            self._repartition(z[:n])
-            q, v, _ = self.formulation.project(z[:n], z[n:], self.analysis)
+        q, v, _ = self._partitioned(z[:n], lambda: self.formulation.project(
+            z[:n], z[n:], self.analysis))
         if self.formulation.last_condition > MAX_CONDITION:
             self._repartition(q)
         state.get_mutable_continuous_state().SetFromVector(
