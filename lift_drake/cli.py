@@ -8,9 +8,9 @@
     lift-drake sweep SPEC [--jobs N | --dask-local N | --scheduler ADDR]
                      [--resume] [--out DIR]
     lift-drake scenarios                   list the named scenarios
-    lift-drake design [--params FILE]      Section 4 design summary
+    lift-drake design [LIFT]               Section 4 design summary
     lift-drake statics [LIFT] [--heights H ...] [--out DIR]  eq. 39 and stroke
-    lift-drake write-sdf [--params FILE] [--out FILE]
+    lift-drake write-sdf [LIFT] [--out FILE]
 
 Every error a user can cause (a bad file, an invalid value) is printed as one
 line ``lift-drake: error: ...`` with exit status 2.
@@ -61,7 +61,7 @@ def _load_params(path) -> LiftParameters:
 def _cmd_design(args) -> None:
     from lift_drake.design import design_summary
 
-    print(design_summary(_load_params(args.params)).to_text())
+    print(design_summary(_lift_of(args.lift, args.params)).to_text())
 
 
 def _lift_of(lift, params_file) -> LiftParameters:
@@ -105,7 +105,7 @@ def _cmd_write_sdf(args) -> None:
     from lift_drake.sdf_model import write_lift_sdf
 
     out = args.out
-    write_lift_sdf(_load_params(args.params), out)
+    write_lift_sdf(_lift_of(args.lift, args.params), out)
     print(f"wrote {out}")
 
 
@@ -355,6 +355,14 @@ def _add_params_argument(parser) -> None:
                         "the paper's, scenarios/lift_paper.yaml)")
 
 
+def _add_lift_arguments(parser) -> None:
+    """LIFT (a scenario or a lift parameters file) or --params."""
+    parser.add_argument("lift", nargs="?", help="a scenario (name or "
+                        "file, e.g. N3_cylinder) or a lift parameters YAML "
+                        "(default: the paper's lift)")
+    _add_params_argument(parser)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="lift-drake",
@@ -472,15 +480,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     design = sub.add_parser("design", help="print the Section 4 design "
                             "summary (statics, linearization, gains)")
-    _add_params_argument(design)
+    _add_lift_arguments(design)
     design.set_defaults(func=_cmd_design)
 
     statics = sub.add_parser("statics", help="actuator force holding the "
                              "lift (eq. 39) and stroke over its range")
-    statics.add_argument("lift", nargs="?", help="a scenario (name or "
-                         "file) or a lift parameters YAML (default: the "
-                         "paper's lift)")
-    _add_params_argument(statics)
+    _add_lift_arguments(statics)
     statics.add_argument("--heights", type=float, nargs="+",
                          help="platform heights (m), each in (0, N L)")
     statics.add_argument("--points", type=_positive_int, default=11,
@@ -492,7 +497,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sdf = sub.add_parser("write-sdf", help="write the lift's SDF for a set "
                          "of parameters")
-    _add_params_argument(sdf)
+    _add_lift_arguments(sdf)
     sdf.add_argument("--out", default="output/scissor_lift.sdf",
                      help="output file (default: output/scissor_lift.sdf)")
     sdf.set_defaults(func=_cmd_write_sdf)
