@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from lift_drake.controllers.actuator import ActuatorConfig
+from lift_drake.models import model_class
 from lift_drake.controllers.plans import smoothstep_plan
 from lift_drake.scenario import load_scenario
 
@@ -23,9 +24,10 @@ LIMIT = 2.5e5
 """N per stage: the actuator's force limit of the limited runs (the
 holding force grows about as the number of stages: 3.3e5 N at h_0 for
 three)."""
-BASES = ("A1", "B1", "A1_3stages")
+BASES = ("A1", "B1", "A1_3stages", "N3_roller")
 """The paper's reference cases (minimal model and SAP plant) and case
-A1's lift with three stages (minimal model)."""
+A1's lift with three stages (minimal model; N3_roller: the same lift on
+the SAP plant)."""
 CONTROLLERS = (("paper", "feedforward_feedback"), ("tracking", "tracking"))
 
 
@@ -106,12 +108,14 @@ def figure(rows):
     """h(t) and F(t) of every case, one column per base case."""
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, len(BASES), sharex=True, figsize=(15, 6.5))
+    fig, axes = plt.subplots(2, len(BASES), sharex=True,
+                             figsize=(3.8 * len(BASES), 6.5))
     styles = {("paper", False): ("C0", "-"), ("paper", True): ("C0", "--"),
               ("tracking", False): ("C3", "-"),
               ("tracking", True): ("C3", "--")}
     for column, base in enumerate(BASES):
         top, bottom = axes[0, column], axes[1, column]
+        kind = "model"
         for case, result, _ in rows:
             if case.base != base:
                 continue
@@ -123,9 +127,8 @@ def figure(rows):
             top.plot(result.time, result["h"], color=color, ls=style,
                      label=label)
             bottom.plot(result.time, force / 1e3, color=color, ls=style)
-        kind = "SAP plant" if base == "B1" else "minimal model"
-        top.set_title(f"{base} ({kind})",
-                      fontsize=10)
+            kind = model_class(result.scenario.model).label
+        top.set_title(f"{base} ({kind})", fontsize=10)
         top.set_ylabel("h (m)")
         bottom.set_ylabel("F (kN)")
         bottom.set_xlabel("t (s)")
