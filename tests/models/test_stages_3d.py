@@ -45,7 +45,7 @@ def test_mechanism_closes_and_counts(stages, actuator):
     assert f.n_q - f.analyse(q).rank == 1
 
 
-@pytest.mark.parametrize("model", MODELS_3D)
+@pytest.mark.parametrize("model", ("minimal",) + MODELS_3D)
 @pytest.mark.parametrize("stages, actuator", LIFTS)
 def test_rest_state_and_statics(model, stages, actuator):
     """Posed at rest at a height, every loop closed to the model's rest
