@@ -643,15 +643,17 @@ class TreeJointForces(LeafSystem):
         self._joints = []
         self._cylinder = None
         if params.actuator.type == "cylinder":
-            actuator = params.actuator
-            pin = np.array([actuator.bar_pin_distance - params.L / 2, 0, 0])
-            x_G, z_G = actuator.base_pin
-            W = params.geometry.platform_width
-            self._cylinder = {
-                name: (plant.GetBodyByName(bar), pin,
-                       np.array([x_G, y, z_G]))
-                for name, bar, y in (("pivot_O", "front_left_bar", 0.0),
-                                     ("pivot_O_rear", "rear_left_bar", W))}
+            # Each cylinder's bar, pin P (in the bar's frame) and ground pin
+            # G, by the tree joint that hangs its bar from the ground.
+            mechanism = lift_mechanism(params)
+            pivots = {plant.GetJointByName(name).child_body().name(): name
+                      for name in actuated_joints("cylinder")}
+            self._cylinder = {}
+            for a in mechanism.actuators:
+                bar = mechanism.bodies[a.body - 1].name
+                self._cylinder[pivots[bar]] = (
+                    plant.GetBodyByName(bar), np.asarray(a.point, float),
+                    np.asarray(a.anchor, float))
         self.load_columns = tuple(
             f"{joint}.{axis}" for _, joint, _, _ in tree_joints(
                 params.stages) for axis in ("fx", "fy", "fz"))
