@@ -201,6 +201,8 @@ class DesignSummary:
     linearization: Linearization
     k_c: float
     sigma_c: float
+    cylinder_lengths: tuple | None = None
+    """(l_0, l_e) of a cylinder actuator; None for the roller."""
 
     def to_text(self) -> str:
         lin = self.linearization
@@ -212,6 +214,12 @@ class DesignSummary:
             ("theta_e", self.theta_e, "rad", "Table 3"),
             ("s_0", self.s_0, "m", "Table 3"),
             ("s_e", self.s_e, "m", "Table 3"),
+        ]
+        if self.cylinder_lengths is not None:
+            rows += [(name, value, "m", "cylinder length")
+                     for name, value in zip(("l_0", "l_e"),
+                                            self.cylinder_lengths)]
+        rows += [
             ("F_0", self.F_0, "N", "eq. 39"),
             ("F_e", self.F_e, "N", "eq. 39"),
             ("I-bar_e closed loop", lin.inertia, "kg m^2", "eq. 69"),
@@ -237,7 +245,9 @@ def design_summary(params: LiftParameters) -> DesignSummary:
         s_0=params.s_0, s_e=params.s_e,
         F_0=initial_force(params), F_e=final_force(params),
         linearization=linearize_at(params, params.theta_e, k_c, sigma_c),
-        k_c=k_c, sigma_c=sigma_c)
+        k_c=k_c, sigma_c=sigma_c,
+        cylinder_lengths=((params.actuator_initial, params.actuator_final)
+                          if params.actuator.type == "cylinder" else None))
 
 
 STATICS_COLUMNS = ("height", "theta", "actuator_position", "stroke",

@@ -99,3 +99,14 @@ def test_statics_table(paper):
     # docs/modeling.md: e-folding time about 0.18 s at theta_e.
     assert rows[-1]["e_folding_time"] == pytest.approx(0.18, abs=0.005)
     assert len(statics_text(rows).splitlines()) == 4
+
+
+def test_summary_of_a_cylinder_lift_gives_its_lengths():
+    from lift_drake.scenario import load_scenario
+
+    lift = load_scenario("N3_cylinder").lift
+    text = design_summary(lift).to_text()
+    # l = |P - G| at h_0 and h_e (scenarios/N3_cylinder.yaml: 0.353, 0.757)
+    assert "l_0" in text and "0.352554" in text
+    assert "l_e" in text and "0.756973" in text
+    assert "l_0" not in design_summary(load_scenario("A1").lift).to_text()
