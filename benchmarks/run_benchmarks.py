@@ -393,6 +393,7 @@ def _stage_scenario(stages: int, actuator: str, model: str, changes: dict,
 def _stage_runs(stages, actuator, model, changes, accuracy, repeats):
     """Worker (a fresh process): the reference (minimal model, accuracy
     1e-12, steps <= 2 ms), a warm-up and ``repeats`` timed 10 s runs."""
+    from lift_drake.models import model_class
     from lift_drake.simulation import simulate
 
     reference = _stage_scenario(stages, actuator, "minimal", {}, 1e-12)
@@ -405,7 +406,7 @@ def _stage_runs(stages, actuator, model, changes, accuracy, repeats):
     wall = statistics.median(run.wall_time for run in runs)
     evaluations = r.statistics.get("derivative_evaluations")
     steps = round(scenario.duration / scenario.plant.time_step) \
-        if model == "plant" else None
+        if model_class(model).is_discrete else None
     return {"wall_s": wall, "repeats": repeats,
             "repartitions": r.statistics.get("repartitions"),
             "max_abs_dh": float(np.abs(r["h"] - ref["h"]).max()),
@@ -421,9 +422,11 @@ def stages(progress, repeats: int, only=None, previous=None) -> dict:
     every model, 10 s, each configuration in a fresh process: wall time,
     accuracy against the minimal model at 1e-12, per-step (SAP) or
     per-evaluation cost; N = 3 also with the cylinder (N3_cylinder). The
-    redundant model (10-40 s a run) is timed once after its warm-up.
+    redundant model (5-20 s a run) is timed once after its warm-up.
     ``only``: re-measure the configurations whose label contains it and
     keep the others' rows from ``previous`` (the last results)."""
+    from lift_drake.models import model_class
+
     rows = []
     cases = [(n, "roller") for n in range(1, 6)] + [(3, "cylinder")]
     kept = {(r["configuration"], r["stages"], r["actuator"]): r
@@ -434,9 +437,11 @@ def stages(progress, repeats: int, only=None, previous=None) -> dict:
                 rows.append(kept[label, n, actuator])
                 continue
             progress(f"  {label}, N = {n}, {actuator} ...")
+            # A model expected to cost half its simulated time or more
+            # (the redundant one) is timed once.
+            slow = model_class(model).expected_cost >= 0.5
             row = in_fresh_process(_stage_runs, n, actuator, model, changes,
-                                   accuracy,
-                                   1 if model == "redundant" else repeats)
+                                   accuracy, 1 if slow else repeats)
             rows.append({"configuration": label, "model": model,
                          "stages": n, "actuator": actuator, **row})
     return {"rows": rows}
@@ -560,8 +565,11 @@ def markdown(results: dict) -> str:
                 f"{cost:.0f} | {r['derivative_evaluations'] or '-'} |")
         growth = []
         for label, _, _, _ in STAGE_MODELS:
-            key = "us_per_step" if label.startswith("plant") else (
-                "us_per_evaluation")
+            # A discrete model's rows carry a cost per step, the others'
+            # per evaluation.
+            first = next(r for r in rows if r["configuration"] == label)
+            key = ("us_per_step" if first["us_per_step"] is not None
+                   else "us_per_evaluation")
             ratio, power = _stage_growth(rows, label, key)
             wall_ratio, wall_power = _stage_growth(rows, label, "wall_s")
             growth.append(f"{label}: cost per {key[7:]} x{ratio:.2f} at "

@@ -95,7 +95,7 @@ def _cmd_statics(args) -> None:
     rows = statics_rows(params, args.heights, args.points)
     print(f"{params.stages} stage(s), {params.actuator.type}: the force "
           "that holds the lift at rest (eq. 39) and the actuator's stroke")
-    print(statics_text(rows, params.actuator.type))
+    print(statics_text(rows, params.actuator.symbol))
     if args.out:
         for path in write_statics(args.out, params, rows):
             print(f"wrote {path}")

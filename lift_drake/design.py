@@ -279,10 +279,9 @@ def statics_table(params: LiftParameters, heights) -> list[dict]:
     return rows
 
 
-def statics_text(rows, actuator: str = "roller") -> str:
-    """The table of ``statics_table`` rows (``actuator``: names the
-    actuated coordinate, s or l)."""
-    q = "s" if actuator == "roller" else "l"
+def statics_text(rows, q: str = "s") -> str:
+    """The table of ``statics_table`` rows (``q``: the actuated
+    coordinate's name, ``Actuation.symbol``)."""
     lines = [f"   h (m)   theta (rad)    {q} (m)  stroke (m)  d{q}/dtheta (m)"
              "   F eq.39 (N)   k_open, no feedback (N m/rad)   e-folding (s)"]
     for r in rows:

@@ -354,11 +354,10 @@ def run_rows(result) -> list:
         direction = np.broadcast_to(np.asarray(a.direction, float),
                                     (len(theta), 3))
         if a.anchor is not None:
-            # The cylinder's pin P on bar a_1, d from O, at each theta.
-            d = a.point[0] + result.scenario.lift.L / 2
-            line = np.column_stack([d * np.cos(theta),
-                                    np.full_like(theta, a.anchor[1]),
-                                    d * np.sin(theta)]) - a.anchor
+            # The cylinder's line P - G at each theta, in its pantograph's
+            # plane.
+            x, z = result.scenario.lift.actuator.pin_offset(theta)
+            line = np.column_stack([x, np.zeros_like(theta), z])
             direction = line / np.linalg.norm(line, axis=1)[:, None]
         series.append((ACTUATOR, names[a.body],
                        a.share * applied[:, None] * direction))

@@ -250,8 +250,7 @@ def lift_mechanism(params: LiftParameters,
     for stage in range(2, N + 1):
         bodies += bars(stage)
 
-    def number(name):
-        return next(k for k, b in enumerate(bodies, 1) if b.name == name)
+    number = Mechanism(bodies=bodies).body_number
 
     z, x, y = [0, 0, 1], [1, 0, 0], [0, 1, 0]
     o = [0, 0, 0]

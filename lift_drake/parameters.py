@@ -286,10 +286,22 @@ class Actuation:
         c, s = cos(theta), sin(theta)
         if self.type == "roller":
             return params.L * c, -params.L * s
-        d, (x_G, z_G) = self.bar_pin_distance, self.base_pin
-        vx, vz = d * c - x_G, d * s - z_G
+        vx, vz = self.pin_offset(theta, cos, sin)
         length = (vx * vx + vz * vz) ** 0.5
-        return length, d * (-vx * s + vz * c) / length
+        return length, self.bar_pin_distance * (-vx * s + vz * c) / length
+
+    def pin_offset(self, theta, cos=np.cos, sin=np.sin):
+        """(x, z) of P - G, the cylinder's line from its ground pin to
+        its bar pin P = d (cos theta, sin theta) (arrays of angles give
+        arrays)."""
+        d, (x_G, z_G) = self.bar_pin_distance, self.base_pin
+        return d * cos(theta) - x_G, d * sin(theta) - z_G
+
+    @property
+    def symbol(self) -> str:
+        """The actuated coordinate's name: s (the roller's position) or l
+        (the cylinder's length)."""
+        return "s" if self.type == "roller" else "l"
 
     def jacobian_rate(self, params, theta: float) -> float:
         """d^2 q / dtheta^2 at ``theta`` (float): -L cos for the roller;
@@ -297,9 +309,10 @@ class Actuation:
         if self.type == "roller":
             return -params.L * math.cos(theta)
         length, J = self.kinematics(params, theta)
-        d, (x_G, z_G) = self.bar_pin_distance, self.base_pin
+        d = self.bar_pin_distance
         P = d * np.array([math.cos(theta), math.sin(theta)])
-        return float((d**2 - (P - [x_G, z_G]) @ P - J**2) / length)
+        line = np.array(self.pin_offset(theta, math.cos, math.sin))
+        return float((d**2 - line @ P - J**2) / length)
 
 
 @dataclass

@@ -48,10 +48,6 @@ def with_stages(params: LiftParameters, stages: int) -> LiftParameters:
     return lift.validate()
 
 
-def _q_name(params) -> str:
-    return "s" if params.actuator.type == "roller" else "l"
-
-
 def statics_figure(params: LiftParameters, rows, title: str = ""):
     """Holding force (kN, magnitude) and stroke (m) against the platform
     height for one lift."""
@@ -59,7 +55,7 @@ def statics_figure(params: LiftParameters, rows, title: str = ""):
     h = [r["height"] for r in rows]
     force.plot(h, [abs(r["holding_force"]) / 1e3 for r in rows], "o-")
     force.set_ylabel("|F| holding the lift, eq. (39) (kN)")
-    q = _q_name(params)
+    q = params.actuator.symbol
     stroke.plot(h, [r["actuator_position"] for r in rows], "o-")
     stroke.set_ylabel(f"${q}$ (m)")
     for axis in (force, stroke):

@@ -49,9 +49,10 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.errors import UserError
 from lift_drake.linalg import partition, solve
-from lift_drake.models.plant import LOAD, LiftPlant, PlantOutputsModel
+from lift_drake.models.plant import (LOAD, LiftPlant, PlantOutputsModel,
+                                     guide_friction, guide_velocity_indices)
 from lift_drake.parameters import LiftParameters
-from lift_drake.sdf_model import lift_sdf_text
+from lift_drake.sdf_model import closures, lift_sdf_text
 
 DRAKE_NS = "{http://drake.mit.edu}"
 PROJECTION_TOLERANCE = 1e-12
@@ -517,9 +518,6 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
         q0 = lift_probe.consistent_positions(params.physical.initial_height)
         chain = self.chain = ClosedChain(sdf, params.g, q0)
         if params.friction.coulomb > 0:
-            from lift_drake.models.plant import (guide_friction,
-                                                 guide_velocity_indices)
-
             indices = guide_velocity_indices(chain.plant)
             chain.applied_force = lambda v, T: guide_friction(
                 v, indices, params.friction)
@@ -529,8 +527,6 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
         self._export_outputs(builder, LiftPlant(chain.plant, None, params),
                              dynamics.GetOutputPort("state"),
                              dynamics.GetInputPort("actuation"))
-        from lift_drake.sdf_model import closures
-
         builder.ExportOutput(dynamics.GetOutputPort("closure_forces"),
                              "closure_forces")
         self.load_outputs = {"closure_forces": tuple(

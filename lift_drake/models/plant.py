@@ -667,7 +667,9 @@ class TreeJointForces(LeafSystem):
             plant.get_reaction_forces_output_port().Allocate())
         self.DeclareVectorInputPort("plant_state",
                                     plant.num_multibody_states())
-        if self._cylinder is not None:
+        self.takes_control_force = self._cylinder is not None
+        """True: input ``control_force`` (port 2) must be connected."""
+        if self.takes_control_force:
             self.DeclareVectorInputPort("control_force", 1)
         self.DeclareVectorOutputPort("joint_forces",
                                      len(self.load_columns), self._calc,
@@ -734,7 +736,7 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
         # The tree joints' reactions; the ball closures' forces are not
         # reported by Drake.
         self.load_outputs = {"joint_forces": reactions.load_columns}
-        if params.actuator.type == "cylinder":
+        if reactions.takes_control_force:
             builder.ConnectInput("control_force", reactions.get_input_port(2))
         builder.Connect(plant.get_reaction_forces_output_port(),
                         reactions.get_input_port(0))
