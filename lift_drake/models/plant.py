@@ -221,6 +221,10 @@ class LiftPlant:
         self._ball_p_AP = np.array([p for _, p, _, _ in self._balls])
         self._ball_p_BQ = np.array([p for *_, p in self._balls])
         self.kinematics = TreeKinematics(plant)
+        # The joints' zero: the mechanism posed at the built h_0 (Table 4),
+        # posed once, not at every rest state.
+        self._zero_poses = _body_poses(lift_mechanism(
+            self.params, self.params.physical.initial_height))
         self._tree_joints = [(plant.GetJointByName(name), table6, side)
                              for name, table6, side, _ in
                              tree_joints(self.params.stages)]
@@ -243,8 +247,8 @@ class LiftPlant:
         at h_0 (Table 4, the joints' zero) and posed at ``height``
         (``lift_mechanism(params, height)``, eqs. 17-21)."""
         check_height("height", height, self.params.top_height)
-        poses = [_body_poses(lift_mechanism(self.params, h))
-                 for h in (self.params.physical.initial_height, height)]
+        poses = [self._zero_poses,
+                 _body_poses(lift_mechanism(self.params, height))]
         q = np.zeros(self.plant.num_positions())
         for joint, _, _ in self._tree_joints:
             child, parent = joint.child_body().name(), \
