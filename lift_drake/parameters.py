@@ -210,12 +210,41 @@ class LoadPlacement:
     """Where the load's centre of mass sits on the platform: its offset
     from the platform's centre (m), ``offset_x`` along the platform's
     length (global X), ``offset_y`` across it (global Y, toward the rear
-    pantograph). The paper's load is centred (0, 0)."""
+    pantograph). The paper's load is centred (0, 0).
+
+    And how the platform tilts under it. The paper's joints are ideal and
+    its bars rigid, so the platform only translates, wherever the load
+    sits. A real platform tilts toward an eccentric load by the elasticity
+    of its bars, pins and deck; ``tilt_stiffness`` lumps that into a
+    two-axis elastic mount at the platform's centre between the frame the
+    pantographs hold and the deck that carries the platform's mass and the
+    load (a roll spring about X, then a pitch spring about Y, each of
+    stiffness k_t and damping ratio ``tilt_damping_ratio``), so that at
+    rest the deck tilts by about m_l g e / k_t toward the load's offset e.
+    Modeled by the SAP and the continuous plants; the minimal and the
+    redundant models weld the load to a rigid platform and refuse a finite
+    k_t."""
 
     offset_x: float = 0.0
     offset_y: float = 0.0
+    tilt_stiffness: float = math.inf
+    """k_t (N m/rad), about each horizontal axis; inf (the paper's): the
+    load welded to a rigid platform."""
+    tilt_damping_ratio: float = 0.05
+    """zeta of each mount axis (structural damping is a few per cent): the
+    damping constant 2 zeta sqrt(k_t I) with I the deck's and the load's
+    moment of inertia about the axis at the scenario's load mass (a load
+    mass set through the context keeps that constant)."""
 
     def validate(self, geometry, prefix: str = "load") -> None:
+        k = self.tilt_stiffness
+        if isinstance(k, bool) or not isinstance(k, (int, float)) \
+                or not k > 0:
+            raise LiftParameterError(
+                f"{prefix}.tilt_stiffness = {k!r} is invalid: must be a "
+                "number > 0 (N m/rad; inf: a rigid platform)")
+        check_nonnegative(f"{prefix}.tilt_damping_ratio",
+                          self.tilt_damping_ratio)
         for name, half in (("offset_x", geometry.platform_length / 2),
                            ("offset_y", geometry.platform_width / 2)):
             value = getattr(self, name)
@@ -228,6 +257,11 @@ class LoadPlacement:
     @property
     def is_centred(self) -> bool:
         return self.offset_x == 0 and self.offset_y == 0
+
+    @property
+    def is_rigid(self) -> bool:
+        """The load welded to the platform (``tilt_stiffness`` inf)."""
+        return self.tilt_stiffness == math.inf
 
 
 ACTUATOR_TYPES = ("roller", "cylinder")

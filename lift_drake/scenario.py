@@ -182,6 +182,14 @@ class Scenario:
             if self.actuator is not None:
                 self.actuator.validate()
             self.lift.validate()
+            if not self.lift.load.is_rigid and not model.tilting_load:
+                raise UserError(
+                    f"lift.load.tilt_stiffness = "
+                    f"{self.lift.load.tilt_stiffness:g} N m/rad is invalid "
+                    f"for model {self.model!r}, whose load is welded to a "
+                    "rigid platform (inf only): a tilting load needs "
+                    + ", ".join(MODELS.names(
+                        where=lambda m: m.tilting_load)))
             for name in ("duration", "output_period", "closure_tolerance"):
                 check_positive(name, getattr(self, name))
             if self.output_period > self.duration:

@@ -62,6 +62,9 @@ class LiftModel:
     """The most scissor stages the model builds (None: any)."""
     actuator_types = ("roller",)
     """The actuators (``lift.actuator.type``) the model builds."""
+    tilting_load = False
+    """True: the model builds the compliant load mount
+    (``lift.load.tilt_stiffness`` finite); False: its load is welded."""
     linearization_note = "it does not support AutoDiffXd"
     """Why ``lift_drake.analysis`` cannot linearize the model with Drake's
     Linearize; empty for a model it can."""

@@ -41,7 +41,8 @@ from scipy.linalg.lapack import dgesv
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable
+from pydrake.multibody.tree import BodyIndex, ForceElementIndex, \
+    JacobianWrtVariable, RevoluteSpring
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import (BasicVector_, Diagram, DiagramBuilder,
                                        EventStatus, LeafSystem_)
@@ -158,6 +159,17 @@ class ClosedChain:
                 damping[start:start + joint.num_velocities()] = \
                     joint.default_damping_vector()
         self.damping = damping
+        # Springs (the compliant load mount's): tau_i -= k (q_i - q_0).
+        springs = [plant.get_force_element(index) for index in
+                   map(ForceElementIndex, range(plant.num_force_elements()))]
+        springs = [s for s in springs if isinstance(s, RevoluteSpring)]
+        self._spring_q = np.array([s.joint().position_start()
+                                   for s in springs], int)
+        self._spring_v = np.array([s.joint().velocity_start()
+                                   for s in springs], int)
+        self._spring_k = np.array([s.default_stiffness() for s in springs])
+        self._spring_q0 = np.array([s.default_nominal_angle()
+                                    for s in springs])
         self.applied_force = None
         """A function (v, T) -> generalized forces added to the plant's
         (e.g. friction the plant cannot model); None: none."""
@@ -288,6 +300,10 @@ class ClosedChain:
         tau = (plant.CalcGravityGeneralizedForces(context)
                - plant.CalcBiasTerm(context) - self.damping * v
                + self.actuation @ np.asarray(u))
+        if len(self._spring_q):
+            q = plant.GetPositions(context)
+            tau[self._spring_v] -= self._spring_k * (q[self._spring_q]
+                                                     - self._spring_q0)
         if self.applied_force is not None:
             tau = tau + self.applied_force(v, T)
         return tau
@@ -545,8 +561,14 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
     def SetRestState(self, context, height: float) -> None:
         q = self.lift.consistent_positions(height)
         q, _, _ = self.chain.project(q, np.zeros(self.chain.n_v))
-        self._dynamics.GetMyMutableContextFromRoot(context) \
-            .SetContinuousState(np.concatenate([q, np.zeros(self.chain.n_v)]))
+        own = self._dynamics.GetMyMutableContextFromRoot(context)
+        if self.lift.mount:
+            # The load's static tilt, at the context's load mass.
+            self.chain.set_masses(own.get_numeric_parameter(0).CopyToVector())
+            plant, plant_context = self.chain._plant_context(float, q=q)
+            self.lift.settle_mount(plant, plant_context)
+            q = plant.GetPositions(plant_context)
+        own.SetContinuousState(np.concatenate([q, np.zeros(self.chain.n_v)]))
 
     def SetLiftParameters(self, context, lift: LiftParameters) -> None:
         own = self._dynamics.GetMyMutableContextFromRoot(context)

@@ -27,7 +27,8 @@ from pydrake.lcm import DrakeLcm
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (AddMultibodyPlant, MultibodyPlant,
                                      MultibodyPlantConfig)
-from pydrake.multibody.tree import JacobianWrtVariable, PrismaticJoint
+from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces, \
+    PrismaticJoint
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, \
     LeafSystem
 from pydrake.systems.primitives import AffineSystem, MatrixGain
@@ -39,15 +40,15 @@ from lift_drake.mechanism import lift_mechanism
 from lift_drake.models import LiftModel
 from lift_drake.parameters import LiftParameters, check_height
 from lift_drake.rotations import rotation_from_euler
-from lift_drake.sdf_model import (GROUND, actuated_joints, ball_constraints,
-                                  lift_sdf_text, tree_joints)
+from lift_drake.sdf_model import (DECK, GROUND, LOAD, MOUNT_JOINTS,
+                                  PLATFORM, actuated_joints,
+                                  ball_constraints, lift_sdf_text,
+                                  tree_joints)
 
 THETA_JOINT = "pivot_O"
 """The tree joint whose angle is theta - theta_0 (bar 1 on the ground)."""
 ROLLER_JOINT = "slider_A"
 """The tree joint whose position is s - s_0 (the front bottom roller)."""
-PLATFORM = "platform"
-LOAD = "load"
 
 
 def default_plant_config() -> MultibodyPlantConfig:
@@ -208,6 +209,14 @@ class LiftPlant:
         # Handles looked up once: the measurements run at every sample.
         plant = self.plant
         self._platform = plant.GetBodyByName(PLATFORM)
+        rigid = self.params.load.is_rigid
+        self.mount = [] if rigid else [plant.GetJointByName(name)
+                                       for name in MOUNT_JOINTS]
+        """The compliant mount's joints (roll, pitch); [] if welded."""
+        self._deck = (self._platform if rigid
+                      else plant.GetBodyByName(DECK))
+        """Whose tilt is the platform's: the deck's on a compliant mount
+        (``sdf_model``)."""
         self._pivot = plant.GetJointByName(THETA_JOINT)
         self._slider = plant.GetJointByName(ROLLER_JOINT)
         self._cylinder = self.params.actuator.type == "cylinder"
@@ -278,11 +287,20 @@ class LiftPlant:
 
     def set_height(self, plant_context, height: float) -> None:
         """Puts the plant at rest at platform ``height``, all constraints
-        satisfied (h must lie in (0, N L))."""
+        satisfied (h must lie in (0, N L)), a compliant load mount at its
+        static tilt (``settle_mount``)."""
         self.plant.SetPositions(plant_context,
                                 self.consistent_positions(height))
         self.plant.SetVelocities(plant_context,
                                  np.zeros(self.plant.num_velocities()))
+        self.settle_mount(self.plant, plant_context)
+
+    def settle_mount(self, plant, plant_context) -> None:
+        """``settle_mount`` of this lift's mount, if it has one, in the
+        context of ``plant`` (this lift's or one parsed from its SDF)."""
+        settle_mount(plant, plant_context,
+                     [plant.GetJointByName(j.name()) for j in self.mount],
+                     self.params.load.tilt_stiffness)
 
     # --- measurements, one context ----------------------------------------
 
@@ -305,10 +323,11 @@ class LiftPlant:
             v[slider.velocity_start()]])
 
     def platform_tilt(self, plant_context) -> np.ndarray:
-        """(roll, pitch) of the platform relative to level (rad): the
-        platform should stay level, up to the constraints' compliance."""
+        """(roll, pitch) of the platform relative to level (rad): with ideal
+        joints it stays level, up to the constraints' compliance; on a
+        compliant load mount its deck tilts."""
         return _roll_pitch(self.plant.EvalBodyPoseInWorld(
-            plant_context, self._platform).rotation().matrix())
+            plant_context, self._deck).rotation().matrix())
 
     def constraint_violations(self, plant_context) -> np.ndarray:
         """|p_WP - p_WQ| (m) for each ball constraint (E, B, E', B', D')."""
@@ -358,7 +377,8 @@ class LiftPlant:
         p_WQ = np.einsum("nbij,bj->nbi", R[:, self._ball_B],
                          self._ball_p_BQ) + p[:, self._ball_B]
         gaps = np.linalg.norm(p_WP - p_WQ, axis=2)
-        tilt = np.abs(_roll_pitch(R[:, k])).max(axis=1)
+        tilt = np.abs(_roll_pitch(R[:, int(self._deck.index())])).max(
+            axis=1)
         if self._cylinder:
             actuator = params.actuator_state(lift_state[:, 0],
                                              lift_state[:, 1])
@@ -409,16 +429,49 @@ def _body_poses(mechanism) -> dict:
     for body in mechanism.bodies:
         poses[body.name] = (rotation_from_euler(body.euler_xyz),
                             np.asarray(body.position, float))
-    platform = poses[PLATFORM]
-    poses[LOAD] = (np.eye(3), platform[1])
     return poses
+
+
+def settle_mount(plant, context, joints, stiffness: float) -> None:
+    """Sets the compliant load mount's angles (``joints``, roll then pitch)
+    in ``context`` to their static equilibrium with the plant's other
+    positions as they are: the springs' -k_t phi balance the load's weight
+    (its generalized gravity force), by Newton's method on the 2 x 2
+    system, Jacobian by central differences (1e-7 rad). No joints: no
+    mount."""
+    if not joints:
+        return
+    iq = [j.position_start() for j in joints]
+    iv = [j.velocity_start() for j in joints]
+    q = plant.GetPositions(context)
+
+    def residual(phi):
+        q[iq] = phi
+        plant.SetPositions(context, q)
+        return plant.CalcGravityGeneralizedForces(context)[iv] \
+            - stiffness * phi
+
+    phi, step = np.zeros(2), 1e-7
+    for _ in range(20):
+        r = residual(phi)
+        if np.abs(r).max() <= 1e-9 * stiffness * max(
+                1e-6, np.abs(phi).max()):
+            return
+        J = np.column_stack([(residual(phi + step * e)
+                              - residual(phi - step * e)) / (2 * step)
+                             for e in np.eye(2)])
+        phi = phi - np.linalg.solve(J, r)
+    raise RuntimeError(f"the load mount found no rest angle: {phi} rad, "
+                       f"residual {r} N m")
 
 
 class PlantOutputsModel(LiftModel):
     """What the SAP and the continuous plant models share: their outputs,
     computed from the state of an SDF plant (``LiftPlant``) one state at a
-    time by their ports and all samples at once by ``batch_outputs``."""
+    time by their ports and all samples at once by ``batch_outputs``.
+    Both build the SDF's compliant load mount."""
 
+    tilting_load = True
     extra_outputs = {"constraint_violation": ("constraint_violation",),
                      "platform_tilt": ("platform_tilt",)}
     batched_outputs = ("lift_state", "actuator_state",
@@ -804,7 +857,9 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
         plant.SetVelocities(own, np.zeros(plant.num_velocities()))
         M = plant.CalcMassMatrix(own)
         u = plant.get_actuation_input_port().Eval(own)
-        tau = (plant.CalcGravityGeneralizedForces(own)
+        forces = MultibodyForces(plant)        # gravity, the mount's springs
+        plant.CalcForceElementsContribution(own, forces)
+        tau = (plant.CalcGeneralizedForces(own, forces)
                + plant.MakeActuationMatrix() @ u)
         J = self.lift.constraint_jacobian(own)
         M_inv_tau = np.linalg.solve(M, tau)
