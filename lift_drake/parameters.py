@@ -233,8 +233,8 @@ class LoadPlacement:
     tilt_damping_ratio: float = 0.05
     """zeta of each mount axis (structural damping is a few per cent): the
     damping constant 2 zeta sqrt(k_t I) with I the deck's and the load's
-    moment of inertia about the axis at the scenario's load mass (a load
-    mass set through the context keeps that constant)."""
+    moment of inertia about the axis, set in the context with the load
+    mass."""
 
     def validate(self, geometry, prefix: str = "load") -> None:
         k = self.tilt_stiffness

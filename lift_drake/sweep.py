@@ -102,9 +102,13 @@ class SweepSpec:
     output_period: float = 0.01
     """s: the sampling of each case's metrics (Table 7's 1 ms is not
     needed for them; the envelope keeps SERIES_POINTS samples)."""
+    heatmap: str = "maximum_overshoot"
+    """The metric (a column of METRICS) that a grid of two varied fields
+    maps over them in heatmap.png."""
 
     def validate(self) -> "SweepSpec":
         check_choice("mode", self.mode, MODES)
+        check_choice("heatmap", self.heatmap, METRICS)
         if not self.fields:
             raise UserError("fields is empty: a sweep varies at least one "
                             "field")
@@ -575,9 +579,12 @@ def write_report(spec: SweepSpec, rows: list[dict], out: Path) -> None:
     lines = [f"# Sweep {spec.name}: {len(rows)} cases, {len(ok)} ok, "
              f"{len(rows) - len(ok)} failed", ""]
     paths = [f.path for f in spec.fields]
-    for metric, label in (("maximum_overshoot", "overshoot (%)"),
-                          ("peak_force", "peak force (N)"),
-                          ("settling_time", "settling time (s)")):
+    tables = [("maximum_overshoot", "overshoot (%)"),
+              ("peak_force", "peak force (N)"),
+              ("settling_time", "settling time (s)")]
+    if np.isfinite(_numbers(ok, "peak_tilt")).any():
+        tables.append(("peak_tilt", "peak platform tilt (rad)"))
+    for metric, label in tables:
         lines += [f"## The worst cases by {label}", "",
                   "| case | " + " | ".join(paths) + f" | {label} |",
                   "|---|" + "---|" * (len(paths) + 1)]
@@ -600,9 +607,17 @@ def write_report(spec: SweepSpec, rows: list[dict], out: Path) -> None:
         return
     save_figure(envelope_figure(ok, out), out / "envelope.png")
     save_figure(histogram_figure(ok), out / "histograms.png")
-    if spec.mode == "grid" and len(spec.fields) == 2:
-        save_figure(heatmap_figure(spec, ok, "maximum_overshoot"),
+    varied = varied_fields(spec)
+    if spec.mode == "grid" and len(varied) == 2:
+        save_figure(heatmap_figure(varied, ok, spec.heatmap),
                     out / "heatmap.png")
+
+
+def varied_fields(spec: SweepSpec) -> list[str]:
+    """The paths of the fields that take more than one value (a field of
+    one value sets it for every case)."""
+    return [f.path for f in spec.fields
+            if f.distribution is not None or len(_grid_values(f)) > 1]
 
 
 def envelope_figure(rows, out: Path):
@@ -642,10 +657,11 @@ def histogram_figure(rows):
     return figure
 
 
-def heatmap_figure(spec: SweepSpec, rows, metric: str):
+def heatmap_figure(paths: list[str], rows, metric: str):
+    """``metric`` over the grid of the two fields ``paths``."""
     import matplotlib.pyplot as plt
 
-    x_path, y_path = (f.path for f in spec.fields)
+    x_path, y_path = paths
     xs = sorted({float(r[x_path]) for r in rows})
     ys = sorted({float(r[y_path]) for r in rows})
     grid = np.full((len(ys), len(xs)), np.nan)

@@ -153,3 +153,23 @@ def test_scheduler_without_dask_says_what_to_install(monkeypatch):
     with pytest.raises(UserError,
                        match="pip install 'lift_drake\\[cluster\\]'"):
         DaskExecutor(address="tcp://127.0.0.1:8786")
+
+
+def test_the_heat_map_spans_the_fields_that_vary():
+    """A field of one value sets it for every case: a grid of two varied
+    fields and one fixed one still gets its heat map, of the metric the
+    spec names; an unknown metric is refused with the allowed ones."""
+    from lift_drake.sweep import GridRange, varied_fields
+
+    spec = SweepSpec(fields=[
+        SweepField(path="lift.inertia.load_mass", values=[0.0, 1000.0]),
+        SweepField(path="lift.load.offset_y",
+                   range=GridRange(-0.2, 0.2, 3)),
+        SweepField(path="lift.load.tilt_stiffness", values=[2e6])],
+        heatmap="peak_tilt").validate()
+    assert varied_fields(spec) == ["lift.inertia.load_mass",
+                                   "lift.load.offset_y"]
+    spec.heatmap = "tilt"
+    with pytest.raises(UserError, match="heatmap = 'tilt' is invalid: "
+                       "must be one of rise_time, maximum_overshoot"):
+        spec.validate()

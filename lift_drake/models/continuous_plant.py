@@ -53,7 +53,7 @@ from lift_drake.linalg import partition, solve
 from lift_drake.models.plant import (LOAD, LiftPlant, PlantOutputsModel,
                                      guide_friction, guide_velocity_indices)
 from lift_drake.parameters import LiftParameters
-from lift_drake.sdf_model import closures, lift_sdf_text
+from lift_drake.sdf_model import closures, lift_sdf_text, mount_damping
 
 DRAKE_NS = "{http://drake.mit.edu}"
 PROJECTION_TOLERANCE = 1e-12
@@ -422,6 +422,10 @@ def ClosedChainSystem_(T):
             # copied into the chain's plant context when they change.
             self._masses = self.DeclareNumericParameter(
                 BasicVector_[T](chain.default_masses()))
+            # The joints' damping per velocity (the guides' sigma, the
+            # load mount's), likewise: ``ClosedChain.damping``.
+            self.damping_parameter = self.DeclareNumericParameter(
+                BasicVector_[T](chain.damping))
             # The closure statistics of a run live in abstract state;
             # Linearize wants only continuous state: statistics=False.
             self._residual = (self.DeclareAbstractState(
@@ -449,6 +453,8 @@ def ClosedChainSystem_(T):
             u = value(self.get_input_port().Eval(context))
             self.chain.set_masses(value(context.get_numeric_parameter(
                 self._masses).CopyToVector()))
+            self.chain.damping = value(context.get_numeric_parameter(
+                self.damping_parameter).CopyToVector())
             output.SetFromVector(self.chain.closure_forces(x, u).ravel())
 
         def _construct_copy(self, other, converter=None):
@@ -461,6 +467,8 @@ def ClosedChainSystem_(T):
             scalar = float if T is float else AutoDiffXd
             self.chain.set_masses(context.get_numeric_parameter(
                 self._masses).CopyToVector(), scalar)
+            self.chain.damping = context.get_numeric_parameter(
+                self.damping_parameter).CopyToVector()
             vdot = self.chain.accelerations(x, u, scalar)
             derivatives.get_mutable_vector().SetFromVector(
                 np.concatenate([x[self.chain.n_q:], vdot]))
@@ -575,6 +583,14 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
         masses = own.get_numeric_parameter(0).CopyToVector()
         masses[self._load_index] = lift.inertia.load_mass
         own.get_mutable_numeric_parameter(0).SetFromVector(masses)
+        if self.lift.mount:
+            damping = own.get_numeric_parameter(
+                self._dynamics.damping_parameter).CopyToVector()
+            for joint, c in zip(self.lift.mount, mount_damping(
+                    lift, lift.inertia.load_mass)):
+                damping[joint.velocity_start()] = c
+            own.get_mutable_numeric_parameter(
+                self._dynamics.damping_parameter).SetFromVector(damping)
 
     def run_statistics(self, context) -> dict:
         return self._dynamics.ClosureStatistics(

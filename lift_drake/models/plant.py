@@ -43,7 +43,7 @@ from lift_drake.rotations import rotation_from_euler
 from lift_drake.sdf_model import (DECK, GROUND, LOAD, MOUNT_JOINTS,
                                   PLATFORM, actuated_joints,
                                   ball_constraints, lift_sdf_text,
-                                  tree_joints)
+                                  mount_damping, tree_joints)
 
 THETA_JOINT = "pivot_O"
 """The tree joint whose angle is theta - theta_0 (bar 1 on the ground)."""
@@ -833,9 +833,12 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
 
     def SetLiftParameters(self, context, lift: LiftParameters) -> None:
         plant = self.lift.plant
-        plant.GetBodyByName(LOAD).SetMass(
-            plant.GetMyMutableContextFromRoot(context),
-            lift.inertia.load_mass)
+        own = plant.GetMyMutableContextFromRoot(context)
+        plant.GetBodyByName(LOAD).SetMass(own, lift.inertia.load_mass)
+        # The mount's damping ratio holds at the context's load mass.
+        for joint, c in zip(self.lift.mount,
+                            mount_damping(lift, lift.inertia.load_mass)):
+            joint.SetDamping(own, c)
 
     agreement_tolerance = 5e-3
     """SAP's time stepping is first order and its loop closures compliant:

@@ -2,6 +2,7 @@
 # SAP plant (case B1), 4 s each, the platform tilting on an elastic load
 # mount of 2e6 N m/rad: the README's end-to-end example.
 name: payload_offset
+heatmap: peak_tilt
 base: B1
 duration: 4.0
 fields:

@@ -214,3 +214,22 @@ def test_the_mount_is_two_springs_in_the_sdf():
         scenario.lift, scenario.lift.inertia.load_mass), rel=1e-12)
     assert plant.GetBodyByName("mount_gimbal").default_mass() == 0
     assert len(model.chain.partition.independent_coordinates) == 3
+
+
+@pytest.mark.parametrize("model", ["plant", "continuous_plant"])
+def test_a_reused_diagram_tilts_as_a_new_one(model):
+    """The mount's damping follows the load mass through the context: a
+    diagram built for 1000 kg and run with 2000 kg gives the run of a
+    diagram built for 2000 kg, to the last bit (a sweep's result must not
+    depend on which case a worker built its diagram for)."""
+    from lift_drake.diagram import build_diagram
+    from lift_drake.simulation import simulate
+
+    heavy = _tilting(model, 0.3, duration=0.5)
+    light = heavy.replace(name="light")
+    light.lift.inertia.load_mass = 1000.0
+    reused = simulate(heavy, lift_diagram=build_diagram(light.validate()))
+    fresh = simulate(heavy)
+    for name in ("h", "platform_tilt"):
+        np.testing.assert_array_equal(reused[name], fresh[name])
+    assert fresh["platform_tilt"].max() > 1e-3
