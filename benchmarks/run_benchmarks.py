@@ -315,16 +315,13 @@ def sweeps(progress) -> dict:
             (folder / f"{name}.yaml").write_text(
                 f"name: {name}\nmodel: {model}\n"
                 "controller_blocks: primitives\n")
-        # The same at accuracy 1e-6 (max |dh| 1.9e-6 m on B1, Table 7's
-        # 1e-8 gives 1.1e-7 m: enough for a sweep's metrics).
-        (folder / "minimal_1e-6.yaml").write_text(
-            "name: minimal_1e-6\nmodel: minimal\n"
-            "controller_blocks: primitives\nsimulator: {integration_scheme: "
-            "runge_kutta5, accuracy: 1.0e-6, max_step_size: 0.05}\n")
 
-        def spec(base, samples):
+        def spec(base, samples, accuracy=SweepSpec.accuracy):
+            # accuracy: the sweep's default (1e-6); None: the base's,
+            # Table 7's 1e-8.
             return SweepSpec(name=base, base=f"{base}.yaml", mode="random",
-                             samples=samples, seed=1, fields=[
+                             samples=samples, seed=1, accuracy=accuracy,
+                             fields=[
                 SweepField(path="lift.inertia.load_mass",
                            distribution=Distribution(low=0.0, high=2500.0)),
                 SweepField(path="lift.control.natural_frequency",
@@ -343,8 +340,8 @@ def sweeps(progress) -> dict:
         out["minimal_1000_pool_s"] = timed("minimal1000pool",
                                            spec("minimal", 1000),
                                            LocalExecutor(jobs))
-        out["minimal_1e-6_1000_pool_s"] = timed(
-            "minimal1e-6pool", spec("minimal_1e-6", 1000),
+        out["minimal_1e-8_1000_pool_s"] = timed(
+            "minimal1e-8pool", spec("minimal", 1000, accuracy=None),
             LocalExecutor(jobs))
         out["minimal_1000_dask_s"] = timed("minimal1000dask",
                                            spec("minimal", 1000),
@@ -537,8 +534,9 @@ def markdown(results: dict) -> str:
                   f"controller blocks, metrics every 10 ms, {w['jobs']} "
                   f"workers): 1,000 minimal-model cases of 10 s in "
                   f"{w['minimal_1000_pool_s']:.1f} s on the process pool "
-                  f"(target 15 s; {w.get('minimal_1e-6_1000_pool_s', 0):.1f}"
-                  " s at accuracy 1e-6 instead of Table 7's 1e-8) and "
+                  "at the sweep's accuracy 1e-6 (target 15 s; "
+                  f"{w.get('minimal_1e-8_1000_pool_s', 0):.1f} s at Table "
+                  "7's 1e-8) and "
                   f"{w['minimal_1000_dask_s']:.1f} s on "
                   f"a Dask LocalCluster (overhead "
                   f"{w['dask_overhead'] * 100:+.0f} %, target 10 %); 200 "

@@ -24,6 +24,7 @@ controller's ``control_force`` and ``logged_outputs``:
 
 from dataclasses import dataclass, field
 
+import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, Multiplexer
 
@@ -59,12 +60,28 @@ class LiftDiagram:
     batched: tuple = ()
     """The signals computed from the model's recorded state by
     ``model.batch_outputs``, all samples at once."""
+    controller_batched: tuple = ()
+    """The signals computed afterwards by ``controller.batch_outputs``
+    (continuous models)."""
+    records_state: bool = False
+    """True: every signal is batched and the model holds the diagram's
+    whole continuous state, so a continuous run's samples are the model's
+    ``state_of_continuous`` of the dense output, with no evaluation of the
+    diagram per sample."""
     actuator: object = None
     """The ActuatorModel between controller and model, if any."""
+    _structure: dict | None = None
 
     @property
     def is_discrete(self) -> bool:
         return self.model.is_discrete
+
+    def structural_difference(self, scenario: Scenario) -> str | None:
+        """``Scenario.structural_difference`` from the built scenario, whose
+        structure is read once."""
+        if self._structure is None:
+            self._structure = self.scenario.structure()
+        return self.scenario.structural_difference(scenario, self._structure)
 
     def create_context(self, scenario: Scenario | None = None):
         """A context at the start of ``scenario`` (default: the one built):
@@ -73,7 +90,7 @@ class LiftDiagram:
         built one only in ``Scenario.CONTEXT_FIELDS``."""
         scenario = self.scenario if scenario is None else scenario.validate()
         difference = None if scenario is self.scenario else \
-            self.scenario.structural_difference(scenario)
+            self.structural_difference(scenario)
         if difference is not None:
             raise UserError(
                 f"scenario {scenario.name!r} differs from the diagram's in "
@@ -139,6 +156,7 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
 
     result.batched = tuple(s.name for s in signals
                            if s.name in model.batched_outputs)
+    state_only = False
     if model.is_discrete:
         period = scenario.output_period
         if result.batched:
@@ -151,9 +169,14 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
         for name, logger in result.loggers.items():
             logger.set_name(f"log_{name}")
     else:
-        # Evaluated at every sample: the signals the model does not batch,
-        # then (when it batches some) the model's state.
-        ports = [s.port for s in signals if s.name not in result.batched]
+        # Evaluated at every sample: the signals neither the model nor the
+        # controller batches, then (when the model batches some) the
+        # model's state.
+        result.controller_batched = tuple(
+            s.name for s in signals if s.name in controller.batched_outputs
+            and s.port.get_system() is controller)
+        ports = [s.port for s in signals if s.name not in result.batched
+                 and s.name not in result.controller_batched]
         if result.batched:
             ports.append(model.GetOutputPort("state"))
         recorded = builder.AddNamedSystem("recorded", Multiplexer(
@@ -161,7 +184,14 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
         for k, port in enumerate(ports):
             builder.Connect(port, recorded.get_input_port(k))
         builder.ExportOutput(recorded.get_output_port(), "recorded")
+        # Only the model's state left to evaluate per sample?
+        state_only = bool(result.batched) and len(ports) == 1
     result.diagram = builder.Build()
+    if state_only:
+        n = model.num_continuous_states()
+        result.records_state = (
+            result.diagram.num_continuous_states() == n
+            and model.state_of_continuous(np.zeros((1, n))) is not None)
     result.diagram.set_name(f"lift_{scenario.model}_{scenario.name}")
     return result
 

@@ -299,9 +299,13 @@ class Scenario:
     mass, the controller's parameters, the start and target heights. The
     other fields shape the diagram itself."""
 
-    def structural_difference(self, other: "Scenario") -> str | None:
-        """The first field, as a dotted path, in which ``other`` differs
-        from this scenario outside CONTEXT_FIELDS; None if none does."""
+    def structure(self) -> dict:
+        """Dotted path -> repr of every value outside CONTEXT_FIELDS: what
+        shapes the diagram. Read from the attributes, not by a YAML round
+        trip: it runs for every case of a sweep (a dump and a load cost ~20
+        ms a scenario)."""
+        skip = set(self.CONTEXT_FIELDS)
+
         def names(data):
             """The fields of a dataclass or of a Drake config struct
             (``__fields__``); None for a value."""
@@ -311,27 +315,33 @@ class Scenario:
                 return [f.name for f in type(data).__fields__]
             return None
 
-        def flatten(data, prefix=""):
-            # Attributes, not a YAML round trip: this runs for every case
-            # of a sweep (a dump and a load cost ~20 ms a scenario).
+        def flatten(data, prefix, out):
             keys = names(data)
             if keys is None:
-                yield prefix[:-1], repr(data)
+                out[prefix[:-1]] = repr(data)
                 return
             for key in keys:
-                path = f"{prefix}{key}"
-                if not any(path == f or path.startswith(f + ".")
-                           for f in self.CONTEXT_FIELDS):
-                    yield from flatten(getattr(data, key), path + ".")
+                # A skipped field's own path is met before any of its
+                # sub-fields: one set lookup per level.
+                path = prefix + key
+                if path not in skip:
+                    flatten(getattr(data, key), path + ".", out)
 
-        def fields(scenario):
-            return dict(flatten(scenario))
+        out = {}
+        flatten(self, "", out)
+        return out
 
-        mine, theirs = fields(self), fields(other)
-        for path in sorted(set(mine) | set(theirs)):
-            if mine.get(path) != theirs.get(path):
-                return path
-        return None
+    def structural_difference(self, other: "Scenario",
+                              mine: dict | None = None) -> str | None:
+        """The first field, as a dotted path, in which ``other`` differs
+        from this scenario outside CONTEXT_FIELDS; None if none does.
+        ``mine``: this scenario's ``structure()``, if known."""
+        mine = self.structure() if mine is None else mine
+        theirs = other.structure()
+        if mine == theirs:
+            return None
+        return next(path for path in sorted(set(mine) | set(theirs))
+                    if mine.get(path) != theirs.get(path))
 
     def replace(self, **changes) -> "Scenario":
         """A deep copy with some fields changed: editing the copy's nested

@@ -35,12 +35,23 @@ FORCE_NAMES = ("feedforward_force", "feedback_force", "control_force")
 """The paper controller's force columns (Figures 7 and 11)."""
 
 
+_THREADPOOLS = []
+"""The process's threadpoolctl controller, made once: finding the loaded
+BLAS libraries costs ~1 ms, a thirtieth of a minimal-model sweep case."""
+
+
 @contextmanager
 def single_blas_thread():
-    """numpy's BLAS limited to one thread inside the block (threadpoolctl)."""
-    from threadpoolctl import threadpool_limits
+    """numpy's and scipy's BLAS limited to one thread inside the block
+    (threadpoolctl)."""
+    if not _THREADPOOLS:
+        import importlib
 
-    with threadpool_limits(limits=1, user_api="blas"):
+        from threadpoolctl import ThreadpoolController
+
+        importlib.import_module("scipy.linalg")   # its BLAS: before the scan
+        _THREADPOOLS.append(ThreadpoolController())
+    with _THREADPOOLS[0].limit(limits=1, user_api="blas"):
         yield
 
 
@@ -189,17 +200,22 @@ def _record_dense(lift_diagram: LiftDiagram, context, trajectory,
     """Every signal at ``times``: the diagram's ``recorded`` port evaluated
     on ``context`` set to each time and to the dense output's state then."""
     states = trajectory.vector_values(times)
-    port = lift_diagram.diagram.GetOutputPort("recorded")
-    values = np.empty((len(times), port.size()))
-    for k, t in enumerate(times):
-        # Set through the context, not a vector fetched once: Drake
-        # invalidates the cached outputs when the state is set (one call
-        # for both: each costs 1.5 us, a case of a sweep has 1,001).
-        context.SetTimeAndContinuousState(t, states[:, k])
-        values[k] = port.Eval(context)
+    if lift_diagram.records_state:
+        values = lift_diagram.model.state_of_continuous(states.T)
+    else:
+        port = lift_diagram.diagram.GetOutputPort("recorded")
+        values = np.empty((len(times), port.size()))
+        for k, t in enumerate(times):
+            # Set through the context, not a vector fetched once: Drake
+            # invalidates the cached outputs when the state is set (one
+            # call for both: each costs 1.5 us, a case of a sweep has
+            # 1,001).
+            context.SetTimeAndContinuousState(t, states[:, k])
+            values[k] = port.Eval(context)
     signals, start = {}, 0
     for signal in lift_diagram.signals:
-        if signal.name in lift_diagram.batched:
+        if signal.name in lift_diagram.batched \
+                or signal.name in lift_diagram.controller_batched:
             continue
         width = len(signal.columns)
         signals[signal.name] = values[:, start:start + width]
@@ -207,6 +223,11 @@ def _record_dense(lift_diagram: LiftDiagram, context, trajectory,
     if lift_diagram.batched:
         batch = lift_diagram.model.batch_outputs(values[:, start:])
         signals.update({name: batch[name] for name in lift_diagram.batched})
+    if lift_diagram.controller_batched:
+        batch = lift_diagram.controller.batch_outputs(
+            context, times, signals["actuator_state"])
+        signals.update({name: batch[name]
+                        for name in lift_diagram.controller_batched})
     return {signal.name: signals[signal.name]
             for signal in lift_diagram.signals}
 
@@ -472,7 +493,7 @@ def _reusing_simulate(scenario: Scenario) -> RunResult:
     """simulate() on a diagram this process built before for the same
     structure (the case's parameters set in the context), else a new one."""
     for built in _DIAGRAMS:
-        if built.scenario.structural_difference(scenario) is None:
+        if built.structural_difference(scenario) is None:
             return simulate(scenario, lift_diagram=built)
     result_start = time.perf_counter()
     built = build_diagram(scenario)

@@ -173,3 +173,45 @@ def test_the_heat_map_spans_the_fields_that_vary():
     with pytest.raises(UserError, match="heatmap = 'tilt' is invalid: "
                        "must be one of rise_time, maximum_overshoot"):
         spec.validate()
+
+
+def test_the_sweeps_accuracy_keeps_table_7s_metrics(tmp_path):
+    """A sweep integrates at 1e-6 (``SweepSpec.accuracy``), not Table 7's
+    1e-8: its metrics stay those of 1e-8 within the integrator's error.
+    At 1e-6 relative the height is off by ~1e-6 m (measured 2.6e-6 m over
+    200 cases), which moves a time read off h(t) by dh / h' ~ 1e-6 s and
+    the overshoot, in % of a 0.7 m rise, by ~1e-4 %-points: the bounds
+    below, 10x the measured errors (4.3e-7 %-points, 8.7e-7 s). The peak
+    force is the force at t = 0, which does not depend on the integration
+    (equal to the last bit)."""
+    from lift_drake.sweep import SerialExecutor
+
+    spec_text = ("name: accuracy\nbase: A1\nduration: 3.0\nfields:\n"
+                 "  - path: lift.inertia.load_mass\n"
+                 "    values: [0.0, 2500.0]\n"
+                 "  - path: lift.control.natural_frequency\n"
+                 "    values: [4.5, 5.5]\n")
+    rows = {}
+    for accuracy in ("", "accuracy: null\n"):
+        path = tmp_path / "spec.yaml"
+        path.write_text(spec_text + accuracy)
+        spec, folder = load_sweep_spec(path)
+        out = tmp_path / (accuracy and "table7" or "sweep")
+        rows[accuracy] = run_sweep(spec, folder, out, SerialExecutor(),
+                                   progress=False)
+    assert spec.accuracy is None
+    for fast, exact in zip(rows[""], rows["accuracy: null\n"]):
+        assert fast["status"] == exact["status"] == "ok"
+        assert abs(float(fast["maximum_overshoot"])
+                   - float(exact["maximum_overshoot"])) < 1e-4
+        for name in ("rise_time", "settling_time"):
+            assert abs(float(fast[name]) - float(exact[name])) < 1e-5
+        assert float(fast["peak_force"]) == float(exact["peak_force"])
+    # Two integrations indeed: h(t) differs, by the integrator's error.
+    import numpy as np
+
+    dh = max(np.abs(np.load(tmp_path / "sweep" / "series" / f"{c}.npz")["h"]
+                    - np.load(tmp_path / "table7" / "series"
+                              / f"{c}.npz")["h"]).max()
+             for c in ("case00000", "case00003"))
+    assert 1e-9 < dh < 1e-5

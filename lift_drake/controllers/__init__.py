@@ -66,6 +66,18 @@ class LiftController:
         controller's part of ``context`` (a root context)."""
         raise NotImplementedError
 
+    batched_outputs: tuple = ()
+    """The outputs that ``batch_outputs`` computes: those that are
+    functions of time and ``actuator_state`` alone (none of a controller
+    with state or other inputs)."""
+
+    def batch_outputs(self, context, times, actuator_state) -> dict:
+        """The ``batched_outputs`` at ``times`` (N,) given the
+        ``actuator_state`` (N, 2) there, as name -> (N, 1), from the
+        parameters in ``context`` (a root context): a continuous model's
+        run is then recorded without a diagram evaluation per sample."""
+        return {}
+
 
 CONTROLLERS = Registry(
     "controller",

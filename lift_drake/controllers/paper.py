@@ -176,20 +176,25 @@ class Block:
     system: object
     set_values: Callable
     get_values: Callable
-
-
-def _leaf_block(system) -> Block:
-    return Block(system, system.SetValues, system.GetValues)
+    batch: Callable
+    """(context, times (N,), inputs (N, k) or None) -> the block's output
+    at each sample (N,), from the block's parameters in ``context``: what
+    its port gives, without a Python call per sample."""
 
 
 def LeafFeedforward(initial_force, final_force, actuation_time) -> Block:
-    return _leaf_block(SmoothstepFeedforward(initial_force, final_force,
-                                             actuation_time))
+    system = SmoothstepFeedforward(initial_force, final_force,
+                                   actuation_time)
+    return Block(system, system.SetValues, system.GetValues,
+                 lambda context, times, inputs: feedforward_law(
+                     times, *system.GetValues(context)))
 
 
 def LeafFeedback(proportional_gain, derivative_gain, target_position):
-    return _leaf_block(PdFeedback(proportional_gain, derivative_gain,
-                                  target_position))
+    system = PdFeedback(proportional_gain, derivative_gain, target_position)
+    return Block(system, system.SetValues, system.GetValues,
+                 lambda context, times, inputs: feedback_law(
+                     inputs[:, 0], inputs[:, 1], *system.GetValues(context)))
 
 
 def _cubic(initial_force, final_force, actuation_time):
@@ -206,14 +211,18 @@ def PrimitiveFeedforward(initial_force, final_force, actuation_time):
     of the diagram then sees the new values)."""
     values = [float(initial_force), float(final_force), float(actuation_time)]
     _check_feedforward(*values)
-    system = TrajectorySource(_cubic(*values))
+    trajectory = [_cubic(*values)]
+    system = TrajectorySource(trajectory[0])
 
     def set_values(context, new_values):
         _check_feedforward(*new_values)
         values[:] = map(float, new_values)
-        system.UpdateTrajectory(_cubic(*values))
+        trajectory[0] = _cubic(*values)
+        system.UpdateTrajectory(trajectory[0])
 
-    return Block(system, set_values, lambda context: np.array(values))
+    return Block(system, set_values, lambda context: np.array(values),
+                 lambda context, times, inputs:
+                 trajectory[0].vector_values(times)[0])
 
 
 def PrimitiveFeedback(proportional_gain, derivative_gain, target_position):
@@ -235,10 +244,15 @@ def PrimitiveFeedback(proportional_gain, derivative_gain, target_position):
         k_c = -W[0, 0]
         return np.array([k_c, -W[0, 1], b[0] / k_c if k_c else math.nan])
 
+    def batch(context, times, inputs):
+        own = system.GetMyContextFromRoot(context)
+        return inputs @ system.GetWeights(own, 0)[0] \
+            + system.GetBiases(own, 0)[0]
+
     # The perceptron's default weights are zero (Drake's model vector
     # cannot be changed): a context gets the law's gains from
     # PaperController.SetParameters, as LiftDiagram.create_context does.
-    return Block(system, set_values, get_values)
+    return Block(system, set_values, get_values, batch)
 
 
 IMPLEMENTATIONS = {"leaf_systems": (LeafFeedforward, LeafFeedback),
@@ -258,6 +272,8 @@ class PaperController(Diagram, LiftController):
     ``feedback`` and ``control_sum``."""
 
     logged_outputs = ("feedforward_force", "feedback_force")
+    batched_outputs = ("feedforward_force", "feedback_force",
+                       "control_force")
 
     def __init__(self, lift: LiftParameters,
                  implementation: str = "leaf_systems"):
@@ -312,6 +328,16 @@ class PaperController(Diagram, LiftController):
     def SetParameters(self, context, lift: LiftParameters) -> None:
         for block, values in zip(self.blocks, self.parameter_values(lift)):
             block.set_values(context, values)
+
+    def batch_outputs(self, context, times, actuator_state) -> dict:
+        """Every output at ``times`` (N,) for the actuator states (N, 2)
+        there, from the blocks' parameters in ``context``: each block's own
+        law (``Block.batch``), all samples at once."""
+        feedforward = self.blocks[0].batch(context, times, None)
+        feedback = self.blocks[1].batch(context, times, actuator_state)
+        return {"feedforward_force": feedforward[:, None],
+                "feedback_force": feedback[:, None],
+                "control_force": (feedforward + feedback)[:, None]}
 
     def GetParameters(self, context) -> tuple[np.ndarray, np.ndarray]:
         """([F_0, F_e, T_a], [k_c, sigma_c, s_e]) in ``context``."""

@@ -107,6 +107,13 @@ class LiftModel:
         sample. A discrete model's recording uses it."""
         return {}
 
+    def state_of_continuous(self, x: np.ndarray) -> np.ndarray | None:
+        """The ``state`` output for rows x of this model's continuous state
+        (all samples at once), if the model can say; None: it cannot. With
+        it and a controller that batches its laws, a continuous model's
+        run is recorded without one diagram evaluation per sample."""
+        return None
+
     agreement_tolerance = 0.0
     """How far (m) this model's platform height may lie from the minimal
     model's over case B1 (10 s, output every 1 ms) with its default

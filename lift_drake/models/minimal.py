@@ -204,6 +204,25 @@ class MinimalLiftModel(Diagram, LiftModel):
     def from_scenario(cls, scenario, meshcat=None) -> "MinimalLiftModel":
         return cls(scenario.lift)
 
+    batched_outputs = ("lift_state", "actuator_state", "state")
+
+    def batch_outputs(self, states: np.ndarray) -> dict:
+        """The outputs from rows [theta, theta'] by the functions the
+        SymbolicVectorSystem's outputs are written with, on numpy."""
+        theta, theta_dot = states[:, 0], states[:, 1]
+        params = self.params
+        lift_state = np.column_stack(lift_state_of(
+            params, theta, theta_dot, np.cos, np.sin))
+        q, dq = params.actuator.kinematics(params, theta, np.cos, np.sin)
+        return {"lift_state": lift_state,
+                "actuator_state": np.column_stack([q, dq * theta_dot]),
+                "state": states[:, :2].copy()}
+
+    def state_of_continuous(self, x: np.ndarray) -> np.ndarray:
+        """[theta_0 + offset, theta']: the state is kept as the offset from
+        theta_0 (its reference)."""
+        return np.column_stack([self.theta_reference + x[:, 0], x[:, 1]])
+
     def SetAngle(self, context, theta, theta_dot=0.0) -> None:
         """Sets the state to bar angle ``theta`` and rate ``theta_dot``
         (any scalar type of the context)."""
