@@ -338,13 +338,24 @@ def run_batch(jobs: list) -> list:
     return [run_case(job) for job in jobs]
 
 
+MAX_BATCH = 64
+"""Cases per task at most: a scheduler's per-task cost (a few ms for
+Dask) is paid once for them (Dask's overhead on 1,000 minimal cases: 12 %
+at 16 a task, 4 % at 64), and results stream every few seconds."""
+
+
 def batches(items: list, workers: int) -> list:
-    """``items`` in chunks: about 8 per worker (load balance), at most 64
-    cases each (streaming granularity: a few seconds of minimal-model
-    cases). Dask's overhead on 1,000 minimal cases: 12 % at 16 a chunk,
-    4 % at 64."""
-    size = max(1, min(64, len(items) // (8 * max(1, workers))))
-    return [items[k:k + size] for k in range(0, len(items), size)]
+    """``items`` in chunks of decreasing size (guided scheduling): each an
+    eighth of what is left per worker's share, at most MAX_BATCH, at least
+    1, so that the last chunks, which decide when the last worker ends,
+    are short (equal chunks of 64 minimal cases left a worker idle for up
+    to one chunk, 1.5 s of a 12 s sweep)."""
+    chunks, k, share = [], 0, 4 * max(1, workers)
+    while k < len(items):
+        size = max(1, min(MAX_BATCH, (len(items) - k) // share))
+        chunks.append(items[k:k + size])
+        k += size
+    return chunks
 
 
 # --- executors -------------------------------------------------------------
@@ -396,10 +407,21 @@ class DaskExecutor:
                 "(dask.distributed) to run on a Dask cluster") from None
         self.cluster = None
         if address is None:
-            self.cluster = LocalCluster(n_workers=workers,
-                                        threads_per_worker=1,
-                                        processes=True, dashboard_address=None)
-            self.client = Client(self.cluster)
+            import dask
+
+            # No dashboard, so none of its diagnostics: the workers'
+            # statistical profiler (a stack sample every 10 ms), the system
+            # monitors and the event loops' 20 ms health ticks take cores
+            # the cases need (the LocalCluster's overhead on 1,000 minimal
+            # cases on 2 cores: ~10 % with them, ~6 % without).
+            with dask.config.set({
+                    "distributed.worker.profile.enabled": False,
+                    "distributed.admin.system-monitor.interval": "5s",
+                    "distributed.admin.tick.interval": "1s"}):
+                self.cluster = LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True,
+                    dashboard_address=None)
+                self.client = Client(self.cluster)
             self.label = f"a Dask LocalCluster of {workers} workers"
             self.workers = workers
         else:

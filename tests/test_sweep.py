@@ -215,3 +215,18 @@ def test_the_sweeps_accuracy_keeps_table_7s_metrics(tmp_path):
                               / f"{c}.npz")["h"]).max()
              for c in ("case00000", "case00003"))
     assert 1e-9 < dh < 1e-5
+
+
+@pytest.mark.parametrize("n, workers", [(1, 2), (24, 2), (1000, 2),
+                                        (1000, 16)])
+def test_batches_shrink_toward_the_end(n, workers):
+    """Every case once, in order; chunks never grow, hold at most
+    MAX_BATCH cases, and the last worker's share ends in single cases."""
+    from lift_drake.sweep import MAX_BATCH, batches
+
+    chunks = batches(list(range(n)), workers)
+    assert [c for chunk in chunks for c in chunk] == list(range(n))
+    sizes = [len(chunk) for chunk in chunks]
+    assert max(sizes) <= MAX_BATCH
+    assert all(a >= b for a, b in zip(sizes, sizes[1:]))
+    assert sizes[-1] == 1
