@@ -326,7 +326,10 @@ def _cmd_sweep(args) -> None:
 
         jobs = args.jobs or default_jobs()
         executor = SerialExecutor() if jobs == 1 else LocalExecutor(jobs)
-    print(f"sweep {spec.name} on {executor.label}", file=sys.stderr)
+    accuracy = ("the base scenario's accuracy" if spec.accuracy is None
+                else f"accuracy {spec.accuracy:g} (continuous models)")
+    print(f"sweep {spec.name} on {executor.label}, {accuracy}",
+          file=sys.stderr)
     rows = run_sweep(spec, folder, out, executor, resume=args.resume)
     failed = sum(r["status"] != "ok" for r in rows)
     print(f"{len(rows)} cases, {failed} failed; wrote {out}/results.csv, "
