@@ -274,18 +274,23 @@ def _visual_of(name: str, params: LiftParameters):
             _COLORS["roller"], f"0 0 0 0 {_fmt(math.pi / 2)} 0")
 
 
+def mount_inertias(params: LiftParameters, mass: float) -> tuple:
+    """The deck's and a load of ``mass``'s moments of inertia (kg m^2)
+    about the compliant mount's roll and pitch axes through the platform's
+    centre: the platform's own (Table 2) plus m e^2 (the roll axis is the
+    platform's local x, the pitch axis global Y, its local -z)."""
+    load, moments = params.load, params.inertia.platform_moments
+    return (moments[0] + mass * load.offset_y ** 2,
+            moments[2] + mass * load.offset_x ** 2)
+
+
 def mount_damping(params: LiftParameters, mass: float) -> tuple:
     """The compliant mount's damping constants (N m s/rad), roll and pitch:
-    2 zeta sqrt(k_t I), I the deck's and the load's moment of inertia about
-    the axis through the platform's centre (the platform's own, Table 2,
-    plus m e^2; the roll axis is the platform's local x, the pitch axis
-    global Y, its local -z)."""
+    2 zeta sqrt(k_t I), I of ``mount_inertias``."""
     load = params.load
-    moments = params.inertia.platform_moments
-    inertia = (moments[0] + mass * load.offset_y ** 2,
-               moments[2] + mass * load.offset_x ** 2)
     return tuple(2 * load.tilt_damping_ratio
-                 * math.sqrt(load.tilt_stiffness * i) for i in inertia)
+                 * math.sqrt(load.tilt_stiffness * i)
+                 for i in mount_inertias(params, mass))
 
 
 def _add_link(model, name, position, rpy, mass, moments, visual=None):

@@ -43,7 +43,7 @@ from lift_drake.rotations import rotation_from_euler
 from lift_drake.sdf_model import (DECK, GROUND, LOAD, MOUNT_JOINTS,
                                   PLATFORM, actuated_joints,
                                   ball_constraints, lift_sdf_text,
-                                  mount_damping, tree_joints)
+                                  mount_damping, mount_inertias, tree_joints)
 
 THETA_JOINT = "pivot_O"
 """The tree joint whose angle is theta - theta_0 (bar 1 on the ground)."""
@@ -76,6 +76,13 @@ def check_plant_config(config: MultibodyPlantConfig) -> None:
             "plant.discrete_contact_approximation = "
             f"{config.discrete_contact_approximation!r} is invalid: the "
             "ball-constraint loop closures need 'sap'")
+
+
+MOUNT_STABILITY = 2.0
+"""The largest omega dt of the compliant load mount's fastest mode that
+the SAP plant runs: the stability limit of its explicit spring step
+(measured on B1, 2000 kg 0.3 m off centre, 1 ms: omega dt = 1.76, 1.93 and
+2.00 settle to the static tilt, 2.78 diverges within 6 ms)."""
 
 
 def stable_time_step(scenario) -> float:
@@ -821,6 +828,25 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
                 f"long for this loop: its fastest pole needs a step below "
                 f"{limit:.3g} s (2 / |pole| of eqs. 68-71 with the "
                 "controller's gains)")
+        lift = scenario.lift.validate()
+        if not lift.load.is_rigid:
+            # SAP steps the mount's springs explicitly (symplectic Euler:
+            # stable while omega dt < 2 for an undamped spring); the mode
+            # of the lighter axis decides.
+            inertia = min(mount_inertias(lift, lift.inertia.load_mass))
+            omega = math.sqrt(lift.load.tilt_stiffness / inertia)
+            step = scenario.plant.time_step
+            if omega * step > MOUNT_STABILITY:
+                raise PlantConfigError(
+                    f"lift.load.tilt_stiffness = "
+                    f"{lift.load.tilt_stiffness:g} N m/rad is too stiff for "
+                    f"plant.time_step = {step:g} s: the load mount's mode "
+                    f"({omega:.4g} rad/s) needs k_t <= "
+                    f"{(MOUNT_STABILITY / step) ** 2 * inertia:.3g} N m/rad "
+                    f"at this step, or a step <= "
+                    f"{MOUNT_STABILITY / omega:.3g} s (omega dt <= "
+                    f"{MOUNT_STABILITY:g}); continuous_plant has no such "
+                    "limit")
 
     @classmethod
     def from_scenario(cls, scenario, meshcat=None) -> "PlantLiftModel":

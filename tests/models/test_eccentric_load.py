@@ -2,6 +2,7 @@
 model of ideal joints makes of it."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -233,3 +234,26 @@ def test_a_reused_diagram_tilts_as_a_new_one(model):
     for name in ("h", "platform_tilt"):
         np.testing.assert_array_equal(reused[name], fresh[name])
     assert fresh["platform_tilt"].max() > 1e-3
+
+
+def test_a_mount_too_stiff_for_the_sap_step_is_refused():
+    """SAP steps the springs explicitly, stable while omega dt < 2: the
+    limit is k_t = (2 / dt)^2 I, I the lighter axis's inertia (the pitch
+    axis here, the platform's own 129.4 kg m^2 with the load off centre
+    along Y only); k_t = 1e9 N m/rad at 1 ms would diverge within 6 ms.
+    Half the step admits it; the continuous plant has no limit."""
+    from lift_drake.sdf_model import mount_inertias
+
+    scenario = _tilting("plant", 0.3)
+    scenario.lift.load.tilt_stiffness = 1e9
+    limit = (2 / 1e-3) ** 2 * min(mount_inertias(
+        scenario.lift, scenario.lift.inertia.load_mass))
+    with pytest.raises(UserError, match=(
+            "lift.load.tilt_stiffness = 1e\\+09 N m/rad is too stiff for "
+            "plant.time_step = 0.001 s: .* needs k_t <= "
+            + re.escape(f"{limit:.3g}") + " N m/rad at this step, or a step "
+            "<= 0.000719 s")):
+        scenario.validate()
+    scenario.plant.time_step = 5e-4
+    scenario.validate()
+    scenario.replace(model="continuous_plant").validate()
