@@ -198,7 +198,10 @@ def output_times(scenario: Scenario) -> np.ndarray:
 def _record_dense(lift_diagram: LiftDiagram, context, trajectory,
                   times: np.ndarray) -> dict:
     """Every signal at ``times``: the diagram's ``recorded`` port evaluated
-    on ``context`` set to each time and to the dense output's state then."""
+    on ``context`` set to each time and to the dense output's state then,
+    or, when every signal is batched (``LiftDiagram.records_state``), the
+    model's state read off the dense output directly; then the model's and
+    the controller's batched signals, all samples at once."""
     states = trajectory.vector_values(times)
     if lift_diagram.records_state:
         values = lift_diagram.model.state_of_continuous(states.T)

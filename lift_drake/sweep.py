@@ -345,9 +345,9 @@ at 16 a task, 4 % at 64), and results stream every few seconds."""
 
 
 def batches(items: list, workers: int) -> list:
-    """``items`` in chunks of decreasing size (guided scheduling): each an
-    eighth of what is left per worker's share, at most MAX_BATCH, at least
-    1, so that the last chunks, which decide when the last worker ends,
+    """``items`` in chunks of decreasing size (guided scheduling): each a
+    quarter of one worker's share of what is left (an eighth of it for two
+    workers), at most MAX_BATCH, at least 1, so that the last chunks, which decide when the last worker ends,
     are short (equal chunks of 64 minimal cases left a worker idle for up
     to one chunk, 1.5 s of a 12 s sweep)."""
     chunks, k, share = [], 0, 4 * max(1, workers)

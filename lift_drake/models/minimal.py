@@ -213,9 +213,8 @@ class MinimalLiftModel(Diagram, LiftModel):
         params = self.params
         lift_state = np.column_stack(lift_state_of(
             params, theta, theta_dot, np.cos, np.sin))
-        q, dq = params.actuator.kinematics(params, theta, np.cos, np.sin)
         return {"lift_state": lift_state,
-                "actuator_state": np.column_stack([q, dq * theta_dot]),
+                "actuator_state": params.actuator_state(theta, theta_dot),
                 "state": states[:, :2].copy()}
 
     def state_of_continuous(self, x: np.ndarray) -> np.ndarray:
