@@ -156,23 +156,26 @@ def test_every_model_builds_any_lift():
         MODELS.names())
 
 
-def test_redundant_model_chooses_a_new_partition_when_it_degenerates():
-    """Four stages under the paper's PD (its peak force 1.1e7 N): the rows
-    and coordinates partitioned at h_0 lose rank 0.1 s in (C_d's smallest
-    singular value 4e-8); the model chooses them again at the current
-    configuration and goes on, on the minimal model's path to within
-    1e-5 m (the 3D models' agreement bound above)."""
+def test_redundant_model_chooses_a_new_partition_when_it_degenerates(
+        monkeypatch):
+    """The rows and coordinates partitioned at h_0 can lose rank along a
+    run (four stages under the paper's PD, peak force 1.1e7 N: C_d's
+    smallest singular value 4e-8 after 0.1 s on one machine; whether it
+    happens depends on the round-off of the path, so it is not the test).
+    Here every projection finds the partition "degenerate" (the condition
+    threshold below any 1-norm condition number, which is >= 1): the model
+    chooses a new one at every step and still follows the minimal model
+    to within 1e-5 m (the 3D models' agreement bound above), since any
+    full-rank partition gives the same motion."""
+    from lift_drake.models import redundant
     from lift_drake.simulation import simulate
 
-    # (With the Python controller blocks the run passes elsewhere and C_d's
-    # condition stays below 2e4: the primitive blocks' run is the one
-    # measured.)
-    scenario = scenario_of(4, "roller").replace(
-        duration=0.2, controller_blocks="primitives")
-    redundant = simulate(scenario.replace(model="redundant"))
+    monkeypatch.setattr(redundant, "MAX_CONDITION", 0.5)
+    scenario = scenario_of(4, "roller").replace(duration=0.2)
+    run = simulate(scenario.replace(model="redundant"))
     minimal = simulate(scenario.replace(model="minimal"))
-    assert redundant.statistics["repartitions"] >= 1
-    assert np.abs(redundant["h"] - minimal["h"]).max() < 1e-5
+    assert run.statistics["repartitions"] >= 10
+    assert np.abs(run["h"] - minimal["h"]).max() < 1e-5
 
 
 @pytest.mark.parametrize("actuator, pin", [("roller", None),
