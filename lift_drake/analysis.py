@@ -398,17 +398,15 @@ def bode_figure(analysis: LoopAnalysis, omega=None):
 
 
 def write_analysis(analysis: LoopAnalysis, folder) -> list:
-    """Writes ``<scenario>_loop.json`` and ``<scenario>_bode.png`` into
-    ``folder`` (each written whole or not at all); returns their paths."""
-    from pathlib import Path
-
+    """Writes ``<scenario>_loop.json`` and ``<scenario>_bode.png`` into the
+    output folder ``folder`` (``lift_drake.outputs``: published together);
+    returns their paths."""
     from lift_drake.figures import save_figure
-    from lift_drake.io import write_text_atomic
+    from lift_drake.outputs import publish
 
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    summary = folder / f"{analysis.scenario}_loop.json"
-    write_text_atomic(summary, json.dumps(analysis.summary(), indent=2))
-    figure = folder / f"{analysis.scenario}_bode.png"
-    save_figure(bode_figure(analysis), figure)
-    return [summary, figure]
+    with publish(folder, "analysis") as staging:
+        staging.write_text(f"{analysis.scenario}_loop.json",
+                           json.dumps(analysis.summary(), indent=2))
+        save_figure(bode_figure(analysis),
+                    staging.file(f"{analysis.scenario}_bode.png"))
+    return staging.published()

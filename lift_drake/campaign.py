@@ -25,7 +25,6 @@ import os
 import platform
 import shutil
 import subprocess
-import tempfile
 import time
 import uuid
 from dataclasses import dataclass, field
@@ -36,10 +35,10 @@ import numpy as np
 from lift_drake import figures
 from lift_drake.design import feedback_gains
 from lift_drake.diagram import build_diagram, diagram_graphviz
-from lift_drake.errors import UserError
 from lift_drake.io import write_bytes_atomic, write_text_atomic
 from lift_drake.metrics import run_metrics
 from lift_drake.models import MODELS, model_class
+from lift_drake.outputs import publish
 from lift_drake.report import write_report
 from lift_drake.scenario import AGREEMENT_TESTS, PAPER_CASES, load_scenario
 from lift_drake.simulation import simulate_many
@@ -191,7 +190,8 @@ RECORDING = "b1_meshcat.html"
 def _write_recording(output_dir: Path, result, progress) -> str | None:
     """The B1 run replayed on the plant's geometry as a self-contained
     meshcat page; None (and a note) if meshcat cannot start here."""
-    from lift_drake.visualization import animate, quiet_meshcat
+    from lift_drake.visualization import (animate, quiet_meshcat,
+                                          recording_html)
 
     try:
         meshcat = quiet_meshcat()
@@ -199,57 +199,8 @@ def _write_recording(output_dir: Path, result, progress) -> str | None:
         progress(f"  meshcat could not start ({e}); no recording written")
         return None
     animate(result, meshcat)
-    write_text_atomic(output_dir / RECORDING, meshcat.StaticHtml())
+    write_bytes_atomic(output_dir / RECORDING, recording_html(meshcat))
     return RECORDING
-
-
-def _staging_folder(output_dir: Path) -> Path:
-    """A new empty folder beside ``output_dir`` that the campaign writes
-    into, renamed into place only once complete (``_publish``)."""
-    output_dir.parent.mkdir(parents=True, exist_ok=True)
-    _remove_stale_partials(output_dir)
-    staging = Path(tempfile.mkdtemp(
-        prefix=f".{output_dir.name}.partial-{os.getpid()}-",
-        dir=output_dir.parent))
-    mask = os.umask(0)
-    os.umask(mask)
-    staging.chmod(0o777 & ~mask)          # mkdtemp makes it 0700
-    return staging
-
-
-def _remove_stale_partials(output_dir: Path) -> None:
-    """Removes the staging folders that campaigns killed outright (SIGKILL
-    leaves no chance to clean up) left beside ``output_dir``: those whose
-    process is gone."""
-    for folder in output_dir.parent.glob(f".{output_dir.name}.partial-*"):
-        pid = folder.name.rsplit(".partial-", 1)[1].split("-")[0]
-        if pid.isdigit() and not Path(f"/proc/{pid}").exists():
-            shutil.rmtree(folder, ignore_errors=True)
-
-
-def _publish(staging: Path, output_dir: Path) -> None:
-    """Replaces ``output_dir`` by the complete ``staging`` folder: readers
-    see the previous complete result or the new one, never a mix. Two
-    campaigns finishing together each publish whole; the last one stays."""
-    for _ in range(10):
-        try:
-            os.rename(staging, output_dir)
-            return
-        except OSError:
-            if not output_dir.exists():
-                raise
-        if not output_dir.is_dir() or output_dir.is_symlink():
-            raise NotADirectoryError(
-                f"--out {output_dir} exists and is not a folder")
-        old = Path(tempfile.mkdtemp(prefix=f".{output_dir.name}.old-",
-                                    dir=output_dir.parent))
-        try:
-            os.rename(output_dir, old / "previous")
-        except FileNotFoundError:
-            pass                   # another campaign moved it first
-        shutil.rmtree(old, ignore_errors=True)
-    raise OSError(f"could not replace {output_dir}: another process keeps "
-                  "writing it")
 
 
 def machine_info() -> dict:
@@ -300,25 +251,16 @@ def run_campaign(output_dir: str | Path = "output/campaign",
     core) and writes its outputs (module docstring) into ``output_dir``;
     ``b_model`` is the model of cases B1-B3 (Table 9).
 
-    The outputs are written into a new folder beside ``output_dir`` and
-    replace it only when all are complete: an interrupted or failed
-    campaign leaves the previous result as it was."""
+    ``output_dir`` is an output folder (``lift_drake.outputs``): new,
+    empty or an earlier campaign's, refused before any work otherwise. The
+    outputs are staged inside it and replace the earlier campaign only
+    when all are complete: an interrupted or failed campaign leaves the
+    previous result as it was; a second campaign on the same folder waits
+    for the first."""
     output_dir = Path(output_dir)
-    if output_dir.exists() and not output_dir.is_dir():
-        raise UserError(f"--out {output_dir} is invalid: it exists and is "
-                        "not a folder")
-    try:
-        staging = _staging_folder(output_dir)
-    except OSError as e:
-        raise UserError(f"cannot write the campaign into {output_dir}: "
-                        f"{e.strerror or e}") from None
-    try:
-        results = _run_campaign(staging, duration, models, jobs, b_model,
-                                progress)
-        _publish(staging, output_dir)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
+    with publish(output_dir, "campaign", replace=True) as staging:
+        results = _run_campaign(staging.root, duration, models, jobs,
+                                b_model, progress)
     results.output_dir = output_dir
     return results
 

@@ -20,6 +20,8 @@ import argparse
 import math
 import os
 import sys
+import time
+from contextlib import nullcontext
 from pathlib import Path
 
 from lift_drake.errors import UserError
@@ -32,14 +34,52 @@ is a bug and keeps its traceback."""
 MODELS_CHOICES = MODELS.names()
 
 
+MAX_POINTS = 10_000
+"""The most heights a statics or loads table takes (--points, --heights):
+a height costs up to a few ms; 1e9 of them exhausted the memory."""
+MAX_JOBS = 256
+"""The most worker processes a command starts (--jobs, --dask-local):
+each holds its own Drake (about 200 MB); a cluster larger than that is
+reached with --scheduler."""
+
+
+def _whole_number(maximum: int):
+    """An argparse type: a whole number from 1 to ``maximum``."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = 0
+        if not 1 <= value <= maximum:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is invalid: must be a whole number from 1 to "
+                f"{maximum:,}")
+        return value
+    return parse
+
+
 def _positive_int(text: str) -> int:
+    return _whole_number(MAX_POINTS)(text)
+
+
+def _jobs(text: str) -> int:
+    return _whole_number(MAX_JOBS)(text)
+
+
+def _check_heights(args) -> None:
+    if args.heights and len(args.heights) > MAX_POINTS:
+        raise UserError(f"--heights gives {len(args.heights):,} heights: at "
+                        f"most {MAX_POINTS:,}")
+
+
+def _finite_float(text: str) -> float:
     try:
-        value = int(text)
+        value = float(text)
     except ValueError:
-        value = 0
-    if value < 1:
+        value = math.nan
+    if not math.isfinite(value):
         raise argparse.ArgumentTypeError(
-            f"{text!r} is invalid: must be a whole number >= 1")
+            f"{text!r} is invalid: must be a finite number")
     return value
 
 
@@ -90,23 +130,23 @@ def _cmd_statics(args) -> None:
     from lift_drake.sizing import statics_rows, write_statics
 
     params = _lift_of(args.lift, args.params)
-    if args.out:
-        check_writable(Path(args.out) / "statics.csv")
-    rows = statics_rows(params, args.heights, args.points)
-    print(f"{params.stages} stage(s), {params.actuator.type}: the force "
-          "that holds the lift at rest (eq. 39) and the actuator's stroke")
-    print(statics_text(rows, params.actuator.symbol))
-    if args.out:
-        for path in write_statics(args.out, params, rows):
-            print(f"wrote {path}")
+    _check_heights(args)
+    with _output(args.out, "statics"):
+        rows = statics_rows(params, args.heights, args.points)
+        print(f"{params.stages} stage(s), {params.actuator.type}: the force "
+              "that holds the lift at rest (eq. 39) and the actuator's "
+              "stroke")
+        print(statics_text(rows, params.actuator.symbol))
+        if args.out:
+            for path in write_statics(args.out, params, rows):
+                print(f"wrote {path}")
 
 
 def _cmd_write_sdf(args) -> None:
     from lift_drake.sdf_model import write_lift_sdf
 
-    out = args.out
-    write_lift_sdf(_lift_of(args.lift, args.params), out)
-    print(f"wrote {out}")
+    write_lift_sdf(_lift_of(args.lift, args.params), args.out)
+    print(f"wrote {args.out}")
 
 
 def _cmd_campaign(args) -> None:
@@ -140,10 +180,17 @@ METRIC_ROWS = (  # (field, label, unit, format)
 )
 
 
+DESCENT_LABELS = {"rise_time": "fall time (10-90 %)",
+                  "maximum_overshoot": "overshoot below h_e"}
+"""The labels of the metrics a descent mirrors (``lift_drake.metrics``)."""
+
+
 def metrics_text(metrics) -> str:
     """The metrics of a run as an aligned table (Tables 8-9's digits)."""
     lines = []
     for name, label, unit, spec in METRIC_ROWS:
+        if metrics.descent:
+            label = DESCENT_LABELS.get(name, label)
         value = getattr(metrics, name)
         if value is None:
             continue
@@ -175,25 +222,44 @@ def _scenario_from(args, **changes):
 
 
 def _cmd_run(args) -> None:
+    from lift_drake.outputs import open_output
+
+    scenario = _scenario_from(args)
+    with open_output(args.out, "runs") as out:
+        if args.html and out.inside(args.html) is None:
+            from lift_drake.io import check_owned_file
+            from lift_drake.visualization import RECORDING_SIGNATURE
+
+            check_owned_file(args.html, RECORDING_SIGNATURE)
+        _run(args, scenario, out)
+
+
+def _announce_estimate(scenario, max_wall) -> None:
+    """Before a run: the wall time it will take, and why it is long."""
+    from lift_drake.simulation import estimate_wall_time, stiffness_note
+    from lift_drake.sweep import duration_text
+
+    estimate = estimate_wall_time(scenario)
+    if estimate > 5.0:
+        print(f"estimated run time: about {duration_text(estimate)} of wall "
+              "clock" + ("" if max_wall else
+                         " (--max-wall SECONDS bounds it)"),
+              file=sys.stderr)
+        note = stiffness_note(scenario)
+        if note:
+            _warn(note)
+
+
+def _run(args, scenario, out) -> None:
     from lift_drake.errors import RunError
     from lift_drake.metrics import run_metrics
     from lift_drake.models import model_class
-    from lift_drake.simulation import estimate_wall_time, simulate
+    from lift_drake.simulation import simulate
 
-    scenario = _scenario_from(args)
-    out = Path(args.out)
     label = f"{scenario.name}_{scenario.model}"
-    csv = out / f"{label}.csv"
-    check_writable(csv)
-    if args.html:
-        check_writable(Path(args.html))
     for note in scenario.warnings():
         _warn(note)
-    estimate = estimate_wall_time(scenario)
-    if estimate > 5.0:
-        print(f"estimated run time: about {estimate:.0f} s of wall clock"
-              + ("" if args.max_wall else " (--max-wall SECONDS bounds it)"),
-              file=sys.stderr)
+    _announce_estimate(scenario, args.max_wall)
     meshcat = None
     if args.meshcat or args.html:
         from lift_drake.visualization import quiet_meshcat
@@ -209,8 +275,8 @@ def _cmd_run(args) -> None:
                           max_wall=args.max_wall, progress=_progress)
     except RunError as e:
         if e.partial is not None and len(e.partial.time):
-            partial = out / f"{label}.partial.csv"
-            e.partial.write_csv(partial)
+            partial = out.write_text(f"{label}.partial.csv",
+                                     e.partial.to_csv_text())
             e.args = (f"{e.args[0]} (the time histories up to t = "
                       f"{e.partial.time[-1]:.4g} s are in {partial})",)
         raise
@@ -222,16 +288,21 @@ def _cmd_run(args) -> None:
         from lift_drake.visualization import animate
 
         animate(result, meshcat)
-    result.write_csv(csv)
+    csv = out.write_text(f"{label}.csv", result.to_csv_text())
+    out.remove(f"{label}.partial.csv")      # an earlier failed run's
     metrics = run_metrics(result)
     print(f"{scenario.name} on the {model_class(scenario.model).label}, "
           f"{scenario.duration:g} s simulated:")
     print(metrics_text(metrics))
+    for note in result.warnings():
+        _warn(note)
     print(f"wrote {csv}")
     if args.html:
-        from lift_drake.io import write_text_atomic
+        from lift_drake.visualization import (RECORDING_SIGNATURE,
+                                              recording_html)
 
-        write_text_atomic(args.html, meshcat.StaticHtml())
+        out.write_named(args.html, recording_html(meshcat),
+                        RECORDING_SIGNATURE)
         print(f"wrote {args.html} (a self-contained meshcat recording)")
 
 
@@ -239,33 +310,45 @@ def _cmd_analyze(args) -> None:
     from lift_drake.analysis import analyze_loop, write_analysis
 
     scenario = _scenario_from(args)
-    out = Path(args.out)
-    check_writable(out / f"{scenario.name}_loop.json")
-    analysis = analyze_loop(scenario)
-    print(analysis.to_text())
-    for path in write_analysis(analysis, out):
-        print(f"wrote {path}")
+    with _output(args.out, "analysis"):
+        analysis = analyze_loop(scenario)
+        print(analysis.to_text())
+        for path in write_analysis(analysis, args.out):
+            print(f"wrote {path}")
 
 
 def _cmd_tune(args) -> int:
     from lift_drake.tuning import load_spec, tune, write_tuning
 
+    from lift_drake.sweep import duration_text
+
     spec, folder = load_spec(args.spec)
-    out = Path(args.out)
-    check_writable(out / f"{spec.name}_tuned.yaml")
+    with _output(args.out, "tuning"):
+        tty = sys.stderr.isatty()
+        start = time.perf_counter()
+        last = [0.0]
 
-    tty = sys.stderr.isatty()
+        def log(count, budget, margin, best):
+            now = time.perf_counter()
+            if not (tty or now - last[0] > 5 or count == budget):
+                return
+            last[0] = now
+            eta = (now - start) / count * (budget - count)
+            print(f"  candidate {count}/{budget}: margin {margin:+.4f}, "
+                  f"best so far {best:+.4f}, about {duration_text(eta)} "
+                  "to go (and the checks)", end="\r" if tty else "\n",
+                  file=sys.stderr, flush=True)
 
-    def log(count, margin):
-        if tty or count % 10 == 0:
-            print(f"  candidate {count:3d}: smallest margin {margin:+.4f}",
-                  end="\r" if tty else "\n", file=sys.stderr, flush=True)
-
-    result = tune(spec, folder, log=log)
-    print(result.to_text())
-    for path in write_tuning(result, out, folder):
-        print(f"wrote {path}")
-    return 0 if result.verified else 1
+        result = tune(spec, folder, log=log, max_wall=args.max_wall)
+        if tty:
+            print(file=sys.stderr)
+        print(result.to_text())
+        for path in write_tuning(result, args.out, folder):
+            print(f"wrote {path}")
+    if result.unchecked and not result.fails_a_check:
+        _warn("not checked: " + ", ".join(result.unchecked) + " (the "
+              "--max-wall budget stopped those runs; give a longer one)")
+    return 1 if result.fails_a_check else 0
 
 
 def _cmd_loads(args) -> None:
@@ -283,8 +366,7 @@ def _cmd_loads(args) -> None:
         raise UserError("lift-drake loads takes the paper's lift (the "
                         "scenario's lift parameters), not a mechanism file")
     lift = scenario.lift
-    out = Path(args.out)
-    check_writable(out / "loads_summary.json")
+    _check_heights(args)
     if args.heights:
         heights = args.heights
         for h in heights:
@@ -292,65 +374,68 @@ def _cmd_loads(args) -> None:
     else:
         heights = np.linspace(lift.physical.initial_height,
                               lift.physical.final_height, args.points)
-    statics = [static_loads(lift, float(h), args.actuation)
-               for h in heights]
-    static = static_rows(statics)
-    run = None
-    if args.actuation == "front":
-        print(f"running {scenario.name} on the {scenario.model} model for "
-              f"its joint forces ...", file=sys.stderr)
-        run = run_rows(simulate(scenario, progress=_progress))
-    else:
-        print("--actuation shared is a static load case (the models are "
-              "actuated on the front roller): no run", file=sys.stderr)
-    note = (f"actuation {args.actuation}; minimum-norm multipliers of an "
-            "overconstrained lift (lift_drake.loads)")
-    print(summary_text(summary(static, run)))
-    for path in write_loads(out, static, run, note):
-        print(f"wrote {path}")
+    with _output(args.out, "loads"):
+        statics = [static_loads(lift, float(h), args.actuation)
+                   for h in heights]
+        static = static_rows(statics)
+        run = None
+        if args.actuation == "front":
+            print(f"running {scenario.name} on the {scenario.model} model "
+                  "for its joint forces ...", file=sys.stderr)
+            _announce_estimate(scenario, None)
+            run = run_rows(simulate(scenario, progress=_progress))
+        else:
+            print("--actuation shared is a static load case (the models are "
+                  "actuated on the front roller): no run", file=sys.stderr)
+        note = (f"actuation {args.actuation}; minimum-norm multipliers of an "
+                "overconstrained lift (lift_drake.loads)")
+        print(summary_text(summary(static, run)))
+        for path in write_loads(args.out, static, run, note):
+            print(f"wrote {path}")
 
 
 def _cmd_sweep(args) -> None:
     from lift_drake.sweep import (DaskExecutor, LocalExecutor,
                                   SerialExecutor, load_sweep_spec, run_sweep)
 
+    from lift_drake.outputs import open_output
+    from lift_drake.sweep import check_scheduler_address, sweep_settings
+
     spec, folder = load_sweep_spec(args.spec)
     out = Path(args.out) if args.out else Path("output/sweeps") / spec.name
-    check_writable(out / "results.csv")
     if args.scheduler:
-        executor = DaskExecutor(address=args.scheduler)
+        check_scheduler_address(args.scheduler)
+    if args.scheduler:
+        def executor():
+            return DaskExecutor(address=args.scheduler)
     elif args.dask_local:
-        executor = DaskExecutor(workers=args.dask_local)
+        def executor():
+            return DaskExecutor(workers=args.dask_local)
     else:
         from lift_drake.simulation import default_jobs
 
         jobs = args.jobs or default_jobs()
-        executor = SerialExecutor() if jobs == 1 else LocalExecutor(jobs)
-    accuracy = ("the base scenario's accuracy" if spec.accuracy is None
-                else f"accuracy {spec.accuracy:g} (continuous models)")
-    print(f"sweep {spec.name} on {executor.label}, {accuracy}",
-          file=sys.stderr)
-    rows = run_sweep(spec, folder, out, executor, resume=args.resume)
+
+        def executor():
+            return SerialExecutor() if jobs == 1 else LocalExecutor(jobs)
+    with open_output(out, "sweep"):
+        print(f"sweep {spec.name}: {sweep_settings(spec, folder)}",
+              file=sys.stderr)
+        rows = run_sweep(spec, folder, out, executor, resume=args.resume)
     failed = sum(r["status"] != "ok" for r in rows)
     print(f"{len(rows)} cases, {failed} failed; wrote {out}/results.csv, "
           "summary.md and the figures")
 
 
-def check_writable(path: Path) -> None:
-    """Raises a one-line OutputError unless ``path`` can be written: its
-    folder exists or can be made, and is writable."""
-    from lift_drake.errors import UserError
+def _output(folder, kind):
+    """The output folder ``folder`` of ``kind`` open (checked, marked and
+    locked: ``lift_drake.outputs``) for the whole command, before any of
+    its work; nothing when ``folder`` is None (statics without --out)."""
+    if folder is None:
+        return nullcontext()
+    from lift_drake.outputs import open_output
 
-    folder = path.parent
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as e:
-        raise UserError(f"cannot write {path}: {e.strerror} ({folder})") \
-            from None
-    if path.is_dir():
-        raise UserError(f"cannot write {path}: it is a folder")
-    if not os.access(folder, os.W_OK):
-        raise UserError(f"cannot write {path}: {folder} is not writable")
+    return open_output(folder, kind)
 
 
 def _add_params_argument(parser) -> None:
@@ -385,7 +470,7 @@ def build_parser() -> argparse.ArgumentParser:
                           default="plant",
                           help="model of cases B1-B3, Table 9 (default: "
                           "plant; the paper used its redundant model)")
-    campaign.add_argument("--jobs", type=_positive_int,
+    campaign.add_argument("--jobs", type=_jobs,
                           help="worker processes (default: one per core)")
     campaign.set_defaults(func=_cmd_campaign)
 
@@ -431,6 +516,9 @@ def build_parser() -> argparse.ArgumentParser:
                       help="folder of <name>_tuned.yaml (a scenario for "
                       "'lift-drake run'), <name>_tuning.json and .txt "
                       "(default: output/tuning)")
+    tune.add_argument("--max-wall", type=_positive_float, metavar="SECONDS",
+                      help="stop any check of the winner after this much "
+                      "wall-clock time (it is reported as not checked)")
     tune.set_defaults(func=_cmd_tune)
 
     loads = sub.add_parser(
@@ -442,7 +530,7 @@ def build_parser() -> argparse.ArgumentParser:
         where=lambda model: model.gives_loads),
         default="redundant", help="the model of the run (default: "
         "redundant, Section 5, whose multipliers give every joint)")
-    loads.add_argument("--heights", type=float, nargs="+",
+    loads.add_argument("--heights", type=_finite_float, nargs="+",
                        help="static heights (m; default: --points from "
                        "h_0 to h_e)")
     loads.add_argument("--points", type=_positive_int, default=15,
@@ -466,10 +554,10 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--out", help="results folder (default: "
                        "output/sweeps/<name>)")
     backend = sweep.add_mutually_exclusive_group()
-    backend.add_argument("--jobs", type=_positive_int,
+    backend.add_argument("--jobs", type=_jobs,
                          help="local worker processes (default: one per "
                          "core)")
-    backend.add_argument("--dask-local", type=_positive_int, metavar="N",
+    backend.add_argument("--dask-local", type=_jobs, metavar="N",
                          help="start a Dask LocalCluster of N workers")
     backend.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                          help="run on an existing Dask scheduler")
@@ -489,7 +577,7 @@ def build_parser() -> argparse.ArgumentParser:
     statics = sub.add_parser("statics", help="actuator force holding the "
                              "lift (eq. 39) and stroke over its range")
     _add_lift_arguments(statics)
-    statics.add_argument("--heights", type=float, nargs="+",
+    statics.add_argument("--heights", type=_finite_float, nargs="+",
                          help="platform heights (m), each in (0, N L)")
     statics.add_argument("--points", type=_positive_int, default=11,
                          help="evenly spaced heights from h_0 to h_e when "
@@ -515,27 +603,112 @@ EXIT_STATUSES = {0: "success",
                  3: "the run failed as a run: it diverged, left the lift's "
                  "range, opened its closures, hit --max-wall or Drake's "
                  "solver failed (one line says when and why)",
-                 130: "interrupted (Ctrl-C)", 143: "terminated (SIGTERM)"}
-"""The command line's exit statuses (README)."""
-
-
+                 129: "stopped by SIGHUP", 130: "stopped by SIGINT (Ctrl-C)",
+                 131: "stopped by SIGQUIT", 143: "stopped by SIGTERM"}
+"""The command line's exit statuses (README): a signal ends a command with
+128 + its number (``errors.STOP_SIGNALS``)."""
 def _one_line(error: BaseException) -> str:
     return " ".join(str(error).split())
 
 
-def _terminate(signum, frame):
-    raise SystemExit(143)    # unwinds: temporary folders and workers go
+def _stop(signum, frame):
+    from lift_drake.errors import Stopped
+
+    raise Stopped(signum)    # unwinds: temporary folders and workers go
+
+
+class QuietStream:
+    """sys.stdout or sys.stderr that goes on silently when its reader is
+    gone (``| head``: a closed pipe) or the stream is closed: what a
+    command computes, writes and returns must not depend on whether
+    anyone reads its messages. The first failed write points the file
+    descriptor at /dev/null, so no later write or the interpreter's last
+    flush fails again."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def _silence(self) -> None:
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, self._stream.fileno())
+            os.close(devnull)
+        except (OSError, ValueError, AttributeError):
+            self._stream = None
+
+    def write(self, text):
+        if self._stream is not None:
+            try:
+                return self._stream.write(text)
+            except (BrokenPipeError, ValueError, OSError):
+                self._silence()
+        return len(text)
+
+    def flush(self):
+        if self._stream is not None:
+            try:
+                self._stream.flush()
+            except (BrokenPipeError, ValueError, OSError):
+                self._silence()
+                try:
+                    if self._stream is not None:
+                        self._stream.flush()
+                except (OSError, ValueError):
+                    self._stream = None
+
+    def isatty(self) -> bool:
+        try:
+            return self._stream is not None and self._stream.isatty()
+        except (ValueError, OSError):
+            return False
+
+    def fileno(self) -> int:
+        if self._stream is None:
+            raise OSError("the stream is closed")
+        return self._stream.fileno()
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+def guard_standard_streams() -> None:
+    """Standard file descriptors that were closed (``>&-``) are opened on
+    /dev/null, so that no file the command opens gets their numbers; then
+    sys.stdout and sys.stderr become QuietStreams."""
+    import io
+
+    for fd in (0, 1, 2):
+        try:
+            os.fstat(fd)
+        except OSError:
+            opened = os.open(os.devnull, os.O_RDWR)
+            if opened != fd:
+                os.dup2(opened, fd)
+                os.close(opened)
+    for name, fd in (("stdout", 1), ("stderr", 2)):
+        stream = getattr(sys, name)
+        if stream is None:
+            stream = io.TextIOWrapper(open(fd, "wb", closefd=False),
+                                      line_buffering=True)
+        if not isinstance(stream, QuietStream):
+            setattr(sys, name, QuietStream(stream))
 
 
 def main(argv=None) -> int:
     import signal
 
-    from lift_drake.errors import RunError
+    from lift_drake.errors import STOP_SIGNALS, RunError, Stopped
 
+    guard_standard_streams()
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:           # --help, or a usage error (2)
+        sys.stdout.flush()
+        return int(e.code or 0)
     if threading_is_main():
-        signal.signal(signal.SIGTERM, _terminate)
+        for name in STOP_SIGNALS:
+            signal.signal(getattr(signal, name), _stop)
     try:
         status = args.func(args) or 0
         sys.stdout.flush()
@@ -545,11 +718,6 @@ def main(argv=None) -> int:
     except RunError as e:
         print(f"lift-drake: run failed: {_one_line(e)}", file=sys.stderr)
         return 3
-    except BrokenPipeError:
-        # The reader went away (``| head``): end quietly.
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        return 0
     except OSError as e:
         # The environment: a full disk, a read-only folder, a permission.
         where = f" ({e.filename})" if e.filename else ""
@@ -557,8 +725,12 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("lift-drake: interrupted", file=sys.stderr)
-        return 130
+        print("lift-drake: stopped by SIGINT (Ctrl-C)", file=sys.stderr)
+        return 128 + signal.SIGINT
+    except Stopped as e:
+        print(f"lift-drake: stopped by {signal.Signals(e.signum).name}",
+              file=sys.stderr)
+        return 128 + e.signum
     return status
 
 

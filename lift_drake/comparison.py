@@ -141,14 +141,15 @@ def figure(rows):
 
 
 def write_comparison(rows, folder) -> list[Path]:
-    """comparison.md, comparison.json and comparison.png in ``folder``."""
+    """comparison.md, comparison.json and comparison.png, published
+    together into the output folder ``folder`` (``lift_drake.outputs``)."""
     from lift_drake.figures import save_figure
-    from lift_drake.io import write_text_atomic
+    from lift_drake.outputs import publish
 
-    folder = Path(folder)
-    paths = [write_text_atomic(folder / "comparison.md", table(rows) + "\n"),
-             write_text_atomic(folder / "comparison.json", json.dumps(
-                 [{"case": case.label, **metrics.as_dict()}
-                  for case, _, metrics in rows], indent=2))]
-    save_figure(figure(rows), folder / "comparison.png")
-    return paths + [folder / "comparison.png"]
+    with publish(folder, "comparison") as staging:
+        staging.write_text("comparison.md", table(rows) + "\n")
+        staging.write_text("comparison.json", json.dumps(
+            [{"case": case.label, **metrics.as_dict()}
+             for case, _, metrics in rows], indent=2))
+        save_figure(figure(rows), staging.file("comparison.png"))
+    return staging.published()

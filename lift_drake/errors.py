@@ -30,3 +30,29 @@ class RunError(Exception):
     def __init__(self, message: str, partial=None):
         super().__init__(message)
         self.partial = partial
+
+
+class OutOfTime(RunError):
+    """A run stopped by its wall-clock budget (``--max-wall``): not a
+    failure of the run's physics, and not a verdict on it (a tuner reports
+    its check as not done, never as failing the specification)."""
+
+
+STOP_SIGNALS = ("SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2",
+                "SIGALRM", "SIGVTALRM", "SIGPROF", "SIGXCPU", "SIGXFSZ")
+"""The signals whose default action ends a process and that a command
+catches to stop cleanly (``Stopped``; SIGINT is Python's
+KeyboardInterrupt, handled the same way; SIGKILL cannot be caught)."""
+
+
+class Stopped(BaseException):
+    """The process was told to stop by a signal (SIGTERM, SIGHUP, SIGQUIT;
+    SIGINT stays Python's KeyboardInterrupt). A BaseException, like
+    KeyboardInterrupt, so that no ``except Exception`` (nor a handler of
+    Drake's failures, which come as RuntimeError or SystemExit) takes it
+    for a failure: it unwinds every command, which removes its temporary
+    files and workers, and the command line exits with 128 + ``signum``."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum

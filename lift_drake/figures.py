@@ -40,12 +40,33 @@ TRANSIENT = 0.5
 its work in the first 0.3 s of the 10 s runs."""
 
 
-def save_figure(figure, filename) -> None:
-    """Saves ``figure`` as PNG atomically and closes it."""
+PNG_SIGNATURE = b"lift_drake"
+"""What every PNG of ours carries in its 'Software' text chunk, near its
+start: how ``io.write_owned_file`` recognises a figure it may replace."""
+
+
+def figure_png(figure) -> bytes:
+    """``figure`` as PNG bytes (closing it), signed in its 'Software'
+    text chunk."""
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110)
+    figure.savefig(buffer, format="png", dpi=110,
+                   metadata={"Software": PNG_SIGNATURE.decode()})
     plt.close(figure)
-    write_bytes_atomic(filename, buffer.getvalue())
+    return buffer.getvalue()
+
+
+def save_figure(figure, filename) -> None:
+    """Saves ``figure`` as PNG atomically and closes it (inside an output
+    folder or its staging: ``lift_drake.outputs``)."""
+    write_bytes_atomic(filename, figure_png(figure))
+
+
+def save_figure_file(figure, filename) -> None:
+    """Saves ``figure`` to a file named on the command line: atomically,
+    replacing only a figure of ours (``io.write_owned_file``)."""
+    from lift_drake.io import write_owned_file
+
+    write_owned_file(filename, figure_png(figure), PNG_SIGNATURE)
 
 
 def _style(axis, label: str, ylabel: str | None) -> None:

@@ -442,31 +442,35 @@ def loads_figure(rows, xlabel: str, title: str):
 
 def write_loads(folder, static, run=None, note: str = "") -> list:
     """loads_static.csv, loads_summary.json, loads_static.png and, with a
-    run, loads_run.csv and loads_run.png, each whole or not at all."""
+    run, loads_run.csv and loads_run.png, published together into the
+    output folder ``folder`` (``lift_drake.outputs``); a study without a
+    run removes the run files of an earlier one."""
     import json
-    from pathlib import Path
 
     from lift_drake.figures import save_figure
-    from lift_drake.io import write_text_atomic
+    from lift_drake.outputs import open_output
 
-    folder = Path(folder)
     data = summary(static, run)
     data["note"] = note
-    paths = [write_text_atomic(folder / "loads_static.csv",
-                               _csv(static, "height")),
-             write_text_atomic(folder / "loads_summary.json",
-                               json.dumps(data, indent=2) + "\n")]
-    save_figure(loads_figure(static, "platform height h (m)",
-                             "static joint forces (eq. 39 held)"),
-                folder / "loads_static.png")
-    paths.append(folder / "loads_static.png")
-    if run:
-        paths.append(write_text_atomic(folder / "loads_run.csv",
-                                       _csv(run, "time")))
-        save_figure(loads_figure(run, "t (s)", "joint forces along the "
-                                 "run"), folder / "loads_run.png")
-        paths.append(folder / "loads_run.png")
-    return paths
+    with open_output(folder, "loads") as out:
+        with out.transaction() as staging:
+            staging.write_text("loads_static.csv", _csv(static, "height"))
+            staging.write_text("loads_summary.json",
+                               json.dumps(data, indent=2) + "\n")
+            save_figure(loads_figure(static, "platform height h (m)",
+                                     "static joint forces (eq. 39 held)"),
+                        staging.file("loads_static.png"))
+            if run:
+                staging.write_text("loads_run.csv", _csv(run, "time"))
+                save_figure(loads_figure(run, "t (s)", "joint forces along "
+                                         "the run"),
+                            staging.file("loads_run.png"))
+        if not run:
+            for name in ("loads_run.csv", "loads_run.png"):
+                out.remove(name)
+    return [out.path / name for name in (
+        "loads_static.csv", "loads_summary.json", "loads_static.png",
+        *(("loads_run.csv", "loads_run.png") if run else ()))]
 
 
 def summary_text(data: dict) -> str:

@@ -10,6 +10,16 @@ For a response y(t) with final (target) value y_e:
 * settling time = the last time |y - y_e| > 0.05 y_e;
 * steady-state error = |y(T_s) - y_e| at the end of the run.
 
+A lift also lowers (h_e below h_0). The paper defines its metrics for a
+raise only; for a descent they are mirrored about the travel:
+
+* rise time: the fall time, the time from 10 % to 90 % of the travel
+  (h_0 - h_e), first passages (``travel_time``);
+* maximum overshoot: how far the platform goes below h_e,
+  (h_e - min y) / y_e x 100 %;
+* settling time and steady-state error: as for a raise (the band is
+  5 % of h_e either way).
+
 Crossing times are interpolated linearly between samples.
 """
 
@@ -42,6 +52,27 @@ def rise_time(t, y, final_value) -> float:
 def maximum_overshoot(y, final_value) -> float:
     """(max y - y_e) / y_e x 100 (%); negative if y never reaches y_e."""
     return float((np.max(y) - final_value) / final_value * 100.0)
+
+
+def travel_time(t, y, start: float, final: float, low: float = 0.1,
+                high: float = 0.9) -> float:
+    """The time from the first passage of y through start + low (final -
+    start) to its first passage through start + high (final - start), in
+    either direction (the fall time of a descent); NaN if never."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    sign = 1.0 if final >= start else -1.0
+    travel = final - start
+    return _first_reach(t, sign * y, sign * (start + high * travel)) - \
+        _first_reach(t, sign * y, sign * (start + low * travel))
+
+
+def overshoot(y, start: float, final: float) -> float:
+    """The maximum overshoot (%) of a motion from ``start`` to ``final``:
+    the paper's past y_e for a raise, below y_e for a descent, both in
+    percent of y_e (the module docstring)."""
+    if final >= start:
+        return maximum_overshoot(y, final)
+    return float((final - np.min(y)) / final * 100.0)
 
 
 def settling_time(t, y, final_value, band: float = 0.05) -> float:
@@ -91,6 +122,10 @@ class RunMetrics:
     """max |F_c| (N)."""
     max_constraint_violation: float | None = None
     """m; plant only."""
+    descent: bool = False
+    """The run lowers the platform (h_e below the start): rise_time is then
+    the fall time over 10-90 % of the travel and maximum_overshoot how far
+    it goes below h_e (the module docstring)."""
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -98,14 +133,19 @@ class RunMetrics:
 
 def run_metrics(result) -> RunMetrics:
     """The metrics of a ``RunResult`` for the platform height h, target
-    h_e = lift.physical.final_height."""
+    h_e = lift.physical.final_height, from the run's start height (a
+    descent's mirrored: the module docstring)."""
     h_e = result.scenario.lift.physical.final_height
+    start = result.scenario.start_height
     t, h = result.time, result["h"]
     violation = result.constraint_violation
+    descent = h_e < start
     return RunMetrics(
         scenario=result.scenario.name, model=result.scenario.model,
-        rise_time=rise_time(t, h, h_e),
-        maximum_overshoot=maximum_overshoot(h, h_e),
+        rise_time=(travel_time(t, h, start, h_e) if descent
+                   else rise_time(t, h, h_e)),
+        maximum_overshoot=overshoot(h, start, h_e),
+        descent=descent,
         settling_time=settling_time(t, h, h_e),
         steady_state_error=steady_state_error(h, h_e),
         computational_time=result.wall_time,
@@ -151,9 +191,11 @@ def motion_metrics(result, plan) -> MotionMetrics:
     reference = np.array([plan.value(min(max(time, plan.start_time()),
                                          end))[0, 0] for time in t])
     power = np.abs(force * result["actuator_speed"])
+    start = result.scenario.start_height
     return MotionMetrics(
-        rise_time=rise_time(t, h, h_e),
-        maximum_overshoot=maximum_overshoot(h, h_e),
+        rise_time=(travel_time(t, h, start, h_e) if h_e < start
+                   else rise_time(t, h, h_e)),
+        maximum_overshoot=overshoot(h, start, h_e),
         settling_time=settling_time(t, h, h_e),
         peak_force=float(np.max(np.abs(force))),
         peak_force_rate=float(np.max(np.abs(np.gradient(force, t)))),

@@ -264,6 +264,14 @@ class LoadPlacement:
         return self.tilt_stiffness == math.inf
 
 
+MAX_MOUNT_TILT = 0.1
+"""rad: the largest static tilt of a compliant load mount
+(``LoadPlacement.tilt_stiffness``): it lumps small elastic deflections of
+the bars, pins and deck; 0.1 rad (5.7 degrees) is far beyond any a
+platform is built to (a few mrad), and beyond it the mount's springs
+would have to hold a load that slides off."""
+
+
 ACTUATOR_TYPES = ("roller", "cylinder")
 
 
@@ -407,10 +415,31 @@ class LiftParameters:
         self.control.validate()
         self.friction.validate()
         self.load.validate(self.geometry)
+        self._check_mount()
         self.actuator.validate(self.L)
         if self.actuator.type == "cylinder":
             self._check_cylinder()
         return self
+
+    def _check_mount(self) -> None:
+        """A compliant load mount stiff enough to hold its load: the
+        deck's static tilt about each axis, the root of k_t phi = m_l g e
+        cos(phi) (e the load's offset across that axis), at most
+        MAX_MOUNT_TILT; a softer mount tips the deck over (the rest
+        state's Newton iteration found no root)."""
+        load = self.load
+        if load.is_rigid:
+            return
+        weight = self.inertia.load_mass * self.g
+        needed = weight * max(abs(load.offset_x), abs(load.offset_y)) \
+            * math.cos(MAX_MOUNT_TILT) / MAX_MOUNT_TILT
+        if load.tilt_stiffness < needed:
+            raise LiftParameterError(
+                f"load.tilt_stiffness = {load.tilt_stiffness:g} N m/rad is "
+                f"too soft to hold the load: {self.inertia.load_mass:g} kg "
+                f"at ({load.offset_x:g}, {load.offset_y:g}) m off centre "
+                f"would tilt the deck by more than {MAX_MOUNT_TILT:g} rad; "
+                f"the mount holds it from k_t = {needed:.4g} N m/rad")
 
     def _check_cylinder(self) -> None:
         """dl/dtheta > 0 and closed <= l <= open from h_0 to h_e."""

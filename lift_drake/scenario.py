@@ -28,6 +28,7 @@ from lift_drake.errors import UserError
 from lift_drake.models import MODELS, check_mechanism_file
 from lift_drake.parameters import LiftParameterError, LiftParameters, \
     check_height, check_nonnegative, check_positive
+from lift_drake.outputs import check_name
 from lift_drake.paths import SCENARIO_DIR
 
 
@@ -55,11 +56,33 @@ cenic integrates MultibodyPlants only)."""
 FIXED_STEP_SCHEMES = ("runge_kutta2", "explicit_euler", "semi_explicit_euler")
 """Drake's schemes without error control: they take steps of
 max_step_size (capped at the stability limit) whatever the accuracy."""
+PLAUSIBLE_FORCE = 1e7
+"""N: beyond this a holding or peak actuator force is warned about as
+implausible (10 MN; the largest hydraulic cylinders of mobile machines
+deliver a few MN, the paper's lift is held by 1.1e5 N and its case B3
+peaks at 2e6 N)."""
+PEAK_TO_HOLDING = 10.0
+"""A run whose peak force exceeds this many times the largest holding
+force of its travel is warned about (the paper's PD on a lift it was not
+designed for: 38 times; on its own lift, cases A1 and B1: 7 times, B3:
+18 times)."""
 MAX_SAMPLES = 1_000_000
 """The most output samples a run may record (100 s at Table 7's 1 ms)."""
 BYTES_PER_SAMPLE = 8 * 40
 """Memory per sample, about: the recorded columns and the plant's logged
 state, 8 bytes each."""
+
+
+def _round_up(x: float, digits: int = 3) -> float:
+    """``x`` rounded up to ``digits`` significant digits: a suggested
+    bound that is itself valid."""
+    exponent = math.floor(math.log10(x)) - digits + 1
+    return math.ceil(x / 10**exponent) * 10**exponent
+
+
+def _round_down(x: float, digits: int = 3) -> float:
+    exponent = math.floor(math.log10(x)) - digits + 1
+    return math.floor(x / 10**exponent) * 10**exponent
 
 
 def check_simulator_config(config: SimulatorConfig) -> None:
@@ -151,6 +174,7 @@ class Scenario:
         """Raises LiftParameterError naming the first invalid field."""
         prefix = f"scenario {self.name!r}: "
         try:
+            check_name("name", self.name)
             model = MODELS.get(self.model)
             controller = CONTROLLERS.get(self.controller)
             check_mechanism_file(model, self)
@@ -196,14 +220,18 @@ class Scenario:
                 raise LiftParameterError(
                     f"output_period = {self.output_period!r} is invalid: "
                     f"must be <= duration = {self.duration!r}")
-            samples = self.duration / self.output_period + 1
+            # As many as simulation.output_times gives.
+            samples = math.floor(self.duration / self.output_period
+                                 + 1e-9) + 1
             if samples > MAX_SAMPLES:
                 gib = samples * BYTES_PER_SAMPLE / 2**30
+                period = _round_up(self.duration / (MAX_SAMPLES - 1))
                 raise LiftParameterError(
                     f"duration = {self.duration!r} s with output_period = "
                     f"{self.output_period!r} s gives {samples:,.0f} samples "
                     f"(about {gib:,.1f} GiB): at most {MAX_SAMPLES:,} (e.g. "
-                    f"output_period >= {self.duration / (MAX_SAMPLES - 1):.3g}"
+                    f"output_period = {period:g} s, or duration <= "
+                    f"{_round_down(self.output_period * (MAX_SAMPLES - 1)):g}"
                     " s)")
             check_simulator_config(self.simulator)
             if not model.is_discrete and self.simulator.integration_scheme \
@@ -232,11 +260,19 @@ class Scenario:
                 "it takes fixed steps of max_step_size (capped at the loop's "
                 "stability limit) and ignores accuracy, so its error is not "
                 "bounded; runge_kutta5 is the default")
-        if self.actuator is not None:
-            from lift_drake.design import peak_holding_force
+        from lift_drake.design import peak_holding_force
 
-            holding, where = peak_holding_force(
-                self.lift, self.start_height, self.lift.physical.final_height)
+        holding, where = peak_holding_force(
+            self.lift, self.start_height, self.lift.physical.final_height)
+        if holding > PLAUSIBLE_FORCE:
+            notes.append(
+                f"the force that holds the lift reaches {holding:.4g} N "
+                f"(eq. 39) at h = {where:g} m, beyond {PLAUSIBLE_FORCE:g} N, "
+                "more than a scissor lift's actuator plausibly delivers: "
+                f"check lift.inertia.load_mass = "
+                f"{self.lift.inertia.load_mass:g} kg and "
+                f"lift.geometry.stages = {self.lift.stages}")
+        if self.actuator is not None:
             if self.actuator.max_force < holding:
                 notes.append(
                     f"actuator.max_force = {self.actuator.max_force:g} N is "

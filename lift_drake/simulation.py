@@ -26,7 +26,7 @@ import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from lift_drake.diagram import LiftDiagram, build_diagram
-from lift_drake.errors import RunError, UserError
+from lift_drake.errors import OutOfTime, RunError, UserError
 from lift_drake.io import write_text_atomic
 from lift_drake.models import MODELS
 from lift_drake.scenario import Scenario
@@ -87,6 +87,33 @@ class RunResult:
 
     def signal(self, name: str) -> np.ndarray | None:
         return self.signals.get(name)
+
+    def warnings(self) -> list[str]:
+        """What the run did that is legal but probably not meant: a peak
+        force far beyond the force that holds the lift (and why the
+        paper's controller gives one), or beyond any plausible actuator
+        (``scenario.PEAK_TO_HOLDING``, ``scenario.PLAUSIBLE_FORCE``)."""
+        from lift_drake.design import peak_holding_force
+        from lift_drake.scenario import PEAK_TO_HOLDING, PLAUSIBLE_FORCE
+
+        scenario = self.scenario
+        notes = []
+        peak = float(np.max(np.abs(self.lift_force)))
+        holding, _ = peak_holding_force(scenario.lift, scenario.start_height,
+                                        scenario.lift.physical.final_height)
+        if peak > PEAK_TO_HOLDING * holding:
+            note = (f"the peak actuator force {peak:.4g} N is "
+                    f"{peak / holding:.3g} times the largest force that "
+                    f"holds the lift on its travel ({holding:.4g} N, eq. 39)")
+            from lift_drake.controllers import CONTROLLERS
+
+            advice = CONTROLLERS.get(scenario.controller).peak_force_advice
+            notes.append(note + (f": {advice}" if advice else ""))
+        if peak > PLAUSIBLE_FORCE:
+            notes.append(f"the peak actuator force {peak:.4g} N is beyond "
+                         f"{PLAUSIBLE_FORCE:g} N, more than a scissor lift's "
+                         "actuator plausibly delivers")
+        return notes
 
     @property
     def lift_state(self) -> np.ndarray:
@@ -175,18 +202,114 @@ REFERENCE_STEP = 0.0239
 the step at which the models' ``expected_cost`` was measured."""
 
 
+def friction_rate(scenario: Scenario) -> float:
+    """1/s: how fast the guides' regularized Coulomb friction damps the
+    lift near rest, where its slope is steepest: 4 F_C / eps on the
+    rollers' speed (``parameters.Friction``), reflected to theta over the
+    equivalent inertia at h_0 (eq. 48); 0 without friction. An explicit
+    integrator's step must stay below its stability interval over it
+    whenever the lift is near rest."""
+    from lift_drake.design import equivalent_inertia
+
+    lift = scenario.lift
+    friction = lift.friction
+    if friction.coulomb <= 0:
+        return 0.0
+    theta = lift.theta_of_height(scenario.start_height)
+    lever = lift.L * math.sin(theta)          # ds/dtheta of the rollers
+    return (4 * friction.coulomb / friction.regularization * lever**2
+            / equivalent_inertia(lift, theta))
+
+
+def estimated_step(scenario: Scenario) -> float:
+    """The step (s) a continuous model's explicit integrator can take on
+    the run's stiffest part: its step cap (``stable_step``,
+    max_step_size) or, near rest, the guide friction's stability limit
+    (``friction_rate``)."""
+    cap = min(scenario.simulator.max_step_size, stable_step(scenario))
+    interval = STABILITY_INTERVALS.get(scenario.simulator.integration_scheme)
+    rate = friction_rate(scenario)
+    if interval is not None and rate > 0:
+        cap = min(cap, STABILITY_FRACTION * interval / rate)
+    return cap
+
+
 def estimate_wall_time(scenario: Scenario) -> float:
     """A rough wall-clock estimate of a run (s), before it starts: the
     model's measured cost per simulated second at case B1's settings,
     scaled by how much shorter its steps will be (the plant's time step;
-    a continuous model's step cap, from the loop's fastest pole)."""
+    a continuous model's ``estimated_step``)."""
     model = MODELS.get(scenario.model)
     if model.is_discrete:
         factor = 1e-3 / scenario.plant.time_step
     else:
-        cap = min(scenario.simulator.max_step_size, stable_step(scenario))
-        factor = max(1.0, REFERENCE_STEP / cap)
+        factor = max(1.0, REFERENCE_STEP / estimated_step(scenario))
     return model.expected_cost * factor * scenario.duration
+
+
+STIFF_STEPS = 1e6
+"""Steps above which a run is called stiff and its cause named."""
+
+
+def stiffness_note(scenario: Scenario) -> str | None:
+    """Why a run needs more than STIFF_STEPS steps, if it does: the fastest
+    mode against the integrator (the loop's fastest pole from the
+    feedback gains, the actuator's lag, the guide friction's
+    regularization, or the plant's time step), with what to change."""
+    model = MODELS.get(scenario.model)
+    duration = scenario.duration
+    if model.is_discrete:
+        steps = duration / scenario.plant.time_step
+        if steps <= STIFF_STEPS:
+            return None
+        return (f"plant.time_step = {scenario.plant.time_step:g} s means "
+                f"{steps:.3g} steps for {duration:g} s: the SAP plant's "
+                "default 1e-3 s meets the paper's accuracy")
+    step = estimated_step(scenario)
+    steps = duration / step
+    if steps <= STIFF_STEPS:
+        return None
+    poles = scenario.loop_poles()
+    fastest = poles[int(np.argmax(np.abs(poles)))]
+    causes = {"the loop's fastest pole": abs(fastest)}
+    if scenario.actuator is not None:
+        causes["the actuator's lag"] = 1 / scenario.actuator.time_constant
+    causes["the guide friction's regularization"] = friction_rate(scenario)
+    cause = max(causes, key=causes.get)
+    rate = causes[cause]
+    lift = scenario.lift
+    # A stiff decay is what an implicit scheme takes in long steps; a
+    # fast oscillation it must resolve all the same.
+    implicit = (", or an implicit scheme (simulator.integration_scheme: "
+                "radau3)")
+    if cause == "the loop's fastest pole":
+        from lift_drake.controllers import CONTROLLERS
+        from lift_drake.design import design_gains
+
+        k_c, sigma_c = CONTROLLERS.get(scenario.controller).linear_gains(
+            lift)
+        damping = -fastest.real / abs(fastest)
+        designed = design_gains(lift, lift.control.natural_frequency,
+                                lift.control.damping_ratio)
+        why = (f"{cause}, {rate:.4g} rad/s (damping ratio {damping:.2g}), "
+               f"from k_c = {k_c:.4g} N/m and sigma_c = {sigma_c:.4g} N s/m "
+               f"(the design of eqs. 72-75 for f_n = "
+               f"{lift.control.natural_frequency:g} Hz gives k_c = "
+               f"{designed[0]:.4g} N/m): lower the gains")
+        if damping < 0.7:
+            why += ("; while this mode rings, error control takes still "
+                    "shorter steps to resolve it")
+            implicit = ""
+    elif cause == "the actuator's lag":
+        why = (f"{cause}, 1/tau = {rate:.4g} 1/s: a longer "
+               "actuator.time_constant")
+    else:
+        why = (f"{cause}, {rate:.4g} 1/s near rest (4 F_C / eps = "
+               f"{4 * lift.friction.coulomb / lift.friction.regularization:.4g}"
+               " N s/m on the rollers): a wider friction.regularization")
+    return (f"the run is stiff: {steps:.3g} steps of at most {step:.3g} s "
+            f"for {duration:g} s because of {why}{implicit}")
+
 
 
 def output_times(scenario: Scenario) -> np.ndarray:
@@ -331,6 +454,7 @@ class _Watch:
         self.max_wall, self.progress = max_wall, progress
         self.start = self.last_check = self.last_report = time.perf_counter()
         self.problem = None
+        self.out_of_time = False
         model = lift_diagram.model
         self._ports = [(s.name, s.port) for s in lift_diagram.signals
                        if s.port.get_system() is model]
@@ -361,6 +485,7 @@ class _Watch:
             problem = (f"t = {t:.4f} s: the wall-clock budget --max-wall "
                        f"{self.max_wall:g} s ran out after {elapsed:.1f} s "
                        f"({t:.4g} of {self.scenario.duration:g} s simulated)")
+            self.out_of_time = True
         if problem is not None:
             self.problem = problem
             return problem
@@ -417,10 +542,11 @@ def simulate(scenario: Scenario, meshcat=None,
                 min(scenario.simulator.max_step_size, stable_step(scenario)))
         watch = _Watch(lift_diagram, scenario, max_wall, progress)
         # A monitor costs a Python call (6 us) per step: the continuous
-        # models get one only when a run may be long; the discrete plant,
-        # whose steps are fixed, is advanced in chunks checked in between
-        # (the same steps either way).
-        if continuous and (max_wall is not None
+        # models get one when someone watches (progress, a wall budget) or
+        # the run may be long, not in a sweep's short cases; the discrete
+        # plant, whose steps are fixed, is advanced in chunks checked in
+        # between (the same steps either way).
+        if continuous and (max_wall is not None or progress is not None
                            or estimate_wall_time(scenario) > WATCH_AFTER):
             simulator.set_monitor(watch)
         failure = None
@@ -479,8 +605,10 @@ def simulate(scenario: Scenario, meshcat=None,
                           for name, values in result.signals.items()}
     problem = problem or watch.problem or failure
     if problem is not None:
-        raise RunError(f"scenario {scenario.name!r}, model "
-                       f"{scenario.model!r}: {problem}", partial=result)
+        error = OutOfTime if (watch.out_of_time and problem is
+                              watch.problem) else RunError
+        raise error(f"scenario {scenario.name!r}, model "
+                    f"{scenario.model!r}: {problem}", partial=result)
     return result
 
 
@@ -530,9 +658,14 @@ still there."""
 
 def _watch_parent(parent: int) -> None:
     """Worker initializer: end this worker as soon as its parent is gone,
-    however the parent died (SIGKILL included), so no worker outlives it."""
+    however the parent died (SIGKILL included), so no worker outlives it.
+    Ctrl-C, which the terminal sends to the whole process group, is the
+    parent's to handle (it stops the workers): ignored here, so no worker
+    prints a traceback of its own."""
+    import signal
     import threading
 
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     def watch():
         while True:
             if os.getppid() != parent:

@@ -101,14 +101,13 @@ def sizing_chart(roller: LiftParameters, cylinder: LiftParameters,
 
 
 def write_statics(folder, params: LiftParameters, rows) -> list:
-    """statics.csv and statics.png in ``folder`` (atomically)."""
-    from pathlib import Path
-
+    """statics.csv and statics.png, published together into the output
+    folder ``folder`` (``lift_drake.outputs``)."""
     from lift_drake.design import statics_csv
-    from lift_drake.io import write_text_atomic
+    from lift_drake.outputs import publish
 
-    folder = Path(folder)
-    csv = write_text_atomic(folder / "statics.csv", statics_csv(rows))
-    png = folder / "statics.png"
-    save_figure(statics_figure(params, rows), png)
-    return [csv, png]
+    with publish(folder, "statics") as staging:
+        staging.write_text("statics.csv", statics_csv(rows))
+        save_figure(statics_figure(params, rows),
+                    staging.file("statics.png"))
+    return staging.published()

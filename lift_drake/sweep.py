@@ -38,6 +38,7 @@ import io
 import itertools
 import math
 import os
+import re
 import sys
 import time
 import typing
@@ -52,6 +53,10 @@ MODES = ("grid", "random")
 DISTRIBUTIONS = ("uniform", "normal")
 SERIES_POINTS = 501
 """Samples of h(t) and F(t) kept per case for the envelope."""
+MAX_CASES = 1_000_000
+"""The most cases one sweep runs: about 12 GiB of series and 3 hours of
+minimal-model cases on 2 cores; the case table of the parent process
+holds about 1 kB per case."""
 METRICS = ("rise_time", "maximum_overshoot", "settling_time",
            "steady_state_error", "peak_force", "peak_tilt",
            "max_constraint_violation", "wall_time")
@@ -121,6 +126,9 @@ class SweepSpec:
     maps over them in heatmap.png."""
 
     def validate(self) -> "SweepSpec":
+        from lift_drake.outputs import check_name
+
+        check_name("name", self.name)
         check_choice("mode", self.mode, MODES)
         check_choice("heatmap", self.heatmap, METRICS)
         if self.accuracy is not None and (
@@ -141,24 +149,75 @@ class SweepSpec:
                     f"fields[{k}] ({f.path!r}) gives "
                     f"{', '.join(given) or 'nothing'}: give exactly one of "
                     "values, range, distribution")
-            if f.values is not None and not f.values:
-                raise UserError(f"fields[{k}].values is empty")
-            if f.range is not None and not (isinstance(f.range.num, int)
-                                            and f.range.num >= 1):
-                raise UserError(f"fields[{k}].range.num = {f.range.num!r} "
-                                "is invalid: must be a whole number >= 1")
+            if f.values is not None:
+                if not f.values:
+                    raise UserError(f"fields[{k}].values is empty")
+                if len(f.values) > MAX_CASES:
+                    raise UserError(
+                        f"fields[{k}].values holds {len(f.values):,} values:"
+                        f" a sweep runs at most {MAX_CASES:,} cases")
+                for j, value in enumerate(f.values):
+                    _check_finite(f"fields[{k}].values[{j}]", value)
+            if f.range is not None:
+                _check_finite(f"fields[{k}].range.start", f.range.start)
+                _check_finite(f"fields[{k}].range.stop", f.range.stop)
+                if not (isinstance(f.range.num, int)
+                        and 1 <= f.range.num <= MAX_CASES):
+                    raise UserError(
+                        f"fields[{k}].range.num = {f.range.num!r} is "
+                        f"invalid: must be a whole number from 1 to "
+                        f"{MAX_CASES:,}")
             if f.distribution is not None:
-                check_choice(f"fields[{k}].distribution.kind",
-                             f.distribution.kind, DISTRIBUTIONS)
+                d, where = f.distribution, f"fields[{k}].distribution"
+                check_choice(f"{where}.kind", d.kind, DISTRIBUTIONS)
                 if self.mode == "grid":
                     raise UserError(
                         f"fields[{k}] ({f.path!r}) is a distribution: "
                         "draw it with mode: random")
-        if self.mode == "random" and not (isinstance(self.samples, int)
-                                          and self.samples >= 1):
+                if d.kind == "uniform":
+                    _check_finite(f"{where}.low", d.low)
+                    _check_finite(f"{where}.high", d.high)
+                    if not d.low <= d.high:
+                        raise UserError(
+                            f"{where}.high = {d.high!r} is invalid: must be "
+                            f">= low = {d.low!r}")
+                else:
+                    _check_finite(f"{where}.mean", d.mean)
+                    _check_finite(f"{where}.std", d.std)
+                    if not d.std >= 0:
+                        raise UserError(
+                            f"{where}.std = {d.std!r} is invalid: must be a "
+                            "finite number >= 0")
+        if self.mode == "random" and not (
+                isinstance(self.samples, int)
+                and 1 <= self.samples <= MAX_CASES):
             raise UserError(f"samples = {self.samples!r} is invalid: must "
-                            "be a whole number >= 1")
+                            f"be a whole number from 1 to {MAX_CASES:,}")
+        cases = self.case_count()
+        if cases > MAX_CASES:
+            raise UserError(
+                f"the grid's {' x '.join(str(_value_count(f)) for f in self.fields)}"
+                f" = {cases:,} cases are too many: a sweep runs at most "
+                f"{MAX_CASES:,} (split it into several sweeps)")
         return self
+
+    def case_count(self) -> int:
+        """How many cases the sweep runs (without listing them)."""
+        if self.mode == "random":
+            return self.samples
+        return math.prod(_value_count(f) for f in self.fields)
+
+
+def _check_finite(name: str, value) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not math.isfinite(value):
+        raise UserError(f"{name} = {value!r} is invalid: must be a finite "
+                        "number")
+
+
+def _value_count(f: SweepField) -> int:
+    """The number of grid values of a field (values or range.num)."""
+    return len(f.values) if f.values is not None else f.range.num
 
 
 # --- cases ---------------------------------------------------------------
@@ -266,10 +325,29 @@ def make_case(base, name: str, inputs: dict):
     return scenario.validate()
 
 
+CHECKED_CASES = 200
+"""How many cases ``check_cases`` builds before a sweep starts: every
+case of a small sweep; of a larger one the cases that hold each field's
+extreme values and a spread of the others (a validation costs about
+1 ms: 100,000 cases took 79 s before the first one ran). A bad case
+beyond those fails as a row with its reason."""
+
+
 def check_cases(base, cases: dict) -> None:
-    """Builds every case once, so that a bad value is a one-line error
-    naming the case and the field before any case runs."""
-    for name, inputs in cases.items():
+    """Builds the cases a bad value most likely shows in (CHECKED_CASES:
+    all of a small sweep), so that a bad value is a one-line error naming
+    the case and the field before any case runs."""
+    names = list(cases)
+    if len(names) > CHECKED_CASES:
+        chosen = set(names[::max(1, len(names)
+                                     // max(1, CHECKED_CASES // 2))])
+        for path in next(iter(cases.values())):
+            values = [cases[n][path] for n in names]
+            chosen.add(names[int(np.argmin(values))])
+            chosen.add(names[int(np.argmax(values))])
+        names = [n for n in names if n in chosen]
+    for name in names:
+        inputs = cases[name]
         try:
             make_case(base, name, inputs)
         except UserError as e:
@@ -303,15 +381,21 @@ def run_case(job: tuple) -> dict:
     from lift_drake.metrics import run_metrics
     from lift_drake.simulation import _reusing_simulate
 
-    scenario = case_scenario(*job)
     start = time.perf_counter()
     row = {name: math.nan for name in METRICS}
     try:
+        scenario = case_scenario(*job)
         result = _reusing_simulate(scenario)
-    except RunError as e:
-        row.update(status="failed", error=" ".join(str(e).split()),
+    except (Exception, SystemExit) as e:
+        # One case must never end the sweep: whatever it raised (a run
+        # that failed, a value the up-front check did not build, a bug)
+        # is its row's reason.
+        reason = " ".join(str(e).split()) or type(e).__name__
+        if not isinstance(e, (RunError, UserError)):
+            reason = f"{type(e).__name__}: {reason}"
+        row.update(status="failed", error=reason,
                    wall_time=time.perf_counter() - start)
-        return {"case": scenario.name, "row": row, "series": None}
+        return {"case": job[1], "row": row, "series": None}
     m = run_metrics(result)
     force = result.lift_force
     row.update(rise_time=m.rise_time, maximum_overshoot=m.maximum_overshoot,
@@ -390,7 +474,88 @@ class LocalExecutor:
         if cancel:
             _stop_pool(self.pool)
         else:
-            self.pool.shutdown()
+            self.pool.shutdown()     # a second close does nothing
+
+
+SCHEDULER_ADDRESS = re.compile(
+    r"(tcp|tls)://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.-]+):([0-9]{1,5})")
+CONNECT_TIMEOUT = 5.0
+"""s to open a connection to a Dask scheduler."""
+GREETING_TIMEOUT = 3.0
+"""s for the scheduler's handshake: a Dask scheduler sends its own the
+moment it accepts a connection (``distributed.comm``)."""
+
+
+def check_scheduler_address(address: str) -> None:
+    """Raises a one-line UserError unless ``address`` is a Dask scheduler:
+    the form tcp://HOST:PORT (or tls://), a connection within
+    CONNECT_TIMEOUT, and a greeting within GREETING_TIMEOUT that is a Dask
+    handshake (a length-prefixed msgpack frame naming its compression).
+    Says what answered otherwise: nothing (an HTTP server waits for a
+    request), or the first bytes of another protocol's banner, which Dask
+    would read as a frame length (an allocation of exbibytes)."""
+    import socket
+    import struct
+
+    match = SCHEDULER_ADDRESS.fullmatch(address or "")
+    if match is None:
+        raise UserError(f"--scheduler {address!r} is invalid: must be "
+                        "tcp://HOST:PORT (or tls://HOST:PORT), e.g. "
+                        "tcp://10.0.0.5:8786")
+    scheme, host, port = match.groups()
+    port = int(port)
+    if not 1 <= port <= 65535:
+        raise UserError(f"--scheduler {address}: port {port} is invalid: "
+                        "must lie in 1-65535")
+    if scheme == "tls":
+        return          # the greeting comes only after the TLS handshake
+    try:
+        connection = socket.create_connection((host.strip("[]"), port),
+                                              timeout=CONNECT_TIMEOUT)
+    except OSError as e:
+        reason = "timed out" if isinstance(e, TimeoutError) else \
+            (e.strerror or str(e))
+        raise UserError(f"--scheduler {address}: cannot connect ({reason}"
+                        f", within {CONNECT_TIMEOUT:g} s)") from None
+    with connection:
+        connection.settimeout(GREETING_TIMEOUT)
+        try:
+            greeting = connection.recv(256)
+        except TimeoutError:
+            raise UserError(
+                f"--scheduler {address}: the server accepted the connection "
+                f"but sent nothing in {GREETING_TIMEOUT:g} s; a Dask "
+                "scheduler greets at once, so this is not one (an HTTP "
+                "server?)") from None
+        except OSError as e:
+            raise UserError(f"--scheduler {address}: the connection failed "
+                            f"({e.strerror or e})") from None
+    if len(greeting) >= 16:
+        total, frames = struct.unpack("<QQ", greeting[:16])
+        if 8 <= total <= 1 << 20 and 1 <= frames <= 16 and \
+                b"compression" in greeting:
+            return
+    if not greeting:
+        raise UserError(f"--scheduler {address}: the server closed the "
+                        "connection without a word: not a Dask scheduler")
+    shown = "".join(c if c.isprintable() else "." for c in
+                    greeting[:40].decode("latin-1"))
+    raise UserError(f"--scheduler {address}: the server is not a Dask "
+                    f"scheduler: it sent {shown!r} instead of a Dask "
+                    "handshake")
+
+
+def sweep_settings(spec: SweepSpec, folder) -> str:
+    """What the sweep's cases run on: the base's model and its time step
+    (the SAP plant) or the accuracy they are integrated at."""
+    from lift_drake.models import model_class
+
+    base = base_scenario(spec, Path(folder))
+    model = model_class(base.model)
+    if model.is_discrete:
+        return (f"{model.label}, time step {base.plant.time_step:g} s")
+    return (f"{model.label}, accuracy {base.simulator.accuracy:g}"
+            + (" (the base scenario's)" if spec.accuracy is None else ""))
 
 
 class DaskExecutor:
@@ -444,7 +609,11 @@ class DaskExecutor:
         return as_completed(futures)
 
     def close(self, cancel: bool = False):
+        """Closes the client (and the cluster it started); again: nothing."""
+        if self.client is None:
+            return
         self.client.close()
+        self.client = None
         if self.cluster is not None:
             self.cluster.close()
 
@@ -484,15 +653,17 @@ def columns(spec: SweepSpec) -> list[str]:
             "error"]
 
 
-def read_rows(path: Path, expected: list[str]) -> list[dict]:
-    """The complete rows of a results.csv (a row cut short by a kill is
-    dropped, and the file truncated to the rows kept)."""
+def read_rows(out, expected: list[str]) -> list[dict]:
+    """The complete rows of the results.csv of the open output folder
+    ``out`` (a row cut short by a kill is dropped, and the file rewritten,
+    atomically, with the rows kept)."""
+    path = out.path / "results.csv"
     if not path.is_file():
         return []
     text = path.read_text()
     if not text.endswith("\n"):
         text = text[:text.rfind("\n") + 1]
-        path.write_text(text)
+        out.write_text("results.csv", text)
     reader = csv.DictReader(io.StringIO(text))
     if reader.fieldnames != expected:
         raise UserError(f"{path} has the columns {reader.fieldnames}, not "
@@ -506,8 +677,19 @@ def _format(value) -> str:
     return str(value)
 
 
+def duration_text(seconds: float) -> str:
+    """'45 s', '12 min', '3.2 h', '4.1 days'."""
+    if not math.isfinite(seconds):
+        return "an unknown time"
+    for unit, size in (("days", 86400.0), ("h", 3600.0), ("min", 60.0)):
+        if seconds >= 2 * size:
+            return f"{seconds / size:.2g} {unit}"
+    return f"{seconds:.0f} s"
+
+
 class Progress:
-    """A progress line on stderr: cases done, rate, ETA."""
+    """A progress line on stderr: cases done, rate (cases per second, or
+    seconds per case when slower than one a second), ETA."""
 
     def __init__(self, total: int, done: int):
         self.total, self.start_done = total, done
@@ -519,12 +701,15 @@ class Progress:
     def update(self, failed: int) -> None:
         self.done += 1
         elapsed = time.perf_counter() - self.start
-        rate = (self.done - self.start_done) / elapsed if elapsed else 0.0
+        ran = self.done - self.start_done
+        rate = ran / elapsed if elapsed else 0.0
         eta = (self.total - self.done) / rate if rate else math.inf
         width = 30
         filled = int(width * self.done / self.total)
+        speed = (f"{rate:.1f} cases/s" if rate >= 1 else
+                 f"{elapsed / ran:.1f} s/case" if ran else "")
         line = (f"[{'#' * filled}{'.' * (width - filled)}] {self.done}/"
-                f"{self.total} cases, {rate:.1f}/s, ETA {eta:.0f} s"
+                f"{self.total} cases, {speed}, ETA {duration_text(eta)}"
                 + (f", {failed} failed" if failed else ""))
         now = time.perf_counter()
         if self.tty:
@@ -538,60 +723,137 @@ class Progress:
             print(file=sys.stderr)
 
 
+SERIES_BYTES = 3 * SERIES_POINTS * 8 + 800
+"""Disk per case: its series file (t, h, F of SERIES_POINTS samples and
+the npz's own headers) and its row of results.csv."""
+
+
+@dataclass
+class SweepEstimate:
+    """What a sweep will cost, said before it starts."""
+
+    cases: int
+    to_run: int
+    wall_time: float
+    """s of wall clock on the executor's workers (the models' expected
+    cost: a rough figure)."""
+    disk: int
+    """bytes of results."""
+
+    def text(self, executor_label: str) -> str:
+        return (f"{self.cases:,} cases ({self.to_run:,} to run) on "
+                f"{executor_label}: about {duration_text(self.wall_time)} of "
+                f"wall clock and {self.disk / 2**20:,.1f} MiB of disk")
+
+
+def estimate(spec: SweepSpec, base, to_run: int, workers: int) -> \
+        SweepEstimate:
+    """The sweep's cost before it starts (``SweepEstimate``)."""
+    from lift_drake.simulation import estimate_wall_time
+
+    per_case = estimate_wall_time(base)
+    return SweepEstimate(
+        cases=spec.case_count(), to_run=to_run,
+        wall_time=per_case * to_run / max(1, workers),
+        disk=SERIES_BYTES * to_run)
+
+
 def run_sweep(spec: SweepSpec, folder, out, executor=None,
-              resume: bool = False, progress: bool = True) -> list[dict]:
-    """Runs the sweep into ``out`` (see the module docstring) and returns
-    every row, in case order."""
+              resume: bool = False, progress: bool = True,
+              announce=None) -> list[dict]:
+    """Runs the sweep into the output folder ``out`` (module docstring;
+    ``lift_drake.outputs``: a new or empty folder, or this sweep's own with
+    ``resume``; locked while the sweep writes it, so a second sweep on the
+    same folder waits) and returns every row, in case order.
+    ``executor``: one of the executors below, or a function that makes one
+    (called once the cases are checked, so that a bad case is refused
+    before a cluster starts; the sweep closes it); None: this process.
+    ``announce(text)`` is told the cases, time and disk before any runs
+    (default: stderr when ``progress``)."""
     from pydrake.common.yaml import yaml_dump_typed
 
-    from lift_drake.io import write_bytes_atomic, write_text_atomic
+    from lift_drake.outputs import open_output
 
     spec.validate()
-    out = Path(out)
+    if announce is None:
+        announce = ((lambda text: print(text, file=sys.stderr, flush=True))
+                    if progress else (lambda text: None))
     base = base_scenario(spec, Path(folder))
     inputs = named_cases(spec)
     check_cases(base, inputs)
     header = columns(spec)
-    results = out / "results.csv"
     spec_text = yaml_dump_typed(spec)
-    if results.exists() and not resume:
-        raise UserError(f"{out} already holds a sweep: --resume to finish "
-                        "it, or give another --out")
-    if resume and (out / "spec.yaml").is_file() and \
-            (out / "spec.yaml").read_text() != spec_text:
-        raise UserError(f"{out} holds a different sweep (its spec.yaml "
-                        "differs): give another --out")
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "series").mkdir(exist_ok=True)
-    write_text_atomic(out / "spec.yaml", spec_text)
-    done = {row["case"]: row for row in read_rows(results, header)}
-    todo = [name for name in inputs if name not in done]
-    if resume and done:
-        print(f"resuming: {len(done)} of {len(inputs)} cases done, "
-              f"{len(todo)} to run", file=sys.stderr)
-    executor = executor or SerialExecutor()
-    bar = Progress(len(inputs), len(done)) if progress else None
+    with open_output(out, "sweep") as folder_out:
+        if (folder_out.path / "results.csv").exists() and not resume:
+            raise UserError(f"{folder_out.path} already holds a sweep: "
+                            "--resume to finish it, or give another --out")
+        old_spec = folder_out.path / "spec.yaml"
+        if resume and old_spec.is_file() and \
+                old_spec.read_text() != spec_text:
+            raise UserError(f"{folder_out.path} holds a different sweep (its "
+                            "spec.yaml differs): give another --out")
+        done = {row["case"]: row for row in read_rows(folder_out, header)}
+        if executor is None:
+            executor = SerialExecutor()
+        elif callable(executor):
+            executor = executor()
+        try:
+            todo = [name for name in inputs if name not in done]
+            _check_disk(estimate(spec, base, len(todo), executor.workers),
+                        folder_out.path, executor.label, announce)
+            folder_out.write_text("spec.yaml", spec_text)
+            if resume and done:
+                announce(f"resuming: {len(done)} of {len(inputs)} cases "
+                         f"done, {len(todo)} to run")
+            jobs = [(yaml_dump_typed(base), name, inputs[name])
+                    for name in todo]
+            _run_cases(jobs, inputs, header, done, executor, folder_out,
+                       Progress(len(inputs), len(done)) if progress
+                       else None)
+        finally:
+            executor.close(cancel=True)
+        rows = [done[name] for name in inputs]
+        write_report(spec, rows, folder_out)
+    return rows
+
+
+def _check_disk(cost: SweepEstimate, out: Path, label: str,
+                announce) -> None:
+    """Says what the sweep will cost; refuses one its disk cannot hold."""
+    import shutil
+
+    announce(cost.text(label))
+    free = shutil.disk_usage(out).free
+    if cost.disk > free:
+        raise UserError(
+            f"the sweep needs about {cost.disk / 2**20:,.0f} MiB of disk "
+            f"and {out} has {free / 2**20:,.0f} MiB free: give a folder on a "
+            "larger disk, or fewer cases")
+
+
+def _run_cases(jobs, inputs, header, done, executor, folder_out,
+               bar) -> None:
+    """Runs ``jobs`` on ``executor``, streaming each case's row to
+    results.csv and its series to series/ as it finishes; ``done`` gets
+    every row."""
+    results = folder_out.path / "results.csv"
     failed = sum(row["status"] != "ok" for row in done.values())
     new_file = not results.exists()
-    with open(results, "a", newline="") as stream:
+    with open(folder_out.file("results.csv"), "a", newline="") as stream:
         writer = csv.writer(stream)
         if new_file:
             writer.writerow(header)
             stream.flush()
-        base_text = yaml_dump_typed(base)
-        jobs = [(base_text, name, inputs[name]) for name in todo]
         futures = [executor.submit(run_batch, batch)
                    for batch in batches(jobs, executor.workers)]
-        answers = (answer for future in executor.as_completed(futures)
-                   for answer in future.result())
-        try:
-            for answer in answers:
+        for future in executor.as_completed(futures):
+            for answer in future.result():
                 case, row = answer["case"], answer["row"]
                 if answer["series"] is not None:
                     buffer = io.BytesIO()
                     np.savez(buffer, **answer["series"])
-                    write_bytes_atomic(out / "series" / f"{case}.npz",
-                                       buffer.getvalue())
+                    folder_out.write_bytes(f"series/{case}.npz",
+                                           buffer.getvalue())
                 values = {"case": case, **inputs[case], **row}
                 writer.writerow([_format(values[c]) for c in header])
                 stream.flush()
@@ -599,15 +861,8 @@ def run_sweep(spec: SweepSpec, folder, out, executor=None,
                 failed += row["status"] != "ok"
                 if bar:
                     bar.update(failed)
-        except BaseException:
-            executor.close(cancel=True)
-            raise
-    executor.close()
     if bar:
         bar.close()
-    rows = [done[name] for name in inputs]
-    write_report(spec, rows, out)
-    return rows
 
 
 # --- the report -----------------------------------------------------------
@@ -616,11 +871,17 @@ def _numbers(rows, name):
     return np.array([float(r[name]) for r in rows])
 
 
-def write_report(spec: SweepSpec, rows: list[dict], out: Path) -> None:
+def write_report(spec: SweepSpec, rows: list[dict], out) -> None:
     """summary.md, envelope.png, histograms.png and, for a two-field grid,
-    heatmap.png."""
+    heatmap.png, published together into the sweep's open output folder
+    ``out``."""
+    with out.transaction() as staging:
+        _write_report(spec, rows, out.path, staging)
+
+
+def _write_report(spec: SweepSpec, rows: list[dict], out: Path,
+                  staging) -> None:
     from lift_drake.figures import save_figure
-    from lift_drake.io import write_text_atomic
 
     ok = [r for r in rows if r["status"] == "ok"]
     lines = [f"# Sweep {spec.name}: {len(rows)} cases, {len(ok)} ok, "
@@ -649,15 +910,15 @@ def write_report(spec: SweepSpec, rows: list[dict], out: Path) -> None:
         for r in failures:
             lines.append(f"| {r['case']} | " + " | ".join(
                 f"{float(r[p]):.6g}" for p in paths) + f" | {r['error']} |")
-    write_text_atomic(out / "summary.md", "\n".join(lines) + "\n")
+    staging.write_text("summary.md", "\n".join(lines) + "\n")
     if not ok:
         return
-    save_figure(envelope_figure(ok, out), out / "envelope.png")
-    save_figure(histogram_figure(ok), out / "histograms.png")
+    save_figure(envelope_figure(ok, out), staging.file("envelope.png"))
+    save_figure(histogram_figure(ok), staging.file("histograms.png"))
     varied = varied_fields(spec)
     if spec.mode == "grid" and len(varied) == 2:
         save_figure(heatmap_figure(varied, ok, spec.heatmap),
-                    out / "heatmap.png")
+                    staging.file("heatmap.png"))
 
 
 def varied_fields(spec: SweepSpec) -> list[str]:

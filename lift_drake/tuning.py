@@ -47,9 +47,15 @@ from pathlib import Path
 
 import numpy as np
 
-from lift_drake.errors import RunError, UserError
+from lift_drake.errors import OutOfTime, RunError, UserError
 from lift_drake.parameters import check_nonnegative, check_positive
 
+MAX_EVALUATIONS = 10_000
+"""The most candidates a specification may allow the optimizer."""
+TUNING_PERIOD = 2e-3
+"""s: the output period of the candidates' runs (``_quick``)."""
+MAX_RUN_SAMPLES = 1_000_000
+"""The samples of a candidate's run at most (``scenario.MAX_SAMPLES``)."""
 LIMITS = ("max_force", "max_overshoot", "max_settling_time",
           "max_acceleration", "motion_time")
 """The specification's limits, in the order margins are reported."""
@@ -95,6 +101,9 @@ class TuningSpec:
     """The model the winner is checked on besides the minimal model."""
 
     def validate(self) -> "TuningSpec":
+        from lift_drake.outputs import check_name
+
+        check_name("name", self.name)
         for name in ("motion_time", "max_force", "max_overshoot",
                      "max_settling_time", "settling_band",
                      "max_acceleration", "actuator_time_constant",
@@ -108,9 +117,20 @@ class TuningSpec:
         if self.nominal_payload is not None:
             check_nonnegative("nominal_payload", self.nominal_payload)
         if not (isinstance(self.max_evaluations, int)
-                and self.max_evaluations >= 5):
+                and 5 <= self.max_evaluations <= MAX_EVALUATIONS):
             raise UserError(f"max_evaluations = {self.max_evaluations!r} is "
-                            "invalid: must be a whole number >= 5")
+                            "invalid: must be a whole number from 5 to "
+                            f"{MAX_EVALUATIONS:,}")
+        # A candidate's run lasts motion_time + max_settling_time + 1 s,
+        # sampled every 2 ms (``_quick``) and at the base's period.
+        longest = MAX_RUN_SAMPLES * TUNING_PERIOD - 1.0
+        for name in ("motion_time", "max_settling_time"):
+            if getattr(self, name) > longest / 2:
+                raise UserError(
+                    f"{name} = {getattr(self, name)!r} s is invalid: a "
+                    f"candidate's run (motion_time + max_settling_time + 1 "
+                    f"s) must stay below {longest + 1:g} s; give at most "
+                    f"{longest / 2:g} s each")
         from lift_drake.models import MODELS
 
         MODELS.get(self.verify_model)
@@ -167,8 +187,11 @@ class Evaluation:
     margins: dict
     """limit name -> (limit - value) / limit."""
     failure: str = ""
-    """Why the run failed (it diverged, collapsed); then every margin is
-    -1e3."""
+    """Why the run failed (it diverged, collapsed) or was not finished;
+    then every margin is -1e3."""
+    checked: bool = True
+    """False: the run was stopped by the user's wall-clock budget
+    (``--max-wall``) before it ended, so it says nothing either way."""
 
     @property
     def smallest(self) -> tuple[str, float]:
@@ -242,7 +265,7 @@ def design_scenario(spec: TuningSpec, base, design: Design, payload: float,
 def run_values(spec: TuningSpec, result) -> dict:
     """The values the limits bound, from one run."""
     from lift_drake.controllers.tracking import platform_plan
-    from lift_drake.metrics import (maximum_overshoot, peak_acceleration,
+    from lift_drake.metrics import (overshoot, peak_acceleration,
                                     settling_time)
 
     scenario = result.scenario
@@ -252,7 +275,7 @@ def run_values(spec: TuningSpec, result) -> dict:
     settled = settling_time(t, h, h_e, spec.settling_band)
     return {
         "max_force": float(np.max(np.abs(result["control_force"]))),
-        "max_overshoot": maximum_overshoot(h, h_e),
+        "max_overshoot": overshoot(h, scenario.start_height, h_e),
         "max_settling_time": (math.inf if math.isnan(settled)
                               else max(0.0, settled - motion_end)),
         "max_acceleration": peak_acceleration(t, result["h_dot"]),
@@ -260,11 +283,16 @@ def run_values(spec: TuningSpec, result) -> dict:
     }
 
 
-def evaluate(spec: TuningSpec, scenario, simulate_fn) -> Evaluation:
-    """Runs ``scenario`` and compares it with the limits."""
+def evaluate(spec: TuningSpec, scenario, simulate_fn,
+             max_wall: float | None = None) -> Evaluation:
+    """Runs ``scenario`` (within ``max_wall`` s of wall clock, if given)
+    and compares it with the limits."""
     payload = scenario.lift.inertia.load_mass
     try:
-        values = run_values(spec, simulate_fn(scenario, max_wall=MAX_WALL))
+        values = run_values(spec, simulate_fn(scenario, max_wall=max_wall))
+    except OutOfTime as e:
+        return Evaluation(payload, {}, {name: -1e3 for name in LIMITS},
+                          failure=str(e), checked=False)
     except RunError as e:
         return Evaluation(payload, {}, {name: -1e3 for name in LIMITS},
                           failure=str(e))
@@ -275,18 +303,16 @@ def evaluate(spec: TuningSpec, scenario, simulate_fn) -> Evaluation:
     return Evaluation(payload, values, margins)
 
 
-MAX_WALL = 30.0
-"""s: a candidate's run that takes longer is stopped and fails."""
-
 
 def _quick(scenario):
     """The tuner's runs: accuracy 1e-6 and 2 ms output (the margins are
     read to 1e-3; the winner is re-run at the scenario's accuracy)."""
     from pydrake.systems.analysis import SimulatorConfig
 
-    return scenario.replace(output_period=2e-3, simulator=SimulatorConfig(
-        integration_scheme="runge_kutta5", accuracy=1e-6,
-        max_step_size=0.05))
+    return scenario.replace(
+        output_period=TUNING_PERIOD, simulator=SimulatorConfig(
+            integration_scheme="runge_kutta5", accuracy=1e-6,
+            max_step_size=0.05))
 
 
 @dataclass
@@ -311,18 +337,36 @@ class TuningResult:
     @property
     def verified(self) -> bool:
         """The specification holds in every check, not only the tuning."""
-        return self.feasible and all(
+        return self.feasible and not self.unchecked and all(
             e.smallest[1] >= 0 for evaluations in self.checked.values()
             for e in evaluations)
+
+    @property
+    def unchecked(self) -> list[str]:
+        """'model at payload' of the checks the wall-clock budget stopped
+        before they ended: they say nothing either way."""
+        return list(dict.fromkeys(
+            f"{model} at {e.payload:g} kg"
+            for model, evaluations in self.checked.items()
+            for e in evaluations if not e.checked))
+
+    @property
+    def fails_a_check(self) -> bool:
+        """A finished check (or the tuning) misses the specification."""
+        return not self.feasible or any(
+            e.checked and e.smallest[1] < 0
+            for evaluations in self.checked.values() for e in evaluations)
 
     def summary(self) -> dict:
         def evaluation(e):
             return {"payload": e.payload, "values": e.values,
-                    "margins": e.margins, "failure": e.failure}
+                    "margins": e.margins, "failure": e.failure,
+                    "checked": e.checked}
 
         return {"spec": asdict(self.spec), "design": asdict(self.design),
                 "gains": self.gains, "feasible": self.feasible,
-                "verified": self.verified, "binding": self.binding,
+                "verified": self.verified, "not_checked": self.unchecked,
+                "binding": self.binding,
                 "tuning_runs": [evaluation(e) for e in self.tuned],
                 "checks": {m: [evaluation(e) for e in es]
                            for m, es in self.checked.items()},
@@ -334,8 +378,12 @@ class TuningResult:
     def to_text(self) -> str:
         spec = self.spec
         verdict = ("meets the specification" if self.verified else
-                   "meets it on the minimal model only" if self.feasible
-                   else "CANNOT meet the specification")
+                   "CANNOT meet the specification" if not self.feasible else
+                   "meets it on the minimal model only" if
+                   self.fails_a_check else
+                   "meets it where checked; NOT CHECKED on "
+                   + ", ".join(self.unchecked) + " (the wall-clock budget "
+                   "ran out)")
         units = {"max_force": "N", "max_overshoot": "%",
                  "max_settling_time": "s", "max_acceleration": "m/s^2",
                  "motion_time": "s"}
@@ -366,12 +414,14 @@ class TuningResult:
             row = f"  {name:<18s}{getattr(spec, name):>8.4g} " \
                   f"{units[name]:<5s}"
             for _, e in runs:
-                row += f"{'failed':>24s}" if e.failure else \
-                    f"{e.values[name]:>14.4g} ({e.margins[name]:+6.1%})"
+                row += (f"{'not checked':>24s}" if not e.checked else
+                        f"{'failed':>24s}" if e.failure else
+                        f"{e.values[name]:>14.4g} ({e.margins[name]:+6.1%})")
             lines.append(row)
         for label, e in runs:
             if e.failure:
-                lines.append(f"  {label} {e.payload:g} kg failed: "
+                lines.append(f"  {label} {e.payload:g} kg "
+                             f"{'failed' if e.checked else 'not checked'}: "
                              f"{e.failure}")
         lines.append(f"  {self.simulations} simulations "
                      f"({self.simulated_seconds:.0f} s simulated) in "
@@ -379,10 +429,15 @@ class TuningResult:
         return "\n".join(lines)
 
 
-def tune(spec: TuningSpec, folder: Path | str = ".", log=None) -> \
-        TuningResult:
+def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
+         max_wall: float | None = None) -> TuningResult:
     """Tunes the tracking controller and its plan to ``spec`` (see the
-    module docstring); ``folder`` resolves a relative ``spec.base``."""
+    module docstring); ``folder`` resolves a relative ``spec.base``.
+    ``log(count, budget, margin, best)`` is told of each candidate: its
+    number, the most there can be, its smallest margin and the best so
+    far. ``max_wall``: the user's wall-clock budget of each check's run
+    (s; None: none; no result depends on the machine's speed otherwise);
+    a check it stops is reported as not checked, never as failing."""
     from scipy.optimize import minimize
 
     from lift_drake.design import feedback_gains
@@ -403,10 +458,13 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None) -> \
 
     def evaluations(design, model=None, quick=True):
         runs = []
-        for payload in spec.payload_range:
+        for payload in dict.fromkeys(spec.payload_range):   # once if equal
             scenario = design_scenario(spec, base, design, payload, model)
+            # The user's budget bounds the checks; the candidates are
+            # minimal-model runs bounded by Design.BOUNDS.
             runs.append(evaluate(spec, _quick(scenario) if quick
-                                 else scenario, counted))
+                                 else scenario, counted,
+                                 None if quick else max_wall))
         return runs
 
     start_design = Design(base.lift.control.natural_frequency,
@@ -431,7 +489,8 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None) -> \
             runs = evaluations(design)
             cache[key] = -min(e.smallest[1] for e in runs), runs
             if log is not None:
-                log(len(cache), -cache[key][0])
+                log(len(cache), spec.max_evaluations, -cache[key][0],
+                    -min(value for value, _ in cache.values()))
         return cache[key][0]
 
     x0 = start_design.to_vector()
@@ -516,25 +575,23 @@ def load_spec(name_or_path) -> tuple[TuningSpec, Path]:
 
 def write_tuning(result: TuningResult, folder, spec_folder=".") -> list:
     """Writes ``<name>_tuned.yaml`` (a scenario), ``<name>_tuning.json``
-    and ``<name>_tuning.txt`` into ``folder``, each whole or not at all."""
+    and ``<name>_tuning.txt``, published together into the output folder
+    ``folder`` (``lift_drake.outputs``)."""
     from pydrake.common.yaml import yaml_dump_typed
 
-    from lift_drake.io import write_text_atomic
+    from lift_drake.outputs import publish
     from lift_drake.scenario import Scenario
 
-    folder = Path(folder)
     name = result.spec.name
     scenario = tuned_scenario(result, spec_folder)
-    paths = [
-        write_text_atomic(folder / f"{name}_tuned.yaml",
-                          "# " + result.to_text().splitlines()[0] + "\n"
-                          + yaml_dump_typed(scenario, defaults=Scenario())),
-        write_text_atomic(folder / f"{name}_tuning.json", json.dumps(
-            result.summary(), indent=2, default=_json_number)),
-        write_text_atomic(folder / f"{name}_tuning.txt",
-                          result.to_text() + "\n"),
-    ]
-    return paths
+    with publish(folder, "tuning") as staging:
+        staging.write_text(f"{name}_tuned.yaml",
+                           "# " + result.to_text().splitlines()[0] + "\n"
+                           + yaml_dump_typed(scenario, defaults=Scenario()))
+        staging.write_text(f"{name}_tuning.json", json.dumps(
+            result.summary(), indent=2, default=_json_number))
+        staging.write_text(f"{name}_tuning.txt", result.to_text() + "\n")
+    return staging.published()
 
 
 def _json_number(value):

@@ -65,3 +65,19 @@ def animate(result, meshcat, frame_rate: float = 30.0) -> int:
     meshcat.StopRecording()
     meshcat.PublishRecording()
     return len(times)
+
+
+RECORDING_SIGNATURE = b"<!-- written by lift_drake: a meshcat recording -->"
+"""The line a recording of ours carries after its doctype: how
+``io.write_owned_file`` recognises a recording it may replace."""
+
+
+def recording_html(meshcat) -> bytes:
+    """The meshcat page of what ``meshcat`` shows (and its recording),
+    self-contained, signed with RECORDING_SIGNATURE."""
+    page = meshcat.StaticHtml()
+    head, newline, rest = page.partition("\n")
+    if not head.lower().startswith("<!doctype"):
+        head, newline, rest = "", "", page
+    return (head + newline + RECORDING_SIGNATURE.decode() + "\n"
+            + rest).encode("utf-8")

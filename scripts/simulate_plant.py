@@ -5,13 +5,13 @@ against the minimal model.
 """
 
 import argparse
-from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from lift_drake.figures import save_figure_file  # noqa: E402
 from lift_drake.metrics import run_metrics  # noqa: E402
 from lift_drake.scenario import load_scenario  # noqa: E402
 from lift_drake.simulation import simulate  # noqa: E402
@@ -37,6 +37,5 @@ plt.plot(minimal_run.time, minimal_run["h"], "^-", markevery=200,
 plt.xlabel("t (s)")
 plt.ylabel("h (m)")
 plt.legend()
-Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-plt.savefig(args.out, dpi=100)
+save_figure_file(plt.gcf(), args.out)
 print(f"wrote {args.out}")

@@ -5,7 +5,7 @@ scenarios/N3_cylinder.yaml. Writes docs/sizing_chart.png (or --out)."""
 
 import argparse
 
-from lift_drake.figures import save_figure
+from lift_drake.figures import save_figure_file
 from lift_drake.scenario import load_scenario
 from lift_drake.sizing import sizing_chart
 
@@ -16,7 +16,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     figure = sizing_chart(load_scenario("N3_roller").lift,
                           load_scenario("N3_cylinder").lift)
-    save_figure(figure, args.out)
+    save_figure_file(figure, args.out)
     print(f"wrote {args.out}")
     return 0
 

@@ -43,24 +43,27 @@ def test_every_output_is_written_and_parses(campaign):
             assert (out / f"diagram_{model}.png").read_bytes()[:8] == \
                 PNG_MAGIC
     assert not list(out.rglob("*.tmp"))     # nothing half-written
-    assert not list(out.parent.glob(".*partial*"))   # staging folder gone
+    assert not list((out / ".lift_drake").glob("staging-*"))   # staging gone
+    assert sorted(p.name for p in out.parent.iterdir()) == ["out"]
     assert any("[1/" in m for m in messages)
-    # The closing summary lists exactly the files written.
+    # The closing summary lists exactly the files written (the marker
+    # folder aside).
     on_disk = sorted(str(p.relative_to(out)) for p in out.rglob("*")
-                     if p.is_file())
+                     if p.is_file() and ".lift_drake" not in p.parts)
     assert results.files == on_disk
     assert "report.html" in results.files_summary()
 
 
 def test_a_failed_campaign_leaves_the_previous_result(tmp_path,
                                                       monkeypatch):
-    """The outputs are written beside the target and replace it only when
+    """The outputs are staged and replace the earlier ones only when
     complete: a campaign that fails midway leaves the older one whole."""
     import lift_drake.campaign as campaign_module
+    from lift_drake.outputs import open_output
 
     out = tmp_path / "result"
-    out.mkdir()
-    (out / "tables.md").write_text("the previous campaign")
+    with open_output(out, "campaign") as earlier:
+        earlier.write_text("tables.md", "the previous campaign")
 
     def broken_figure(*args, **kwargs):
         raise RuntimeError("disk full (simulated)")
@@ -69,7 +72,9 @@ def test_a_failed_campaign_leaves_the_previous_result(tmp_path,
                         broken_figure)
     with pytest.raises(RuntimeError, match="simulated"):
         run_campaign(out, duration=0.05, jobs=1, progress=lambda m: None)
-    assert sorted(p.name for p in out.iterdir()) == ["tables.md"]
+    assert sorted(p.name for p in out.iterdir()) == [".lift_drake",
+                                                     "tables.md"]
+    assert not list((out / ".lift_drake").glob("staging-*"))
     assert (out / "tables.md").read_text() == "the previous campaign"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["result"]
 

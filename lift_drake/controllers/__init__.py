@@ -27,6 +27,10 @@ class LiftController:
 
     logged_outputs: tuple = ()
     """Output port names recorded with every run (besides control_force)."""
+    peak_force_advice = ""
+    """What to say when a run of this controller peaks far above the
+    holding force (``RunResult.warnings``): why it does, what to use
+    instead."""
     feedback_inputs: tuple = ()
     """Input ports besides actuator_state: ``limited_command``, the
     command through the actuator's saturation (an anti-windup needs it),

@@ -272,6 +272,10 @@ class PaperController(Diagram, LiftController):
     ``feedback`` and ``control_sum``."""
 
     logged_outputs = ("feedforward_force", "feedback_force")
+    peak_force_advice = (
+        "the paper's PD regulates to h_e from t = 0 (its T_a shapes only "
+        "the feedforward); the tracking controller (controller: tracking) "
+        "follows a planned motion instead")
     batched_outputs = ("feedforward_force", "feedback_force",
                        "control_force")
 

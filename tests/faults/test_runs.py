@@ -6,38 +6,17 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from fault_helpers import CLI, earlier_output, one_line, run_cli, \
+    scenario_file
 from lift_drake.errors import RunError, UserError
 from lift_drake.scenario import Scenario, load_scenario
 from lift_drake.simulation import simulate
-
-CLI = [sys.executable, "-m", "lift_drake.cli"]
-
-
-def run_cli(*args, timeout=300):
-    return subprocess.run([*CLI, *map(str, args)], capture_output=True,
-                          text=True, timeout=timeout)
-
-
-def one_line(done) -> str:
-    lines = done.stderr.strip().splitlines()
-    assert "Traceback" not in done.stderr, done.stderr
-    errors = [line for line in lines if line.startswith("lift-drake: ")
-              and "warning" not in line]
-    assert len(errors) == 1, done.stderr
-    return errors[0]
-
-
-def scenario_file(tmp_path, text: str) -> Path:
-    path = tmp_path / "case.yaml"
-    path.write_text(text)
-    return path
 
 
 def no_csv_but_partial(out: Path):
@@ -214,8 +193,7 @@ def _alive(pid: int) -> bool:
 def test_killed_campaign_leaves_no_worker_and_the_old_result(tmp_path,
                                                              signum):
     out = tmp_path / "campaign"
-    out.mkdir()
-    (out / "tables.md").write_text("an older campaign")
+    earlier_output(out, "campaign", {"tables.md": "an older campaign"})
     process = _start_campaign(out, "--jobs", "2")
     workers = set()
     deadline = time.time() + 60
@@ -238,11 +216,13 @@ def test_killed_campaign_leaves_no_worker_and_the_old_result(tmp_path,
         assert process.returncode == 143
         assert "Traceback" not in process.stderr.read()
     # The older result is untouched; the next campaign clears what a
-    # SIGKILL could not.
-    assert sorted(p.name for p in out.iterdir()) == ["tables.md"]
+    # SIGKILL could not (its staging folder inside the marker).
+    assert sorted(p.name for p in out.iterdir()) == [".lift_drake",
+                                                     "tables.md"]
     assert (out / "tables.md").read_text() == "an older campaign"
-    leftovers = list(tmp_path.glob(".campaign.partial-*"))
+    leftovers = list((out / ".lift_drake").glob("staging-*"))
     assert signum == signal.SIGKILL or not leftovers
+    assert sorted(os.listdir(tmp_path)) == ["campaign"]   # nothing beside
 
 
 def test_concurrent_campaigns_leave_one_complete_result(tmp_path):
@@ -258,7 +238,7 @@ def test_concurrent_campaigns_leave_one_complete_result(tmp_path):
 
     assert len(list((out / "timeseries").glob("*.csv"))) == \
         len(campaign_scenarios())
-    assert not list(tmp_path.glob(".campaign.*"))
+    assert not list((out / ".lift_drake").glob("staging-*"))
     assert sorted(os.listdir(tmp_path)) == ["campaign"]
 
 
