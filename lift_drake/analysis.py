@@ -40,6 +40,7 @@ from pydrake.systems.framework import (DiagramBuilder, InputPortSelection,
                                        OutputPortSelection)
 from pydrake.systems.primitives import Linearize
 
+from lift_drake.drives import DRIVES
 from lift_drake.errors import UserError
 
 FREQUENCIES = np.logspace(-3, 5, 3201)
@@ -120,8 +121,18 @@ class LoopAnalysis:
                 if k not in ("plant", "controller_side", "poles")}
         data["poles"] = [[float(p.real), float(p.imag)] for p in self.poles]
         data["stable"] = self.stable
+        data["oscillations"] = [{"frequency": f, "damping_ratio": zeta}
+                                for f, zeta in self.oscillations()]
         return {k: (None if isinstance(v, float) and not math.isfinite(v)
                     else v) for k, v in data.items()}
+
+    def oscillations(self) -> list[tuple[float, float]]:
+        """(frequency Hz, damping ratio) of each oscillatory mode (a pole
+        pair), slowest first: a hydraulic drive's oil spring shows here."""
+        pairs = sorted({(abs(p), -p.real / abs(p)) for p in self.poles
+                        if p.imag > 1e-9})
+        return [(magnitude / (2 * math.pi), zeta)
+                for magnitude, zeta in pairs]
 
     def to_text(self) -> str:
         poles = ", ".join(f"{p.real:.4g}" if abs(p.imag) < 1e-9 else
@@ -142,6 +153,11 @@ class LoopAnalysis:
             f"{self.crossover_frequency:.4g} rad/s; delay margin "
             f"{self.delay_margin * 1e3:.3f} ms",
         ]
+        modes = self.oscillations()
+        if modes:
+            lines.append("  oscillatory modes: " + ", ".join(
+                f"{f:.4g} Hz (damping ratio {zeta:.3g})"
+                for f, zeta in modes))
         return "\n".join(lines)
 
 
@@ -172,11 +188,22 @@ def _check_linearizable(scenario) -> None:
             f"{', '.join(linearizable)}")
 
 
+def _measured(controller) -> tuple:
+    """What the controller reads besides its own command: the model's
+    actuator state, and the drive's state when it feeds back on it."""
+    return ("actuator_state",) + tuple(
+        name for name in controller.feedback_inputs if name == "drive_state")
+
+
 def _sides(scenario):
-    """The controller side and the plant side, built apart (see the module
-    docstring), with the systems whose contexts the operating point sets."""
+    """The controller side and the plant side (the drive and the model),
+    built apart (see the module docstring) and joined by the measurements
+    (``_measured``, stacked), with the systems whose contexts the
+    operating point sets."""
+    from pydrake.systems.primitives import Demultiplexer, Multiplexer
+
     from lift_drake.controllers import make_controller
-    from lift_drake.controllers.actuator import ActuatorModel
+    from lift_drake.drives import make_drive
     from lift_drake.models import make_model
 
     builder = DiagramBuilder()
@@ -184,31 +211,35 @@ def _sides(scenario):
     if "limited_command" in controller.feedback_inputs:
         builder.Connect(controller.GetOutputPort("control_force"),
                         controller.GetInputPort("limited_command"))
-    builder.ExportInput(controller.GetInputPort("actuator_state"),
-                        "actuator_state")
+    measured = _measured(controller)
+    sizes = [controller.GetInputPort(name).size() for name in measured]
+    split = builder.AddSystem(Demultiplexer(sizes))
+    for k, name in enumerate(measured):
+        builder.Connect(split.get_output_port(k),
+                        controller.GetInputPort(name))
+    builder.ExportInput(split.get_input_port(), "measurements")
     builder.ExportOutput(controller.GetOutputPort("control_force"),
                          "command")
     controller_side = builder.Build()
 
     builder = DiagramBuilder()
     model = builder.AddSystem(make_model(scenario))
-    actuator = None
-    if scenario.actuator is None:
-        builder.ExportInput(model.GetInputPort("control_force"), "command")
-    else:
-        actuator = builder.AddSystem(ActuatorModel(scenario.actuator))
-        builder.Connect(actuator.GetOutputPort("applied_force"),
-                        model.GetInputPort("control_force"))
-        builder.ExportInput(actuator.get_input_port(), "command")
-    builder.ExportOutput(model.GetOutputPort("actuator_state"),
-                         "actuator_state")
+    drive = builder.AddSystem(make_drive(scenario))
+    if drive.uses_actuator_state:
+        builder.Connect(model.GetOutputPort("actuator_state"),
+                        drive.GetInputPort("actuator_state"))
+    builder.Connect(drive.GetOutputPort("control_force"),
+                    model.GetInputPort("control_force"))
+    builder.ExportInput(drive.GetInputPort("command"), "command")
+    join = builder.AddSystem(Multiplexer(sizes))
+    sources = {"actuator_state": model.GetOutputPort("actuator_state"),
+               "drive_state": drive.GetOutputPort("drive_state")
+               if "drive_state" in measured else None}
+    for k, name in enumerate(measured):
+        builder.Connect(sources[name], join.get_input_port(k))
+    builder.ExportOutput(join.get_output_port(), "measurements")
     plant_side = builder.Build()
-    return controller_side, controller, plant_side, model, actuator
-
-
-def _set_actuator(actuator, root, force: float) -> None:
-    if actuator is not None:
-        actuator.SetForce(actuator.GetMyMutableContextFromRoot(root), force)
+    return controller_side, controller, plant_side, model, drive
 
 
 def analyze_loop(scenario) -> LoopAnalysis:
@@ -223,43 +254,44 @@ def analyze_loop(scenario) -> LoopAnalysis:
     lift = scenario.lift
     h_e = lift.physical.final_height
     force = equilibrium_force_at_height(lift, h_e)
-    if scenario.actuator is not None and \
-            abs(force) >= scenario.actuator.max_force:
-        raise UserError(
-            f"actuator.max_force = {scenario.actuator.max_force!r} N is "
-            f"below the force that holds the lift at h_e ({abs(force):.6g}"
-            " N): the loop saturates at its operating point")
+    drive_class = DRIVES.get(scenario.drive.type)
+    problem = drive_class.operating_problem(scenario, force)
+    if problem:
+        raise UserError(problem)
+    rest = drive_class.rest_command(scenario, force)
 
-    controller_side, controller, plant_side, model, actuator = \
+    controller_side, controller, plant_side, model, drive = \
         _sides(scenario)
     t_op = controller.reference_end(lift) + 1.0
 
     plant_context = plant_side.CreateDefaultContext()
     model.SetLiftParameters(plant_context, lift)
     model.SetRestState(plant_context, h_e)
-    _set_actuator(actuator, plant_context, force)
-    plant_side.get_input_port().FixValue(plant_context, [force])
+    drive.SetParameters(plant_context, scenario)
+    drive.SetRestState(plant_context, scenario, h_e, force)
+    plant_side.get_input_port().FixValue(plant_context, [rest])
     y_op = plant_side.get_output_port().Eval(plant_context)
     plant = _linearize(plant_side, plant_context)
 
     controller_context = controller_side.CreateDefaultContext()
-    controller.SetParameters(controller_context, lift)
+    controller.SetParameters(controller_context, lift, scenario)
     controller_context.SetTime(t_op)
     controller_side.get_input_port().FixValue(controller_context, y_op)
     command = float(controller_side.get_output_port().Eval(
         controller_context)[0])
-    if not math.isclose(command, force, rel_tol=1e-6):
+    if not math.isclose(command, rest, rel_tol=1e-6, abs_tol=1e-9):
         raise UserError(
-            f"the {scenario.controller} controller commands {command:.6g} N "
-            f"at rest at h_e after its motion, not the holding force "
-            f"{force:.6g} N: the lift does not rest at h_e there, so there "
-            "is no operating point to linearize about")
+            f"the {scenario.controller} controller commands {command:.6g} "
+            f"at rest at h_e after its motion, not what holds the lift "
+            f"there ({rest:.6g}, the {scenario.drive.type} drive's rest "
+            "command): the lift does not rest at h_e, so there is no "
+            "operating point to linearize about")
     control = _linearize(controller_side, controller_context)
 
     built = build_diagram(scenario)
     context = built.create_context()
     built.model.SetRestState(context, h_e)
-    _set_actuator(built.actuator, context, force)
+    built.drive.SetRestState(context, scenario, h_e, force)
     context.SetTime(t_op)
     whole = Linearize(built.diagram, context,
                       input_port_index=InputPortSelection.kNoInput,

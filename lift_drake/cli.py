@@ -1,6 +1,7 @@
 """The ``lift-drake`` command line.
 
     lift-drake campaign [--out DIR] [--duration T] [--jobs N] [--b-model M]
+                        [--no-drives]
     lift-drake run SCENARIO [--model M] [--out DIR] [--meshcat] [--html FILE]
     lift-drake analyze SCENARIO [--model M] [--out DIR]   poles, margins
     lift-drake tune SPEC [--out DIR]       controller and plan for a spec
@@ -107,20 +108,27 @@ def _cmd_design(args) -> None:
 def _lift_of(lift, params_file) -> LiftParameters:
     """The lift of a scenario (a name or a file) or of a lift parameters
     file; --params, or the paper's when neither is given."""
+    return _lift_and_scenario(lift, params_file)[0]
+
+
+def _lift_and_scenario(lift, params_file):
+    """(the lift, the scenario it came from or None): ``_lift_of``, and
+    the scenario when LIFT names one (its drive, for the sizing)."""
     from lift_drake.io import ConfigError
     from lift_drake.scenario import load_scenario
 
     if lift is not None and params_file is not None:
         raise UserError("give a lift or --params, not both")
     if lift is None:
-        return _load_params(params_file)
+        return _load_params(params_file), None
     try:
-        return load_scenario(lift).lift
+        scenario = load_scenario(lift)
+        return scenario.lift, scenario
     except ConfigError as as_scenario:
         if Path(lift).suffix not in (".yaml", ".yml"):
             raise
         try:
-            return load_lift_parameters(lift)
+            return load_lift_parameters(lift), None
         except ConfigError:
             raise as_scenario from None
 
@@ -129,16 +137,22 @@ def _cmd_statics(args) -> None:
     from lift_drake.design import statics_text
     from lift_drake.sizing import statics_rows, write_statics
 
-    params = _lift_of(args.lift, args.params)
+    from lift_drake.sizing import drive_sizing, drive_sizing_text
+
+    params, scenario = _lift_and_scenario(args.lift, args.params)
     _check_heights(args)
     with _output(args.out, "statics"):
         rows = statics_rows(params, args.heights, args.points)
+        drive = drive_sizing(scenario, rows)
         print(f"{params.stages} stage(s), {params.actuator.type}: the force "
-              "that holds the lift at rest (eq. 39) and the actuator's "
-              "stroke")
+              "that holds the lift at rest (eq. 39, the whole lift's, all "
+              "pantographs together) and the actuator's stroke")
         print(statics_text(rows, params.actuator.symbol))
+        if drive:
+            print(drive_sizing_text(scenario, rows, drive))
         if args.out:
-            for path in write_statics(args.out, params, rows):
+            for path in write_statics(args.out, params, rows, scenario,
+                                      drive):
                 print(f"wrote {path}")
 
 
@@ -153,7 +167,7 @@ def _cmd_campaign(args) -> None:
     from lift_drake.campaign import run_campaign
 
     results = run_campaign(args.out, duration=args.duration, jobs=args.jobs,
-                           b_model=args.b_model)
+                           b_model=args.b_model, drives=args.drives)
     print()
     print(results.tables_markdown)
     print(f"campaign finished in {results.wall_time:.1f} s; wrote "
@@ -460,7 +474,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     campaign = sub.add_parser("campaign", help="run the paper's campaign "
                               "(Section 6): cases A1-A3, B1-B3, agreement "
-                              "tests; tables, figures, time histories")
+                              "tests, the drive scenarios; tables, figures, "
+                              "time histories")
     campaign.add_argument("--out", default="output/campaign",
                           help="output folder (default: output/campaign)")
     campaign.add_argument("--duration", type=_positive_float,
@@ -472,6 +487,10 @@ def build_parser() -> argparse.ArgumentParser:
                           "plant; the paper used its redundant model)")
     campaign.add_argument("--jobs", type=_jobs,
                           help="worker processes (default: one per core)")
+    campaign.add_argument("--no-drives", dest="drives", action="store_false",
+                          help="leave out the drive scenarios (B1_hydraulic,"
+                          " N3_hydraulic, N3_electric on every model: most "
+                          "of the campaign's time)")
     campaign.set_defaults(func=_cmd_campaign)
 
     run = sub.add_parser("run", help="run one scenario")

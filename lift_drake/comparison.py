@@ -8,14 +8,15 @@ tracking controller's on the error from a smoothstep *motion* of the
 platform over T_a, behind the minimal model's inverse dynamics along it.
 Every run is measured against that same smoothstep plan of h
 (``metrics.motion_metrics``). The limited runs pass the command through
-``ActuatorConfig(max_force=LIMIT)`` (10 ms lag).
+a servo drive ``drive: {type: servo, servo: {max_force: LIMIT}}`` (10 ms
+lag).
 """
 
+import copy
 import json
 from dataclasses import dataclass
 from pathlib import Path
 
-from lift_drake.controllers.actuator import ActuatorConfig
 from lift_drake.models import model_class
 from lift_drake.controllers.plans import smoothstep_plan
 from lift_drake.scenario import load_scenario
@@ -49,8 +50,10 @@ class Case:
                        f"{'_limited' if self.limited else ''}",
                        controller=dict(CONTROLLERS)[self.controller])
         if self.limited:
-            changes["actuator"] = ActuatorConfig(
-                max_force=LIMIT * scenario.lift.stages)
+            drive = copy.deepcopy(scenario.drive)
+            drive.type = "servo"
+            drive.servo.max_force = LIMIT * scenario.lift.stages
+            changes["drive"] = drive
         if duration is not None:
             changes["duration"] = duration
         scenario = scenario.replace(**changes)

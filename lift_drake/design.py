@@ -293,8 +293,10 @@ def statics_text(rows, q: str = "s") -> str:
     return "\n".join(lines)
 
 
-def statics_csv(rows) -> str:
-    """The rows as CSV (``STATICS_COLUMNS``, SI units)."""
-    lines = [",".join(STATICS_COLUMNS)]
-    lines += [",".join(f"{r[c]:.9g}" for c in STATICS_COLUMNS) for r in rows]
+def statics_csv(rows, extra: dict | None = None) -> str:
+    """The rows as CSV (``STATICS_COLUMNS`` and the ``extra`` columns, a
+    drive's: name -> unit; SI units)."""
+    columns = [*STATICS_COLUMNS, *(extra or {})]
+    lines = [",".join(columns)]
+    lines += [",".join(f"{r[c]:.9g}" for c in columns) for r in rows]
     return "\n".join(lines) + "\n"

@@ -1,14 +1,18 @@
 """Assembly of the closed-loop diagram around any model (Figure 12).
 
-    controller (feedforward + feedback) ── control_force ──> model
-       ^──────────────── actuator_state ─────────────────────┘
+    controller ── command ──> drive ── control_force ──> model
+       ^  ^──────── drive_state, limited_command ┘          │
+       └─────────────────── actuator_state ─────────────────┘
 
-``build_diagram(scenario)`` takes the model and the controller that the
-scenario names from their registries (``lift_drake.models.MODELS``,
-``lift_drake.controllers.CONTROLLERS``) and wires them by their port names;
-it has no branch on either name. The signals recorded with every run are
-the model's ``lift_state``, ``actuator_state`` and ``extra_outputs``, and the
-controller's ``control_force`` and ``logged_outputs``:
+``build_diagram(scenario)`` takes the model, the controller and the drive
+that the scenario names from their registries (``lift_drake.models.MODELS``,
+``lift_drake.controllers.CONTROLLERS``, ``lift_drake.drives.DRIVES``) and
+wires them by their port names; it has no branch on any name. An
+emergency stop (``faults``) holds the drive's command at its neutral value
+from its time on. The signals recorded with every run are the model's
+``lift_state``, ``actuator_state`` and ``extra_outputs``, the controller's
+``control_force`` (its command) and ``logged_outputs``, and a drive's
+``applied_force`` (its ``control_force``) and ``drive_state``:
 
 * a discrete model (the SAP plant) is recorded by loggers every output
   period as it steps; outputs that the model computes from its own state
@@ -22,6 +26,7 @@ controller's ``control_force`` and ``logged_outputs``:
   model batches are computed from its state, recorded the same way.
 """
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,7 +34,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, Multiplexer
 
 from lift_drake.controllers import LiftController, make_controller
-from lift_drake.controllers.actuator import ActuatorModel
+from lift_drake.drives import make_drive, stop_time
 from lift_drake.errors import UserError
 from lift_drake.models import (ACTUATOR_STATE_NAMES, LIFT_STATE_NAMES,
                                LiftModel, make_model)
@@ -68,8 +73,8 @@ class LiftDiagram:
     whole continuous state, so a continuous run's samples are the model's
     ``state_of_continuous`` of the dense output, with no evaluation of the
     diagram per sample."""
-    actuator: object = None
-    """The ActuatorModel between controller and model, if any."""
+    drive: object = None
+    """The drive between controller and model (``lift_drake.drives``)."""
     _structure: dict | None = None
 
     @property
@@ -97,18 +102,18 @@ class LiftDiagram:
                 f"{difference}, which shapes the diagram: build a new one "
                 "(only these are set through the context: "
                 f"{', '.join(Scenario.CONTEXT_FIELDS)})")
+        from lift_drake.design import equilibrium_force_at_height
+
         context = self.diagram.CreateDefaultContext()
         self.model.SetLiftParameters(context, scenario.lift)
-        self.controller.SetParameters(context, scenario.lift)
+        self.controller.SetParameters(context, scenario.lift, scenario)
         self.model.SetRestState(context, scenario.start_height)
-        if self.actuator is not None:
-            # At rest: the actuator holds the lift (eq. 39).
-            from lift_drake.design import equilibrium_force_at_height
-
-            self.actuator.SetForce(
-                self.actuator.GetMyMutableContextFromRoot(context),
-                equilibrium_force_at_height(scenario.lift,
-                                            scenario.start_height))
+        # At rest the drive holds the lift (eq. 39).
+        self.drive.SetParameters(context, scenario)
+        self.drive.SetRestState(
+            context, scenario, scenario.start_height,
+            equilibrium_force_at_height(scenario.lift,
+                                        scenario.start_height))
         return context
 
 
@@ -123,18 +128,25 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
     builder = DiagramBuilder()
     controller = builder.AddSystem(make_controller(scenario))
     model = builder.AddSystem(make_model(scenario, meshcat))
+    drive = builder.AddNamedSystem("drive", make_drive(
+        scenario, scenario.plant.time_step if model.is_discrete else 0.0))
     builder.Connect(model.GetOutputPort("actuator_state"),
                     controller.GetInputPort("actuator_state"))
-    applied = limited = controller.GetOutputPort("control_force")
-    if scenario.actuator is not None:
-        actuator = builder.AddNamedSystem(
-            "actuator", ActuatorModel(scenario.actuator))
-        builder.Connect(applied, actuator.get_input_port())
-        applied = actuator.GetOutputPort("applied_force")
-        limited = actuator.GetOutputPort("limited_command")
+    if drive.uses_actuator_state:
+        builder.Connect(model.GetOutputPort("actuator_state"),
+                        drive.GetInputPort("actuator_state"))
+    command = controller.GetOutputPort("control_force")
+    if math.isfinite(stop_time(scenario)):
+        gate = builder.AddNamedSystem("emergency_stop", EmergencyStop(
+            stop_time(scenario), drive.neutral_command()))
+        builder.Connect(command, gate.get_input_port())
+        command = gate.get_output_port()
+    builder.Connect(command, drive.GetInputPort("command"))
+    applied = drive.GetOutputPort("control_force")
     builder.Connect(applied, model.GetInputPort("control_force"))
-    if "limited_command" in controller.feedback_inputs:
-        builder.Connect(limited, controller.GetInputPort("limited_command"))
+    for name in controller.feedback_inputs:   # limited_command, drive_state
+        builder.Connect(drive.GetOutputPort(name),
+                        controller.GetInputPort(name))
 
     signals = [Signal("lift_state", model.GetOutputPort("lift_state"),
                       LIFT_STATE_NAMES),
@@ -147,12 +159,14 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
                     for name, columns in model.load_outputs.items()]
     signals += [Signal(name, controller.GetOutputPort(name), (name,))
                 for name in (*controller.logged_outputs, "control_force")]
-    if scenario.actuator is not None:
+    if not drive.applies_command:
         signals.append(Signal("applied_force", applied, ("applied_force",)))
+    if drive.state_names:
+        signals.append(Signal("drive_state", drive.GetOutputPort(
+            "drive_state"), tuple(drive.state_names)))
     result = LiftDiagram(
         diagram=None, scenario=scenario, model=model, controller=controller,
-        signals=signals, actuator=(None if scenario.actuator is None
-                                   else actuator))
+        signals=signals, drive=drive)
 
     result.batched = tuple(s.name for s in signals
                            if s.name in model.batched_outputs)
@@ -194,6 +208,18 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
             and model.state_of_continuous(np.zeros((1, n))) is not None)
     result.diagram.set_name(f"lift_{scenario.model}_{scenario.name}")
     return result
+
+
+def EmergencyStop(time: float, neutral: float):
+    """The command as it is before ``time`` and ``neutral`` from then on
+    (a ``SymbolicVectorSystem``: no Python per evaluation)."""
+    from pydrake.symbolic import Variable, if_then_else
+
+    from lift_drake.scalars import symbolic_function
+
+    t, u = Variable("t"), Variable("u")
+    return symbolic_function([u], [if_then_else(t >= time, neutral, u)],
+                             time=t)
 
 
 def diagram_graphviz(lift_diagram: LiftDiagram) -> str:

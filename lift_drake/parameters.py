@@ -345,6 +345,15 @@ class Actuation:
         (the cylinder's length)."""
         return "s" if self.type == "roller" else "l"
 
+    @property
+    def extension_sign(self) -> float:
+        """sigma: how a drive's extension x follows the actuated coordinate
+        q (dx = sigma dq) and its push acts on it (F_c = sigma F): +1 for
+        the cylinder (its length grows as it extends), -1 for the paper's
+        roller (a drive that raises the lift pulls roller A toward O, -X,
+        the sign of eq. 39's force)."""
+        return -1.0 if self.type == "roller" else 1.0
+
     def jacobian_rate(self, params, theta: float) -> float:
         """d^2 q / dtheta^2 at ``theta`` (float): -L cos for the roller;
         for the cylinder (d^2 - (P - G) . P - J^2) / l."""

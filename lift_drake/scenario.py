@@ -22,8 +22,11 @@ from pydrake.systems.analysis import SimulatorConfig
 from pydrake.visualization import VisualizationConfig
 
 from lift_drake.controllers import CONTROLLERS
-from lift_drake.controllers.actuator import ActuatorConfig
 from lift_drake.controllers.tracking import TrackingConfig
+from lift_drake.controllers.speed import SpeedTrackingConfig
+from lift_drake.controllers.valve import ValveTrackingConfig
+from lift_drake.drives import (DRIVES, DriveConfig, Fault, check_faults,
+                               check_pairing, structural_paths)
 from lift_drake.errors import UserError
 from lift_drake.models import MODELS, check_mechanism_file
 from lift_drake.parameters import LiftParameterError, LiftParameters, \
@@ -154,11 +157,22 @@ class Scenario:
     visualization: typing.Optional[VisualizationConfig] = None
     """Meshcat visualization of the plant; None: none."""
     tracking: TrackingConfig = field(default_factory=TrackingConfig)
-    """For the ``tracking`` controller: the plan and the integral term."""
-    actuator: typing.Optional[ActuatorConfig] = None
-    """An actuator model between controller and lift (force saturation,
-    rate limit, lag; ``controllers.actuator``); None: the controller's
-    force is applied as it is, as in the paper."""
+    """For the ``tracking`` controller (and the other controllers that
+    follow a plan): the plan and the integral term."""
+    valve_tracking: ValveTrackingConfig = field(
+        default_factory=ValveTrackingConfig)
+    """For the ``valve_tracking`` controller of the hydraulic drive."""
+    speed_tracking: SpeedTrackingConfig = field(
+        default_factory=SpeedTrackingConfig)
+    """For the ``speed_tracking`` controller of the electric drive."""
+    drive: DriveConfig = field(default_factory=DriveConfig)
+    """The machine between controller and lift (``lift_drake.drives``):
+    the ideal force of the paper by default; a servo (force saturation,
+    rate limit, lag), a hydraulic circuit or an electric ball-screw
+    drive."""
+    faults: list[Fault] = field(default_factory=list)
+    """Events of the run: an emergency stop, a hose burst
+    (``drives.Fault``)."""
     record_loads: bool = False
     """Record the joints' forces (``lift_drake.loads``) with the run:
     the models that give them (the redundant model) add their
@@ -203,8 +217,9 @@ class Scenario:
                     + ", ".join(MODELS.names(
                         where=lambda m: m.gives_loads)))
             controller.check_scenario(self)
-            if self.actuator is not None:
-                self.actuator.validate()
+            self.drive.validate()
+            check_pairing(self)
+            check_faults(self)
             self.lift.validate()
             if not self.lift.load.is_rigid and not model.tilting_load:
                 raise UserError(
@@ -245,6 +260,7 @@ class Scenario:
             if self.initial_height is not None:
                 check_height("initial_height", self.initial_height,
                              self.lift.top_height)
+            DRIVES.get(self.drive.type).check_scenario(self)
         except UserError as e:
             raise LiftParameterError(prefix + str(e)) from None
         return self
@@ -272,13 +288,7 @@ class Scenario:
                 f"check lift.inertia.load_mass = "
                 f"{self.lift.inertia.load_mass:g} kg and "
                 f"lift.geometry.stages = {self.lift.stages}")
-        if self.actuator is not None:
-            if self.actuator.max_force < holding:
-                notes.append(
-                    f"actuator.max_force = {self.actuator.max_force:g} N is "
-                    f"below the force that holds the lift at h = {where:g} m"
-                    f" ({holding:.4g} N, eq. 39): it cannot hold the lift, "
-                    "which will sink")
+        notes += DRIVES.get(self.drive.type).warnings(self, holding, where)
         T_a = self.lift.control.actuation_time
         if self.duration <= T_a:
             notes.append(
@@ -329,11 +339,15 @@ class Scenario:
     CONTEXT_FIELDS = ("name", "description", "initial_height", "duration",
                       "output_period", "simulator", "lift.inertia.load_mass",
                       "lift.control", "lift.physical.initial_height",
-                      "lift.physical.final_height")
+                      "lift.physical.final_height", "drive.servo",
+                      "drive.hydraulic", "drive.electric", "valve_tracking",
+                      "speed_tracking")
     """What a built diagram takes from another scenario through its
     context (``LiftDiagram.create_context``): the run's settings, the load
-    mass, the controller's parameters, the start and target heights. The
-    other fields shape the diagram itself."""
+    mass, the controller's parameters, the start and target heights, the
+    drives' numeric settings. The other fields shape the diagram itself,
+    and so do the drives' ``structural_paths`` (a cylinder's acting, a
+    supply's type, ...)."""
 
     def structure(self) -> dict:
         """Dotted path -> repr of every value outside CONTEXT_FIELDS: what
@@ -365,6 +379,11 @@ class Scenario:
 
         out = {}
         flatten(self, "", out)
+        for path in STRUCTURAL_PATHS:     # inside a context field
+            value = self
+            for part in path.split("."):
+                value = getattr(value, part)
+            out[path] = repr(value)
         return out
 
     def structural_difference(self, other: "Scenario",
@@ -383,6 +402,10 @@ class Scenario:
         """A deep copy with some fields changed: editing the copy's nested
         parameters leaves this scenario untouched."""
         return dataclasses.replace(copy.deepcopy(self), **changes)
+
+
+STRUCTURAL_PATHS = structural_paths()
+"""The drives' settings that shape their equations (``structure``)."""
 
 
 PAPER_CASES = ("A1", "A2", "A3", "B1", "B2", "B3")

@@ -26,6 +26,7 @@ import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from lift_drake.diagram import LiftDiagram, build_diagram
+from lift_drake.drives import DRIVES
 from lift_drake.errors import OutOfTime, RunError, UserError
 from lift_drake.io import write_text_atomic
 from lift_drake.models import MODELS
@@ -179,6 +180,8 @@ STABILITY_INTERVALS = {"explicit_euler": 2.0, "semi_explicit_euler": 2.0,
                        "runge_kutta2": 2.0, "runge_kutta3": 2.5,
                        "runge_kutta5": 3.3, "bogacki_shampine3": 2.5}
 """Length of the real stability interval of Drake's explicit schemes."""
+
+
 def stable_step(scenario: Scenario) -> float:
     """The largest step an explicit integrator can take stably on the
     closed loop: ``STABILITY_FRACTION`` of its stability interval over the
@@ -192,8 +195,9 @@ def stable_step(scenario: Scenario) -> float:
     if interval is None:
         return math.inf
     fastest = np.max(np.abs(scenario.loop_poles()))
-    if scenario.actuator is not None:      # the actuator's lag, -1/tau
-        fastest = max(fastest, 1.0 / scenario.actuator.time_constant)
+    # The drive's own fastest mode (a servo's lag, a valve's spool).
+    fastest = max(fastest, DRIVES.get(scenario.drive.type).fastest_rate(
+        scenario))
     return STABILITY_FRACTION * interval / fastest
 
 
@@ -271,10 +275,12 @@ def stiffness_note(scenario: Scenario) -> str | None:
         return None
     poles = scenario.loop_poles()
     fastest = poles[int(np.argmax(np.abs(poles)))]
-    causes = {"the loop's fastest pole": abs(fastest)}
-    if scenario.actuator is not None:
-        causes["the actuator's lag"] = 1 / scenario.actuator.time_constant
-    causes["the guide friction's regularization"] = friction_rate(scenario)
+    from lift_drake.drives import DRIVES
+
+    causes = {"the loop's fastest pole": abs(fastest),
+              "the drive's fastest mode": DRIVES.get(
+                  scenario.drive.type).fastest_rate(scenario),
+              "the guide friction's regularization": friction_rate(scenario)}
     cause = max(causes, key=causes.get)
     rate = causes[cause]
     lift = scenario.lift
@@ -300,9 +306,9 @@ def stiffness_note(scenario: Scenario) -> str | None:
             why += ("; while this mode rings, error control takes still "
                     "shorter steps to resolve it")
             implicit = ""
-    elif cause == "the actuator's lag":
-        why = (f"{cause}, 1/tau = {rate:.4g} 1/s: a longer "
-               "actuator.time_constant")
+    elif cause == "the drive's fastest mode":
+        why = (f"{cause}, {rate:.4g} 1/s (drive.{scenario.drive.type}): a "
+               "slower drive")
     else:
         why = (f"{cause}, {rate:.4g} 1/s near rest (4 F_C / eps = "
                f"{4 * lift.friction.coulomb / lift.friction.regularization:.4g}"
@@ -689,7 +695,8 @@ def _stop_pool(pool) -> None:
 
 def _expected_cost(scenario: Scenario) -> float:
     """Rough wall seconds of a run, for scheduling only."""
-    return MODELS.get(scenario.model).expected_cost * scenario.duration
+    return (MODELS.get(scenario.model).expected_cost * scenario.duration
+            * DRIVES.get(scenario.drive.type).cost_factor)
 
 
 def default_jobs() -> int:

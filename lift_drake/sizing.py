@@ -16,6 +16,7 @@ cylinder lies flattest.
 """
 
 import copy
+import math
 
 import numpy as np
 
@@ -48,32 +49,94 @@ def with_stages(params: LiftParameters, stages: int) -> LiftParameters:
     return lift.validate()
 
 
-def statics_figure(params: LiftParameters, rows, title: str = ""):
-    """Holding force (kN, magnitude) and stroke (m) against the platform
-    height for one lift."""
-    figure, (force, stroke) = plt.subplots(1, 2, figsize=(10, 4))
-    h = [r["height"] for r in rows]
-    force.plot(h, [abs(r["holding_force"]) / 1e3 for r in rows], "o-")
-    force.set_ylabel("|F| holding the lift, eq. (39) (kN)")
+def lift_title(params: LiftParameters, name: str = "") -> str:
+    """'NAME: 3 stages of 1.2 m bars, cylinder G = (0.9, 0) m, d = 0.6 m,
+    2000 kg'."""
+    a = params.actuator
+    actuator = ("the paper's roller force on A" if a.type == "roller" else
+                f"cylinder G = ({a.base_pin[0]:g}, {a.base_pin[1]:g}) m, "
+                f"d = {a.bar_pin_distance:g} m")
+    stages = f"{params.stages} stage" + ("s" if params.stages > 1 else "")
+    return (f"{name + ': ' if name else ''}{stages} of "
+            f"{params.L:g} m bars, {actuator}, "
+            f"{params.inertia.load_mass:g} kg payload")
+
+
+def statics_figure(params: LiftParameters, rows, title: str = "",
+                   scenario=None):
+    """Holding force (kN, magnitude, the whole lift's) and the actuated
+    coordinate (m) against the platform height for one lift: the
+    payload's curve and the empty platform's, h_0 and h_e marked, the
+    cylinder's closed and open lengths, and the drive's own axis (a
+    hydraulic chamber's pressure, a motor's torque) when ``scenario``
+    has one."""
+    from lift_drake.design import equilibrium_force_at_height
+
+    figure, (force, stroke) = plt.subplots(1, 2, figsize=(11, 4.2))
+    h = np.array([r["height"] for r in rows])
+    force.plot(h, [abs(r["holding_force"]) / 1e3 for r in rows], "o-",
+               label=f"{params.inertia.load_mass:g} kg payload")
+    if params.inertia.load_mass > 0:
+        empty = copy.deepcopy(params)
+        empty.inertia.load_mass = 0.0
+        force.plot(h, [abs(equilibrium_force_at_height(empty, x)) / 1e3
+                       for x in h], "--", label="empty platform")
+    force.set_ylabel("|F| holding the whole lift, eq. (39) (kN)")
     q = params.actuator.symbol
-    stroke.plot(h, [r["actuator_position"] for r in rows], "o-")
+    stroke.plot(h, [r["actuator_position"] for r in rows], "o-",
+                label=f"${q}(h)$")
+    a = params.actuator
+    if a.type == "cylinder":
+        for value, label in ((a.closed_length, "closed length"),
+                             (a.open_length, "open length")):
+            stroke.axhline(value, color="C3", ls=":", lw=1)
+            stroke.annotate(label, (h[0], value), fontsize=7, color="C3",
+                            va="bottom")
     stroke.set_ylabel(f"${q}$ (m)")
     for axis in (force, stroke):
+        for value, label in ((params.physical.initial_height, "$h_0$"),
+                             (params.physical.final_height, "$h_e$")):
+            axis.axvline(value, color="0.5", ls="--", lw=0.8)
+            axis.annotate(label, (value, 1.0), xycoords=("data",
+                                                         "axes fraction"),
+                          fontsize=8, ha="center", va="bottom")
         axis.set_xlabel("platform height $h$ (m)")
         axis.grid(True, alpha=0.3)
-    figure.suptitle(title or f"{params.stages} stage(s), "
-                    f"{params.actuator.type}")
+        axis.legend(fontsize=8, loc="best")
+    _drive_axis(force, scenario)
+    figure.suptitle(title or lift_title(
+        params, scenario.name if scenario is not None else ""), fontsize=10)
     figure.tight_layout()
     return figure
 
 
+def _drive_axis(axis, scenario) -> None:
+    """A right axis on a holding-force axis (kN) in the unit of the
+    scenario's drive (``LiftDrive.force_axis``: a hydraulic chamber's
+    pressure, a motor's torque); none for the ideal force or no
+    scenario."""
+    if scenario is None:
+        return
+    from lift_drake.drives import DRIVES
+
+    found = DRIVES.get(scenario.drive.type).force_axis(scenario)
+    if found is not None:
+        label, per_kilonewton = found
+        axis.secondary_yaxis("right", functions=(
+            lambda kN: kN * per_kilonewton,
+            lambda value: value / per_kilonewton)).set_ylabel(label)
+
+
 def sizing_chart(roller: LiftParameters, cylinder: LiftParameters,
-                 stages=(1, 2, 3, 4), points: int = 41):
+                 stages=(1, 2, 3, 4), points: int = 41, drives=(None, None)):
     """The designer's chart: |F| holding the lift against the platform
     height, for each number of stages (``with_stages``), the roller force
-    (left) and the cylinder (right), with the stroke each needs."""
+    (left) and the cylinder (right), with the stroke each needs.
+    ``drives``: a scenario per panel whose drive gives that panel a right
+    axis (the chamber pressure of its bore, a motor's torque)."""
     figure, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharey=False)
-    for axis, base in zip(axes, (roller, cylinder)):
+    for axis, base, drive in zip(axes, (roller, cylinder), drives):
+        _drive_axis(axis, drive)
         for n in stages:
             lift = with_stages(base, n)
             rows = statics_rows(lift, points=points)
@@ -100,14 +163,58 @@ def sizing_chart(roller: LiftParameters, cylinder: LiftParameters,
     return figure
 
 
-def write_statics(folder, params: LiftParameters, rows) -> list:
+def drive_sizing(scenario, rows) -> dict:
+    """The scenario's drive's needs at each row's height (``LiftDrive.
+    sizing``: a hydraulic drive's pressure, relief margin and flow, an
+    electric one's motor torque and speed) as column -> unit, the values
+    added to the rows; {} for the ideal force or no scenario."""
+    if scenario is None:
+        return {}
+    from lift_drake.drives import DRIVES
+
+    drive = DRIVES.get(scenario.drive.type)
+    units = {}
+    for row in rows:
+        for name, (value, unit) in drive.sizing(
+                scenario, row["height"], row["holding_force"]).items():
+            row[name] = value
+            units[name] = unit
+    return units
+
+
+def drive_sizing_text(scenario, rows, units: dict) -> str:
+    """The drive's columns as a table (MPa, L/min, N m, rpm)."""
+    shown = {"Pa": (1e-6, "MPa"), "m^3/s": (6e4, "L/min"),
+             "rad/s": (60 / (2 * math.pi), "rpm")}
+    names = list(units)
+    header = "   h (m)" + "".join(
+        f"{name.replace('_', ' ') + ' (' + shown.get(units[name], (1, units[name]))[1] + ')':>24s}"
+        for name in names)
+    lines = [f"the {scenario.drive.type} drive ({scenario.name}) at the "
+             f"plan's {planned(scenario):g} m/s:", header]
+    for row in rows:
+        lines.append(f"{row['height']:8.3f}" + "".join(
+            f"{row[name] * shown.get(units[name], (1, ''))[0]:24.4g}"
+            for name in names))
+    return "\n".join(lines)
+
+
+def planned(scenario) -> float:
+    from lift_drake.drives import planned_speed
+
+    return planned_speed(scenario)
+
+
+def write_statics(folder, params: LiftParameters, rows, scenario=None,
+                  drive: dict | None = None) -> list:
     """statics.csv and statics.png, published together into the output
-    folder ``folder`` (``lift_drake.outputs``)."""
+    folder ``folder`` (``lift_drake.outputs``); with a drive's columns
+    (``drive_sizing``) in the CSV (SI units) and its axis on the figure."""
     from lift_drake.design import statics_csv
     from lift_drake.outputs import publish
 
     with publish(folder, "statics") as staging:
-        staging.write_text("statics.csv", statics_csv(rows))
-        save_figure(statics_figure(params, rows),
+        staging.write_text("statics.csv", statics_csv(rows, drive or {}))
+        save_figure(statics_figure(params, rows, scenario=scenario),
                     staging.file("statics.png"))
     return staging.published()

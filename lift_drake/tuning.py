@@ -56,6 +56,9 @@ TUNING_PERIOD = 2e-3
 """s: the output period of the candidates' runs (``_quick``)."""
 MAX_RUN_SAMPLES = 1_000_000
 """The samples of a candidate's run at most (``scenario.MAX_SAMPLES``)."""
+TUNED_DRIVES = ("force", "servo")
+"""The drives of a base scenario ``tune`` accepts: it replaces them by a
+servo of the specification's force limit and lag."""
 LIMITS = ("max_force", "max_overshoot", "max_settling_time",
           "max_acceleration", "motion_time")
 """The specification's limits, in the order margins are reported."""
@@ -91,7 +94,7 @@ class TuningSpec:
     """kg: a fixed payload the feedforward assumes whatever the lift
     carries; None: the payload the lift carries (sensed at rest)."""
     actuator_time_constant: float = 0.01
-    """s: the actuator's lag (``ActuatorConfig.time_constant``)."""
+    """s: the actuator's lag (the servo drive's ``time_constant``)."""
     back_calculation_time: float = 0.05
     """s: T_t of the integral's anti-windup."""
     max_evaluations: int = 60
@@ -235,14 +238,12 @@ def plan_limits(spec: TuningSpec, scenario, fraction: float):
 def design_scenario(spec: TuningSpec, base, design: Design, payload: float,
                     model: str | None = None):
     """The scenario that runs ``design`` with ``payload`` on the lift."""
-    from lift_drake.controllers.actuator import ActuatorConfig
-
     scenario = base.replace(name=f"{spec.name}_{payload:g}kg",
                             controller="tracking",
-                            model=model or base.model,
-                            actuator=ActuatorConfig(
-                                max_force=spec.max_force,
-                                time_constant=spec.actuator_time_constant))
+                            model=model or base.model)
+    scenario.drive.type = "servo"
+    scenario.drive.servo.max_force = spec.max_force
+    scenario.drive.servo.time_constant = spec.actuator_time_constant
     lift = scenario.lift
     lift.inertia.load_mass = float(payload)
     lift.control.natural_frequency = design.natural_frequency
@@ -447,6 +448,14 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
     spec.validate()
     start = time.perf_counter()
     base = load_scenario(spec.base, folder)
+    if base.drive.type not in TUNED_DRIVES:
+        raise UserError(
+            f"base = {spec.base!r} has drive {base.drive.type!r}: tune "
+            "designs the tracking controller on a force drive ("
+            + ", ".join(TUNED_DRIVES) + "; the spec's max_force and "
+            "actuator_time_constant make its servo); for a hydraulic or "
+            "electric drive the valve and speed controllers design their "
+            "gains from the linearized drive (docs/drives.md)")
     # The check model must take this lift before any tuning is spent.
     base.replace(model=spec.verify_model).validate()
     counters = {"simulations": 0, "seconds": 0.0}
@@ -521,8 +530,9 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
     try:
         from lift_drake.analysis import analyze_loop
 
-        loop = analyze_loop(scenario.replace(model="minimal",
-                                             actuator=None))
+        ideal = scenario.replace(model="minimal")
+        ideal.drive.type = "force"
+        loop = analyze_loop(ideal)
         result.linear = {"phase_margin": loop.phase_margin,
                          "gain_margin_low": loop.gain_margin_low,
                          "delay_margin": loop.delay_margin,

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from lift_drake.analysis import analyze_loop, scaled_loop, write_analysis
-from lift_drake.controllers.actuator import ActuatorConfig
+from lift_drake.drives import drive_config
 from lift_drake.design import (closed_form_margins, feedback_gains,
                                linearize_at)
 from lift_drake.errors import UserError
@@ -60,8 +60,8 @@ def test_broken_loop_closes_to_the_whole_loop():
     """Tracking PID through the actuator's lag: the two sides, built and
     linearized apart, give the whole diagram's poles when closed again."""
     scenario = load_scenario("A1").replace(
-        controller="tracking", actuator=ActuatorConfig(
-            max_force=2.5e5, time_constant=0.01))
+        controller="tracking", drive=drive_config(
+            "servo", max_force=2.5e5, time_constant=0.01))
     scenario.tracking.integral_gain = 2e6
     loop = analyze_loop(scenario)
     again = np.sort_complex(np.linalg.eigvals(scaled_loop(
@@ -85,10 +85,10 @@ def test_refusals():
     with pytest.raises(UserError, match="model = 'plant' cannot be "
                        "linearized.*use one of minimal"):
         analyze_loop(load_scenario("B1"))
-    with pytest.raises(UserError, match="actuator.max_force = 10000.0 N "
+    with pytest.raises(UserError, match="drive.servo.max_force = 10000.0 N "
                        "is below the force that holds"):
         analyze_loop(load_scenario("A1").replace(
-            actuator=ActuatorConfig(max_force=1e4)))
+            drive=drive_config("servo", max_force=1e4)))
 
 
 def test_written_summary_and_bode(paper_loop, tmp_path):

@@ -105,10 +105,11 @@ def test_a_scenario_can_name_a_mechanism_file(tmp_path):
 
 
 def test_actuator_too_weak_to_hold_is_warned():
-    from lift_drake.controllers.actuator import ActuatorConfig
+    from lift_drake.drives import drive_config
 
-    weak = load_scenario("A1").replace(actuator=ActuatorConfig(max_force=1e5))
+    weak = load_scenario("A1").replace(drive=drive_config("servo",
+                                                          max_force=1e5))
     assert any("below the force that holds the lift at h = 0.3 m" in note
                for note in weak.warnings())
-    strong = weak.replace(actuator=ActuatorConfig(max_force=2.5e5))
+    strong = weak.replace(drive=drive_config("servo", max_force=2.5e5))
     assert not any("holds the lift" in note for note in strong.warnings())

@@ -53,7 +53,8 @@ def test_tuned_scenario_runs(example, tmp_path):
     paths = write_tuning(example, tmp_path)
     scenario = load_scenario(paths[0])
     assert scenario.controller == "tracking"
-    assert scenario.actuator.max_force == example.spec.max_force
+    assert scenario.drive.type == "servo"
+    assert scenario.drive.servo.max_force == example.spec.max_force
     assert scenario.lift.inertia.load_mass == 2000.0
     assert scenario.tracking.integral_gain == pytest.approx(
         example.gains["k_i"])
@@ -112,3 +113,13 @@ def test_a_check_model_that_cannot_take_the_lift_is_refused_first(
     with pytest.raises(UserError, match="'cylinder' is invalid for model "
                        "'plant'"):
         tune(TuningSpec(base="A1_cylinder", verify_model="plant"))
+
+
+def test_a_base_on_a_hydraulic_drive_is_refused_not_replaced():
+    """The tuner puts a servo of the spec's force limit in the drive's
+    place: a base on a hydraulic drive is refused in one line before any
+    run, rather than tuned as another machine."""
+    with pytest.raises(UserError, match="base = 'B1_hydraulic' has drive "
+                       "'hydraulic': tune designs the tracking controller "
+                       "on a force drive"):
+        tune(TuningSpec(base="B1_hydraulic"))

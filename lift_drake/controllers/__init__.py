@@ -27,15 +27,19 @@ class LiftController:
 
     logged_outputs: tuple = ()
     """Output port names recorded with every run (besides control_force)."""
+    command_kind = "force"
+    """What ``control_force`` commands (``drives.COMMAND_KINDS``): a force
+    for a force drive, a valve opening for the hydraulic one, a motor
+    speed for the electric one; the scenario's drive must take it."""
     peak_force_advice = ""
     """What to say when a run of this controller peaks far above the
     holding force (``RunResult.warnings``): why it does, what to use
     instead."""
     feedback_inputs: tuple = ()
-    """Input ports besides actuator_state: ``limited_command``, the
-    command through the actuator's saturation (an anti-windup needs it),
-    wired by ``build_diagram`` to the actuator model, or to the
-    controller's own command when the scenario has no actuator."""
+    """Input ports besides actuator_state, each wired by ``build_diagram``
+    to the drive's output of that name: ``limited_command`` (the command
+    as the drive can follow it, for an anti-windup), ``drive_state`` (its
+    pressures, currents ...)."""
 
     @classmethod
     def from_scenario(cls, scenario) -> "LiftController":
@@ -65,9 +69,11 @@ class LiftController:
         linearization (``lift_drake.analysis``). The paper's: T_a."""
         return lift.control.actuation_time
 
-    def SetParameters(self, context, lift) -> None:
+    def SetParameters(self, context, lift, scenario=None) -> None:
         """Writes the controller's parameters for ``lift`` into the
-        controller's part of ``context`` (a root context)."""
+        controller's part of ``context`` (a root context); ``scenario``,
+        when given, for a controller whose parameters come from more than
+        the lift (a valve controller's, from its drive)."""
         raise NotImplementedError
 
     batched_outputs: tuple = ()
@@ -91,6 +97,14 @@ CONTROLLERS = Registry(
     Entry("tracking", "lift_drake.controllers.tracking:TrackingController",
           "PD(+I) on the error from a planned motion, plus the minimal "
           "model's inverse dynamics along it"),
+    Entry("valve_tracking",
+          "lift_drake.controllers.valve:ValveTrackingController",
+          "the tracking controller's plans as a hydraulic valve command: "
+          "flow feedforward, position and pressure feedback"),
+    Entry("speed_tracking",
+          "lift_drake.controllers.speed:SpeedTrackingController",
+          "the tracking controller's plans as a motor speed command for "
+          "the electric drive"),
     Entry("equilibrium_force",
           "lift_drake.controllers.paper:EquilibriumForceController",
           "the paper's controller switched off at F_e (Section 6.4 static "

@@ -329,7 +329,8 @@ class PaperController(Diagram, LiftController):
     def linear_gains(cls, lift: LiftParameters) -> tuple[float, float]:
         return feedback_gains(lift)
 
-    def SetParameters(self, context, lift: LiftParameters) -> None:
+    def SetParameters(self, context, lift: LiftParameters,
+                      scenario=None) -> None:
         for block, values in zip(self.blocks, self.parameter_values(lift)):
             block.set_values(context, values)
 

@@ -10,7 +10,7 @@ Unlike the paper's PD on the error from the *final* position, the feedback
 only corrects deviations from the motion, so the force stays near what
 the motion itself needs. The gains default to the paper's pole placement
 (eqs. 72-75) about theta_e; xi integrates s - s_ref with back-calculation
-anti-windup (``actuator.AntiWindupIntegrator_``) against the actuator's
+anti-windup (``anti_windup.AntiWindupIntegrator_``) against the drive's
 limits.
 
 Blocks: the plan a LeafSystem (its trajectory lives in the system, which
@@ -30,7 +30,7 @@ from pydrake.systems.primitives import (Adder, Gain, MatrixGain,
                                         PerceptronActivationType)
 
 from lift_drake.controllers import LiftController
-from lift_drake.controllers.actuator import AntiWindupIntegrator
+from lift_drake.controllers.anti_windup import AntiWindupIntegrator
 from lift_drake.controllers.plans import (PlanReference, SCurveLimits,
                                           s_curve_plan, smoothstep_plan)
 from lift_drake.design import feedback_gains
@@ -158,7 +158,8 @@ class TrackingController(Diagram, LiftController):
     def reference_end(self, lift: LiftParameters) -> float:
         return platform_plan(lift, self.config).end_time()
 
-    def SetParameters(self, context, lift: LiftParameters) -> None:
+    def SetParameters(self, context, lift: LiftParameters,
+                      scenario=None) -> None:
         # The plan (a trajectory of the system) follows the lift's heights
         # and T_a; the feedforward's load mass is in the context.
         self._plan.platform = platform_plan(lift, self.config)

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from lift_drake.controllers import CONTROLLERS
-from lift_drake.controllers.actuator import (ActuatorConfig, ActuatorModel,
-                                             AntiWindupIntegrator)
+from lift_drake.drives import drive_config
+from lift_drake.drives.servo import ServoConfig, ServoModel
+from lift_drake.controllers.anti_windup import AntiWindupIntegrator
 from lift_drake.controllers.plans import (SCurveLimits, plan_reference,
                                           s_curve_plan, smoothstep_plan)
 from lift_drake.design import final_force, initial_force
@@ -95,8 +96,8 @@ def test_tracking_follows_its_plan(a1_tracking, plan):
 
 
 def _limited(scenario, back_calculation_time):
-    case = scenario.replace(actuator=ActuatorConfig(max_force=1.12e5,
-                                                    time_constant=0.002))
+    case = scenario.replace(drive=drive_config(
+        "servo", max_force=1.12e5, time_constant=0.002))
     case.tracking.integral_gain = 2e6
     case.tracking.back_calculation_time = back_calculation_time
     return simulate(case)
@@ -125,10 +126,9 @@ def test_force_limit_and_anti_windup(a1_tracking):
     assert wound["h"].max() - 1.0 > 1.5 * (guarded["h"].max() - 1.0)
 
 
-def test_actuator_model_limits():
-    actuator = ActuatorModel(ActuatorConfig(max_force=100.0,
-                                            max_force_rate=1e3,
-                                            time_constant=0.1))
+def test_servo_limits():
+    actuator = ServoModel(ServoConfig(max_force=100.0, max_force_rate=1e3,
+                                      time_constant=0.1))
     context = actuator.CreateDefaultContext()
     derivative = actuator.AllocateTimeDerivatives()
     for command, force, expected in (
@@ -138,7 +138,7 @@ def test_actuator_model_limits():
             (80.0, 90.0, -100.0)):    # lag back
         actuator.get_input_port().FixValue(context, [command])
         context.SetContinuousState([force / 100.0])     # units of F_max
-        assert actuator.GetOutputPort("applied_force").Eval(context)[0] \
+        assert actuator.GetOutputPort("control_force").Eval(context)[0] \
             == pytest.approx(force)
         actuator.CalcTimeDerivatives(context, derivative)
         assert 100.0 * derivative.CopyToVector()[0] == pytest.approx(
@@ -146,8 +146,8 @@ def test_actuator_model_limits():
         assert actuator.GetOutputPort("limited_command").Eval(context)[0] \
             == pytest.approx(max(-100.0, min(100.0, command)))
     assert actuator.ToAutoDiffXd() is not None
-    with pytest.raises(UserError, match="actuator.max_force = -1"):
-        ActuatorModel(ActuatorConfig(max_force=-1.0))
+    with pytest.raises(UserError, match="drive.servo.max_force = -1"):
+        ServoModel(ServoConfig(max_force=-1.0))
 
 
 def test_anti_windup_integrator():
@@ -166,13 +166,26 @@ def test_anti_windup_integrator():
 
 @pytest.mark.parametrize("name", CONTROLLERS.names())
 def test_every_controller_has_the_contract_ports(name):
-    scenario = load_scenario("A1").replace(controller=name)
+    """Each controller on A1, with the first registered drive that takes
+    its command (the ideal force for the force controllers; the hydraulic
+    drive sized for this lift as in B1_hydraulic: the default 80 mm bore
+    cannot hold it)."""
+    from lift_drake.drives import DRIVES
+
+    kind = CONTROLLERS.get(name).command_kind
+    drive = next(d for d in DRIVES.names()
+                 if DRIVES.get(d).command_kind == kind)
+    config = drive_config(drive)
+    config.hydraulic = load_scenario("B1_hydraulic").drive.hydraulic
+    scenario = load_scenario("A1").replace(controller=name, drive=config)
     controller = CONTROLLERS.get(name).from_scenario(scenario)
     assert controller.GetInputPort("actuator_state").size() == 2
     assert controller.GetOutputPort("control_force").size() == 1
     for port in controller.logged_outputs:
         assert controller.GetOutputPort(port).size() == 1
+    sizes = {"limited_command": 1,
+             "drive_state": len(DRIVES.get(drive).state_names)}
     for port in controller.feedback_inputs:
-        assert controller.GetInputPort(port).size() == 1
+        assert controller.GetInputPort(port).size() == sizes[port]
     run = simulate(scenario.replace(duration=0.2))
     assert np.all(np.isfinite(run["control_force"]))

@@ -1,0 +1,73 @@
+"""The anti-windup integrator of a PID against a drive's limits.
+
+``AntiWindupIntegrator_``: the integral term of a PID, F_i = -k_i xi, with
+back-calculation (Drake's ``Saturation`` has none): while the drive
+saturates, the integrator unwinds,
+
+    xi' = e - (F_limited - F_cmd) / (k_i T_t),
+
+so that F_i' = -k_i e + (F_limited - F_cmd) / T_t, F_limited the command
+as the drive can follow it (its ``limited_command`` output). T_t = inf
+turns it off.
+"""
+
+import math
+
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from lift_drake.parameters import LiftParameterError
+from lift_drake.scalars import value_of
+
+
+@TemplateSystem.define("AntiWindupIntegrator_")
+def AntiWindupIntegrator_(T):
+
+    class Impl(LeafSystem_[T]):
+        """Inputs ``error`` (s - s_ref, m), ``command`` and
+        ``limited_command`` (N); state xi (m s); output ``integral_force``
+        F_i = -k_i xi (N). Numeric parameters [k_i, T_t]."""
+
+        def _construct(self, integral_gain: float,
+                       tracking_time: float = math.inf, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            if not integral_gain >= 0:
+                raise LiftParameterError(
+                    f"integral_gain = {integral_gain!r} is invalid: must be "
+                    ">= 0")
+            if not tracking_time > 0:
+                raise LiftParameterError(
+                    f"back_calculation_time = {tracking_time!r} is invalid: "
+                    "must be > 0 (inf for no anti-windup)")
+            self.defaults = (float(integral_gain), float(tracking_time))
+            self.DeclareVectorInputPort("error", 1)
+            self.DeclareVectorInputPort("command", 1)
+            self.DeclareVectorInputPort("limited_command", 1)
+            self.DeclareContinuousState(1)
+            self.DeclareNumericParameter(BasicVector_[T](list(
+                self.defaults)))
+            self.DeclareVectorOutputPort(
+                "integral_force", 1, self._output,
+                {self.all_state_ticket(), self.all_parameters_ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, *other.defaults, converter=converter)
+
+        def _output(self, context, out):
+            k_i = context.get_numeric_parameter(0).CopyToVector()[0]
+            out.SetAtIndex(0, -k_i * context.get_continuous_state_vector()[0])
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            k_i, T_t = context.get_numeric_parameter(0).CopyToVector()
+            error = self.GetInputPort("error").Eval(context)[0]
+            excess = (self.GetInputPort("limited_command").Eval(context)[0]
+                      - self.GetInputPort("command").Eval(context)[0])
+            unwind = 0.0 * excess
+            if value_of(k_i) > 0 and math.isfinite(value_of(T_t)):
+                unwind = excess / (k_i * T_t)
+            derivatives.get_mutable_vector().SetAtIndex(0, error - unwind)
+
+    return Impl
+
+
+AntiWindupIntegrator = AntiWindupIntegrator_[None]

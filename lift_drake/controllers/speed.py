@@ -1,0 +1,147 @@
+"""A controller for the electric drive: the tracking controller's plans
+as a motor speed command (``command_kind`` 'speed'; the drive's own speed
+loop closes around it).
+
+Along the platform's plan (``plans``: its actuated coordinate q_ref,
+q_ref'), the nut's speed the motion needs, with position feedback,
+
+    omega_ref = sigma (q_ref' + k_x (q_ref - q)) / r,
+
+r = lead / (2 pi N) the screw's advance per motor radian and sigma =
+``Actuation.extension_sign`` (the rod's extension follows sigma q). The
+position gain k_x (1/s) is a numeric parameter of the context; its
+default, a tenth of the speed loop's bandwidth k_p K_t / J_e (J_e the
+rotor's inertia with the lift's reflected to it at h_e, r^2 I_e /
+(dx/dtheta)^2), keeps the cascade's loops apart.
+"""
+
+import typing
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.symbolic import Variable
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import MatrixGain, Multiplexer
+
+from lift_drake.controllers import LiftController
+from lift_drake.controllers.plans import PlanReference
+from lift_drake.controllers.tracking import platform_plan
+from lift_drake.errors import UserError
+from lift_drake.parameters import LiftParameters, check_positive
+from lift_drake.scalars import symbolic_function
+
+PARAMETERS = ("sigma", "r", "k_x")
+
+
+@dataclass
+class SpeedTrackingConfig:
+    """The speed controller's design (scenario field ``speed_tracking``)."""
+
+    position_gain: typing.Optional[float] = None
+    """k_x (1/s); None: a tenth of the speed loop's bandwidth at h_e."""
+
+    def validate(self, prefix: str = "speed_tracking") -> None:
+        if self.position_gain is not None:
+            check_positive(f"{prefix}.position_gain", self.position_gain)
+
+
+def position_gain(scenario) -> float:
+    """k_x (the module docstring)."""
+    from lift_drake.design import equivalent_inertia
+
+    if scenario.speed_tracking.position_gain is not None:
+        return scenario.speed_tracking.position_gain
+    electric, lift = scenario.drive.electric, scenario.lift
+    theta = lift.theta_e
+    lever = lift.actuator.kinematics(lift, theta)[1]
+    reflected = electric.screw_ratio**2 * equivalent_inertia(lift, theta) \
+        / lever**2
+    bandwidth = electric.speed_gain * electric.torque_constant / (
+        electric.rotor_inertia + reflected)
+    return 0.1 * bandwidth
+
+
+def parameter_values(scenario) -> np.ndarray:
+    return np.array([scenario.lift.actuator.extension_sign,
+                     scenario.drive.electric.screw_ratio,
+                     position_gain(scenario)])
+
+
+def speed_law():
+    """(inputs [q_ref, q_ref', q, q'], parameters, outputs [omega_ref])."""
+    q_ref, dq_ref, q, dq = (Variable(n) for n in ("q_ref", "dq_ref", "q",
+                                                   "dq"))
+    params = [Variable(name) for name in PARAMETERS]
+    P = dict(zip(PARAMETERS, params))
+    omega = P["sigma"] * (dq_ref + P["k_x"] * (q_ref - q)) / P["r"]
+    return [q_ref, dq_ref, q, dq], params, [omega]
+
+
+class SpeedTrackingController(Diagram, LiftController):
+    """See the module docstring. Ports: input ``actuator_state``; outputs
+    ``control_force`` (the motor speed command, rad/s) and
+    ``reference_position`` (q_ref)."""
+
+    command_kind = "speed"
+    logged_outputs = ("reference_position",)
+
+    def __init__(self, scenario):
+        Diagram.__init__(self)
+        lift = scenario.lift
+        self._tracking = scenario.tracking
+        builder = DiagramBuilder()
+        self._plan = builder.AddNamedSystem(
+            "plan", PlanReference(lift, platform_plan(lift,
+                                                      scenario.tracking)))
+        inputs, params, outputs = speed_law()
+        self._law = builder.AddNamedSystem(
+            "speed_law", symbolic_function(inputs, outputs, params))
+        feed = builder.AddNamedSystem("inputs", Multiplexer([2, 2]))
+        builder.Connect(self._plan.GetOutputPort("reference_state"),
+                        feed.get_input_port(0))
+        builder.Connect(feed.get_output_port(), self._law.get_input_port())
+        position = builder.AddNamedSystem("reference_position", MatrixGain(
+            np.array([[1.0, 0.0]])))
+        builder.Connect(self._plan.GetOutputPort("reference_state"),
+                        position.get_input_port())
+        builder.ExportInput(feed.get_input_port(1), "actuator_state")
+        builder.ExportOutput(self._law.get_output_port(), "control_force")
+        builder.ExportOutput(position.get_output_port(),
+                             "reference_position")
+        builder.BuildInto(self)
+        self.set_name("speed_tracking_controller")
+
+    @classmethod
+    def check_scenario(cls, scenario) -> None:
+        scenario.tracking.validate()
+        scenario.speed_tracking.validate()
+        if scenario.drive.type != "electric":
+            raise UserError(
+                "controller 'speed_tracking' commands a motor's speed: "
+                f"drive.type = {scenario.drive.type!r} is invalid, use "
+                "electric")
+
+    @classmethod
+    def from_scenario(cls, scenario) -> "SpeedTrackingController":
+        return cls(scenario)
+
+    @classmethod
+    def linear_gains(cls, lift: LiftParameters) -> tuple[float, float]:
+        """No force on the actuated coordinate from the controller itself
+        (the screw holds it): the lift's own loop for the step bounds."""
+        return 0.0, 0.0
+
+    def reference_end(self, lift: LiftParameters) -> float:
+        return platform_plan(lift, self._tracking).end_time()
+
+    def SetParameters(self, context, lift: LiftParameters,
+                      scenario=None) -> None:
+        self._plan.platform = platform_plan(lift, self._tracking)
+        self._plan.GetMyMutableContextFromRoot(context) \
+            .get_mutable_numeric_parameter(0).SetFromVector(
+                [lift.inertia.load_mass])
+        if scenario is not None:
+            self._law.GetMyMutableContextFromRoot(context) \
+                .get_mutable_numeric_parameter(0).SetFromVector(
+                    parameter_values(scenario))
+

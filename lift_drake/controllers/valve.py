@@ -1,0 +1,206 @@
+"""A controller for the hydraulic drive: the tracking controller's plans
+with a valve command (``command_kind`` 'valve').
+
+Along the platform's plan (``plans``: its actuated coordinate q_ref,
+q_ref' and the minimal model's inverse dynamics F_ff), the flow the
+cylinder needs, with position and pressure feedback,
+
+    Q = A_A (x_ref' + k_x (x_ref - x)) - k_p (p_A - p_ref),
+
+x = x_0 + sigma (q - q_0) the rod (``drives.hydraulic.rod_geometry``),
+p_ref = sigma F_ff / A_A the chamber pressure the motion needs, is
+turned into a valve opening through the valve's own flow characteristic
+at the present pressure drop (the flow feedforward): raising, a = Q /
+(K_v dp / (dp^2 + p_l^2)^(1/4)) with dp = p_s - p_L; lowering a single-
+acting lift, a = |Q| / Q_lower (its pressure-compensated flow control);
+the spool's overlap is added, u = sign(Q) (o + (1 - o) a), clamped to
+[-1, 1].
+
+The gains come from the drive and lift linearized at h_e
+(``drives.hydraulic.operating_point``: the hydraulic resonance omega_h
+and the lift's mass at the rod): the pressure feedback is the leakage
+coefficient that gives the resonance the damping ratio zeta (Merritt,
+*Hydraulic Control Systems*, 1967: zeta_h = (K / 2 A) sqrt(beta m / V)),
+k_p = 2 zeta A sqrt(V / (beta m)), and the position loop's gain is a
+fraction of the resonance, k_x = ``bandwidth_fraction`` omega_h (the
+valve-controlled cylinder's rule k_x < 2 zeta_h omega_h). Each is a
+numeric parameter of the context.
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.symbolic import (Variable, abs as sabs, max as smax,
+                              min as smin, pow as spow, tanh)
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import MatrixGain, Multiplexer
+
+from lift_drake.controllers import LiftController
+from lift_drake.controllers.plans import PlanReference
+from lift_drake.controllers.tracking import platform_plan
+from lift_drake.errors import UserError
+from lift_drake.parameters import LiftParameters, check_positive
+from lift_drake.scalars import symbolic_function
+
+PARAMETERS = ("sigma", "x_0", "q_0", "area", "K_v", "p_lam", "overlap",
+              "lowering_flow", "k_x", "k_p", "single")
+
+
+@dataclass
+class ValveTrackingConfig:
+    """The valve controller's design (scenario field ``valve_tracking``)."""
+
+    damping_ratio: float = 0.5
+    """zeta the pressure feedback gives the hydraulic resonance."""
+    bandwidth_fraction: float = 0.25
+    """k_x / omega_h: the position loop's gain as a fraction of the
+    hydraulic resonance at h_e."""
+
+    def validate(self, prefix: str = "valve_tracking") -> None:
+        check_positive(f"{prefix}.damping_ratio", self.damping_ratio)
+        check_positive(f"{prefix}.bandwidth_fraction",
+                       self.bandwidth_fraction)
+
+
+def valve_gains(scenario) -> tuple[float, float]:
+    """(k_x 1/s, k_p m^3/(s Pa)) of the module docstring at h_e."""
+    from lift_drake.drives.hydraulic import operating_point
+
+    config = scenario.valve_tracking
+    point = operating_point(scenario, scenario.lift.physical.final_height)
+    area = scenario.drive.hydraulic.cylinder.area_a
+    k_p = 2 * config.damping_ratio * area * math.sqrt(
+        point.chamber_volume / (point.bulk_modulus * point.mass))
+    return config.bandwidth_fraction * point.natural_frequency, k_p
+
+
+def parameter_values(scenario) -> np.ndarray:
+    from lift_drake.drives.hydraulic import rod_geometry
+
+    hydraulic = scenario.drive.hydraulic
+    sigma, x_0, q_0, _ = rod_geometry(hydraulic, scenario.lift,
+                                      scenario.start_height)
+    k_x, k_p = valve_gains(scenario)
+    valve = hydraulic.valve
+    values = dict(
+        sigma=sigma, x_0=x_0, q_0=q_0, area=hydraulic.cylinder.area_a,
+        K_v=valve.nominal_flow / math.sqrt(valve.nominal_pressure_drop),
+        p_lam=valve.laminar_pressure, overlap=valve.overlap,
+        lowering_flow=hydraulic.load_holding.lowering_flow, k_x=k_x, k_p=k_p,
+        single=1.0 if hydraulic.cylinder.acting == "single" else 0.0)
+    return np.array([values[name] for name in PARAMETERS])
+
+
+def valve_law():
+    """(inputs, parameters, outputs) of the law: inputs [q_ref, q_ref',
+    F_ff, q, q', p_s, p_L, p_A], the PARAMETERS; outputs [u, Q, x_ref]."""
+    q_ref, dq_ref, force = (Variable(n) for n in ("q_ref", "dq_ref", "F_ff"))
+    q, dq = Variable("q"), Variable("dq")
+    p_s, p_l, p_a = (Variable(n) for n in ("p_s", "p_l", "p_a"))
+    params = [Variable(name) for name in PARAMETERS]
+    P = dict(zip(PARAMETERS, params))
+    sigma = P["sigma"]
+    x_ref = P["x_0"] + sigma * (q_ref - P["q_0"])
+    x = P["x_0"] + sigma * (q - P["q_0"])
+    p_ref = sigma * force / P["area"]
+    flow = (P["area"] * (sigma * dq_ref + P["k_x"] * (x_ref - x))
+            - P["k_p"] * (p_a - p_ref))
+    drop = smax(p_s - p_l, P["p_lam"])
+    per_opening = P["K_v"] * drop / spow(drop * drop + P["p_lam"]**2, 0.25)
+    raising = smax(flow, 0.0) / per_opening
+    lowering = smax(-flow, 0.0) * (
+        P["single"] / P["lowering_flow"]
+        + (1 - P["single"]) / per_opening)
+    opening = raising - lowering
+    # The overlap added, continuously: within 1 % of an opening the
+    # command ramps through the dead band.
+    ramp = smin(sabs(opening) / 0.01, 1.0)
+    u = tanh(opening / 1e-6) * (P["overlap"] * ramp
+                                + (1 - P["overlap"]) * sabs(opening))
+    u = smin(smax(u, -1.0), 1.0)
+    inputs = [q_ref, dq_ref, force, q, dq, p_s, p_l, p_a]
+    return inputs, params, [u, flow, x_ref]
+
+
+class ValveTrackingController(Diagram, LiftController):
+    """See the module docstring. Ports: inputs ``actuator_state``,
+    ``drive_state`` (the hydraulic drive's); outputs ``control_force``
+    (the valve command u), ``flow_command`` (Q, m^3/s),
+    ``reference_position`` (x_ref, m), ``feedforward_force``."""
+
+    command_kind = "valve"
+    logged_outputs = ("flow_command", "reference_position",
+                      "feedforward_force")
+    feedback_inputs = ("drive_state",)
+
+    def __init__(self, scenario):
+        Diagram.__init__(self)
+        from lift_drake.drives.hydraulic import OUTPUT_NAMES
+
+        lift = scenario.lift
+        self._scenario_plan = platform_plan(lift, scenario.tracking)
+        builder = DiagramBuilder()
+        self._plan = builder.AddNamedSystem(
+            "plan", PlanReference(lift, self._scenario_plan))
+        inputs, params, outputs = valve_law()
+        self._law = law = builder.AddNamedSystem(
+            "valve_law", symbolic_function(inputs, outputs, params))
+        pressures = builder.AddNamedSystem("pressures", MatrixGain(np.eye(
+            len(OUTPUT_NAMES))[[OUTPUT_NAMES.index(n) for n in (
+                "supply_pressure", "line_pressure",
+                "chamber_a_pressure")]]))
+        feed = builder.AddNamedSystem("inputs", Multiplexer([2, 1, 2, 3]))
+        builder.Connect(self._plan.GetOutputPort("reference_state"),
+                        feed.get_input_port(0))
+        builder.Connect(self._plan.GetOutputPort("feedforward_force"),
+                        feed.get_input_port(1))
+        builder.Connect(pressures.get_output_port(), feed.get_input_port(3))
+        builder.Connect(feed.get_output_port(), law.get_input_port())
+        for name, row in (("control_force", 0), ("flow_command", 1),
+                          ("reference_position", 2)):
+            select = builder.AddNamedSystem(f"select_{name}", MatrixGain(
+                np.eye(3)[[row]]))
+            builder.Connect(law.get_output_port(), select.get_input_port())
+            builder.ExportOutput(select.get_output_port(), name)
+        builder.ExportOutput(self._plan.GetOutputPort("feedforward_force"),
+                             "feedforward_force")
+        builder.ExportInput(feed.get_input_port(2), "actuator_state")
+        builder.ExportInput(pressures.get_input_port(), "drive_state")
+        builder.BuildInto(self)
+        self.set_name("valve_tracking_controller")
+        self._tracking = scenario.tracking
+
+    @classmethod
+    def check_scenario(cls, scenario) -> None:
+        scenario.tracking.validate()
+        scenario.valve_tracking.validate()
+        if scenario.drive.type != "hydraulic":
+            raise UserError(
+                f"controller 'valve_tracking' commands a hydraulic valve: "
+                f"drive.type = {scenario.drive.type!r} is invalid, use "
+                "hydraulic")
+
+    @classmethod
+    def from_scenario(cls, scenario) -> "ValveTrackingController":
+        return cls(scenario)
+
+    @classmethod
+    def linear_gains(cls, lift: LiftParameters) -> tuple[float, float]:
+        """No force feedback on the actuated coordinate (the loop closes
+        through the oil): the lift's own loop for the step bounds."""
+        return 0.0, 0.0
+
+    def reference_end(self, lift: LiftParameters) -> float:
+        return platform_plan(lift, self._tracking).end_time()
+
+    def SetParameters(self, context, lift: LiftParameters,
+                      scenario=None) -> None:
+        self._plan.platform = platform_plan(lift, self._tracking)
+        self._plan.GetMyMutableContextFromRoot(context) \
+            .get_mutable_numeric_parameter(0).SetFromVector(
+                [lift.inertia.load_mass])
+        if scenario is not None:
+            self._law.GetMyMutableContextFromRoot(context) \
+                .get_mutable_numeric_parameter(0).SetFromVector(
+                    parameter_values(scenario))

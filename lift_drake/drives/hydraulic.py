@@ -1,0 +1,1146 @@
+"""The hydraulic drive: pump, relief valve, proportional directional
+valve, cylinder chambers, load-holding valve, in continuous time.
+
+Lumped volumes and orifice flows, as the fluid-power literature models a
+valve-controlled cylinder (H. E. Merritt, *Hydraulic Control Systems*,
+Wiley 1967, ch. 2-5; N. D. Manring, *Hydraulic Control Systems*, Wiley
+2005) and as Simscape Fluids' isothermal blocks and Project Chrono's
+``ChHydraulicActuator`` (after Rahikainen et al., *Multibody System
+Dynamics* 50, 2020) do. Every value is a numeric parameter of the context
+and every law is written once for any scalar (``hydraulic_law``): the
+drive is a LeafSystem that converts to AutoDiffXd and Expression, so
+``Linearize`` and symbolic analysis run through it (its flows are
+evaluated in Python: one evaluation costs about 0.2 ms).
+
+The circuit (``HydraulicConfig``), gauge pressures, tank at p_T:
+
+* **Supply** (node s): a fixed-displacement pump of flow Q_p into the
+  supply volume V_s, a relief valve to the tank with the linear
+  characteristic Q_r = Q_p max(0, (p_s - p_crack) / (p_full - p_crack))
+  (cracking at p_crack, the pump's whole flow at p_full); or an ideal
+  supply at a constant pressure.
+* **Directional valve**: a spool of second-order dynamics (natural
+  frequency ``bandwidth``, damping ratio), command u in [-1, 1], overlap
+  o (no flow while |x_s| <= o), opening a = (|x_s| - o) / (1 - o); each
+  metering edge an orifice rated by its nominal flow Q_n at the nominal
+  pressure drop dp_n,
+
+      Q = K_v a dp / (dp^2 + p_l^2)^(1/4),   K_v = Q_n / sqrt(dp_n),
+
+  the turbulent orifice's K_v a sqrt(|dp|) sign(dp) far from dp = 0 and a
+  laminar line of slope K_v a / sqrt(p_l) near it, so the derivative
+  stays bounded (Chrono linearizes below 2 bar; Simscape's orifices have
+  a laminar transition pressure the same way).
+* **Single-acting cylinder** (raised by the pump, lowered by gravity):
+  u > 0 meters the pump to the line L (P -> A), u < 0 lowers the line to
+  the tank through a pressure-compensated flow control, Q = a Q_lower
+  dp / (dp^4 + p_c^4)^(1/4): its set flow whatever the payload once dp is
+  above the compensator's p_c (0.3 % short at 3 p_c), an orifice's below. **Double-acting**: a 4/3 valve, P -> A
+  with B -> T for u > 0, P -> B with A -> T for u < 0.
+* **Load holding** at the cylinder's port A, between the line L and the
+  chamber: ``check`` (single-acting: a pilot-operated check valve, free
+  flow L -> A above its cracking pressure, and open both ways only while
+  lowering is commanded, the electrically piloted poppet of a scissor
+  lift's lowering valve; seat leakage otherwise), ``counterbalance``
+  (double-acting: free flow L -> A, and A -> L once p_A + r p_B exceeds
+  its setting, r the pilot ratio, fully open ``range`` above it), or
+  ``none`` (the line and the chamber are one volume).
+* **Chambers**: V_i p_i' = beta_e(p_i) (Q_i -+ A_i x' - leakage), with V_i
+  the dead, hose and swept volumes; the effective bulk modulus combines
+  the oil with its entrained air (Simscape's mixture: E = E_l (1 + alpha
+  (p_a / p_abs)^(1/n)) / (1 + alpha p_a^(1/n) E_l / (n p_abs^((n+1)/n))),
+  alpha the air volume fraction at atmospheric pressure p_a, n its
+  polytropic index) in series with the hose's and the cylinder's walls,
+  each over its share of the volume (Chrono's 150 MPa hose, 31.5 GPa
+  cylinder): 1/beta_e = 1/E + (V_h/V)/beta_h + (1 - V_h/V)/beta_c; or a
+  constant beta_e.
+* **Rod**: its extension x = x_0 + sigma (q - q_0) of the actuated
+  coordinate q (sigma = ``Actuation.extension_sign``: the cylinder's
+  length grows with x; the paper's roller moves toward O as x grows), its
+  force F = p_A A_A - p_B A_B - F_C tanh(x'/eps) - c x' (seal friction,
+  regularized as the guides'), and sigma F on the actuated coordinate.
+* **Faults**: a hose burst at T opens the line L to the tank through an
+  orifice of diameter d_b and discharge coefficient C_d, Q = C_d pi
+  d_b^2 / 4 sqrt(2 dp / rho) (regularized as above).
+* **Energy**: the pump's work (p_s - p_T) Q_p, the losses dp Q of the
+  valve's edges, the relief, the load holding (and its leakage), the
+  burst and the piston's leakage, the seal friction F_f x', the
+  hydraulic work on the rod and the energy the oil stores, each
+  integrated as a state: pump work = losses + stored + rod work holds by
+  construction of the flows (``tests/drives/test_hydraulic.py`` checks it
+  against the lift's own energy).
+
+Default values: Chrono's circuit (80 mm bore, 35 mm rod, 24 L/min at
+35 bar, a 35 Hz valve, oil 1.5 GPa, hoses 150 MPa), Simscape's fluid
+(850 kg/m^3, air 0.5 %), a relief at 200-220 bar, and a lift's longer
+hoses (0.3 L each); a lift's designer sets their own (``lift-drake
+statics`` sizes the bore and the pump).
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from lift_drake.drives import LiftDrive, fault_times
+from lift_drake.errors import UserError, check_choice
+from lift_drake.parameters import check_nonnegative, check_positive
+from lift_drake.scalars import (clamp, select, smax, smin, spow, tanh,
+                                value_of)
+
+P_REF = 1e7
+"""Pa: the unit of the pressure states (the integrator's error control
+expects states of order one; in pascals it forces tiny steps)."""
+E_REF = 1e4
+"""J: the unit of the energy states."""
+
+
+@dataclass
+class CylinderConfig:
+    """The hydraulic cylinder."""
+
+    acting: str = "single"
+    """'single' (the common scissor lift: raised by the pump, lowered by
+    gravity; the rod side vented) or 'double'."""
+    bore: float = 0.08
+    """m: the piston's diameter (Chrono's 80 mm)."""
+    rod: float = 0.035
+    """m: the rod's diameter (Chrono's 35 mm)."""
+    stroke: float = 0.0
+    """m: the rod's travel; 0: the lift's own (the cylinder actuator's
+    open minus closed length, or the roller's travel from h_0 to h_e plus
+    ``end_clearance`` at each end)."""
+    end_clearance: float = 0.02
+    """m: the rod's distance from its ends at the lowest and highest
+    heights of the travel (``stroke`` 0)."""
+    dead_volume_a: float = 2e-4
+    """m^3: chamber A's volume at full retraction: the piston's clearance,
+    the port and the load-holding valve's block screwed into it."""
+    dead_volume_b: float = 5e-5
+    """m^3: chamber B's volume at full extension."""
+    hose_volume_a: float = 3e-4
+    """m^3: the line from the valve to port A: 2.4 m of 1/2" hose from a
+    power unit on the chassis to the cylinder (Chrono's arm has 3.1e-5
+    m^3, a tenth)."""
+    hose_volume_b: float = 3e-4
+    """m^3: the line to port B."""
+    coulomb_friction: float = 200.0
+    """N: the seals' Coulomb friction."""
+    viscous_friction: float = 2000.0
+    """N s/m: the seals' viscous friction."""
+    friction_regularization: float = 1e-3
+    """m/s: the speed over which the Coulomb friction builds up."""
+    leakage: float = 0.0
+    """m^3/(s Pa): past the piston (to the vented side, or A to B)."""
+
+    def validate(self, prefix: str) -> None:
+        check_choice(f"{prefix}.acting", self.acting, ("single", "double"))
+        for name in ("bore", "rod", "end_clearance", "dead_volume_a",
+                     "dead_volume_b", "hose_volume_a", "hose_volume_b",
+                     "friction_regularization"):
+            check_positive(f"{prefix}.{name}", getattr(self, name))
+        for name in ("stroke", "coulomb_friction", "viscous_friction",
+                     "leakage"):
+            check_nonnegative(f"{prefix}.{name}", getattr(self, name))
+        if not self.rod < self.bore:
+            raise UserError(f"{prefix}.rod = {self.rod!r} m is invalid: "
+                            f"must be below bore = {self.bore!r} m")
+
+    @property
+    def area_a(self) -> float:
+        return math.pi * self.bore**2 / 4
+
+    @property
+    def area_b(self) -> float:
+        return math.pi * (self.bore**2 - self.rod**2) / 4
+
+
+@dataclass
+class OilConfig:
+    """The oil and the compliance of what holds it."""
+
+    density: float = 850.0
+    """kg/m^3 (Simscape's default fluid)."""
+    bulk_modulus: float = 1.5e9
+    """Pa: the pure oil's (Chrono's mineral oil)."""
+    air_fraction: float = 0.005
+    """Entrained air's volume fraction at atmospheric pressure
+    (Simscape's default)."""
+    polytropic_index: float = 1.4
+    """n of the air's compression."""
+    atmospheric_pressure: float = 101325.0
+    """Pa (absolute)."""
+    hose_bulk_modulus: float = 1.5e8
+    """Pa: the hoses' compliance as a bulk modulus (Chrono's)."""
+    cylinder_bulk_modulus: float = 3.15e10
+    """Pa: the cylinder's walls' (Chrono's)."""
+    constant_bulk_modulus: float = 0.0
+    """Pa: > 0 replaces the pressure-dependent effective bulk modulus by
+    this constant."""
+
+    def validate(self, prefix: str) -> None:
+        for name in ("density", "bulk_modulus", "polytropic_index",
+                     "atmospheric_pressure", "hose_bulk_modulus",
+                     "cylinder_bulk_modulus"):
+            check_positive(f"{prefix}.{name}", getattr(self, name))
+        for name in ("air_fraction", "constant_bulk_modulus"):
+            check_nonnegative(f"{prefix}.{name}", getattr(self, name))
+
+
+@dataclass
+class ValveConfig:
+    """The proportional directional valve."""
+
+    nominal_flow: float = 4e-4
+    """m^3/s through one metering edge fully open at the nominal pressure
+    drop (Chrono's 24 L/min)."""
+    nominal_pressure_drop: float = 3.5e6
+    """Pa (35 bar, the usual rating)."""
+    laminar_pressure: float = 2e5
+    """Pa: below this drop the orifice's flow is laminar (Chrono: 2 bar)."""
+    bandwidth: float = 35.0
+    """Hz: the spool's natural frequency (Chrono's valve: -45 deg at
+    35 Hz)."""
+    damping_ratio: float = 0.8
+    """The spool's damping ratio."""
+    overlap: float = 0.05
+    """The dead band: the spool travel (of 1) before an edge opens."""
+
+    def validate(self, prefix: str) -> None:
+        for name in ("nominal_flow", "nominal_pressure_drop",
+                     "laminar_pressure", "bandwidth", "damping_ratio"):
+            check_positive(f"{prefix}.{name}", getattr(self, name))
+        if not 0 <= self.overlap < 1:
+            raise UserError(f"{prefix}.overlap = {self.overlap!r} is "
+                            "invalid: must lie in [0, 1)")
+
+
+@dataclass
+class SupplyConfig:
+    """What feeds the valve."""
+
+    type: str = "pump"
+    """'pump' (fixed displacement, relief valve) or 'pressure' (an ideal
+    source at ``pressure``)."""
+    pressure: float = 2e7
+    """Pa: the ideal source's pressure (type 'pressure')."""
+    pump_flow: float = 4e-4
+    """m^3/s: displacement x speed (24 L/min)."""
+    volume: float = 0.0
+    """m^3: the pump's outlet line and the valve block up to the valve's
+    metering edges; 0 (the default): quasi-static, a volume so small
+    (0.5 L settles within a millisecond) that its pressure is the balance
+    of the pump's, the relief's and the valve's flows at each instant,
+    which spares the integrator a mode of 1,000 1/s."""
+    relief_cracking: float = 2e7
+    """Pa: the relief valve opens (200 bar)."""
+    relief_full_flow: float = 2.2e7
+    """Pa: the relief passes the pump's whole flow."""
+    tank_pressure: float = 0.0
+    """Pa (gauge): the return line's."""
+
+    def validate(self, prefix: str) -> None:
+        check_choice(f"{prefix}.type", self.type, ("pump", "pressure"))
+        for name in ("pressure", "pump_flow", "relief_cracking"):
+            check_positive(f"{prefix}.{name}", getattr(self, name))
+        check_nonnegative(f"{prefix}.volume", self.volume)
+        if not self.relief_full_flow > self.relief_cracking:
+            raise UserError(
+                f"{prefix}.relief_full_flow = {self.relief_full_flow!r} Pa "
+                "is invalid: must exceed relief_cracking = "
+                f"{self.relief_cracking!r} Pa")
+        check_nonnegative(f"{prefix}.tank_pressure", self.tank_pressure)
+
+
+@dataclass
+class LoadHoldingConfig:
+    """The valve at the cylinder's port A that holds the load, and the
+    single-acting lift's lowering."""
+
+    type: str = "check"
+    """'check' (single-acting: pilot-operated check), 'counterbalance'
+    (double-acting) or 'none'."""
+    cracking_pressure: float = 3e5
+    """Pa: the check's (free flow into the chamber)."""
+    nominal_flow: float = 8e-4
+    """m^3/s through it fully open at the valve's nominal pressure drop."""
+    seat_leakage: float = 1e-15
+    """m^3/(s Pa): through it closed (a poppet seat: 1e-15 leaks 0.02
+    cm^3/min at 200 bar)."""
+    pilot_band: float = 0.1
+    """The lowering command (of 1) at which the check's poppet is fully
+    open."""
+    setting: float = 2.6e7
+    """Pa: the counterbalance valve's: above the largest load pressure."""
+    pilot_ratio: float = 4.0
+    """r of the counterbalance valve (3:1 or 4:1 are typical)."""
+    range: float = 2e6
+    """Pa: above its setting the counterbalance valve is fully open."""
+    lowering_flow: float = 2e-4
+    """m^3/s: the single-acting lift's pressure-compensated lowering flow
+    at full command."""
+    compensator_pressure: float = 5e5
+    """Pa: the flow control's compensator holds its flow for drops above
+    this (its spring, 5 bar)."""
+
+    def validate(self, prefix: str) -> None:
+        check_choice(f"{prefix}.type", self.type,
+                     ("check", "counterbalance", "none"))
+        for name in ("nominal_flow", "pilot_band", "setting", "pilot_ratio",
+                     "range", "lowering_flow", "compensator_pressure"):
+            check_positive(f"{prefix}.{name}", getattr(self, name))
+        for name in ("cracking_pressure", "seat_leakage"):
+            check_nonnegative(f"{prefix}.{name}", getattr(self, name))
+
+
+@dataclass
+class BurstConfig:
+    """The opening a hose burst makes (``faults: [{type: hose_burst,
+    time: T}]``)."""
+
+    diameter: float = 0.004
+    """m."""
+    discharge_coefficient: float = 0.7
+
+    def validate(self, prefix: str) -> None:
+        check_positive(f"{prefix}.diameter", self.diameter)
+        check_positive(f"{prefix}.discharge_coefficient",
+                       self.discharge_coefficient)
+
+
+@dataclass
+class HydraulicConfig:
+    """The hydraulic drive (``drive: {type: hydraulic, hydraulic: {...}}``;
+    the module docstring gives the equations and where the defaults come
+    from)."""
+
+    cylinder: CylinderConfig = field(default_factory=CylinderConfig)
+    oil: OilConfig = field(default_factory=OilConfig)
+    valve: ValveConfig = field(default_factory=ValveConfig)
+    supply: SupplyConfig = field(default_factory=SupplyConfig)
+    load_holding: LoadHoldingConfig = field(
+        default_factory=LoadHoldingConfig)
+    burst: BurstConfig = field(default_factory=BurstConfig)
+
+    def validate(self, prefix: str = "drive.hydraulic") -> "HydraulicConfig":
+        for name in ("cylinder", "oil", "valve", "supply", "load_holding",
+                     "burst"):
+            getattr(self, name).validate(f"{prefix}.{name}")
+        acting, holding = self.cylinder.acting, self.load_holding.type
+        if (acting, holding) in (("single", "counterbalance"),
+                                 ("double", "check")):
+            raise UserError(
+                f"{prefix}.load_holding.type = {holding!r} is invalid for a "
+                f"{acting}-acting cylinder: use "
+                + ("check or none" if acting == "single"
+                   else "counterbalance or none"))
+        return self
+
+
+CONFIG = HydraulicConfig
+"""The settings of the drive (``drives.DriveConfig``'s field
+``hydraulic``)."""
+
+STRUCTURE = ("cylinder.acting", "supply.type", "supply.volume",
+             "load_holding.type")
+"""The settings that shape the drive's equations (the others are numeric
+parameters of the context; a supply's volume decides whether its pressure
+is a state)."""
+
+PARAMETERS = (
+    "sigma", "x_0", "q_0", "stroke", "area_a", "area_b", "volume_a",
+    "volume_b", "hose_a", "hose_b", "coulomb", "viscous", "friction_eps",
+    "piston_leakage", "rho", "E_l", "alpha", "n_air", "p_atm", "beta_hose",
+    "beta_cyl", "beta_const", "K_v", "p_lam", "omega_s", "zeta_s", "overlap",
+    "p_supply", "pump_flow", "volume_s", "p_crack", "p_full", "p_tank",
+    "cracking", "K_hold", "seat_leak", "pilot_band", "cb_setting",
+    "cb_ratio", "cb_range", "lowering_flow", "p_comp", "burst_area",
+    "burst_time")
+"""The drive's numeric parameters, in the order of its parameter
+vector (``parameter_values``)."""
+
+
+def rod_geometry(config: HydraulicConfig, lift, start_height: float):
+    """(sigma, x_0, q_0, stroke): the rod's extension x = x_0 + sigma (q -
+    q_0) of the actuated coordinate q, at the start q_0 = q(h_0), and the
+    stroke: the mechanism's cylinder's own (open minus closed length), or
+    the travel from h_0 to h_e plus ``end_clearance`` at each end."""
+    actuation = lift.actuator
+    sigma = actuation.extension_sign
+    q_0 = lift.actuator_position(lift.theta_of_height(start_height))
+    heights = (start_height, lift.physical.final_height)
+    qs = [lift.actuator_position(lift.theta_of_height(h)) for h in heights]
+    if actuation.type == "cylinder":
+        stroke = actuation.open_length - actuation.closed_length
+        x_0 = q_0 - actuation.closed_length
+    else:
+        clearance = config.cylinder.end_clearance
+        travel = abs(qs[1] - qs[0])
+        stroke = config.cylinder.stroke or travel + 2 * clearance
+        lowest = min(sigma * (q - q_0) for q in qs)
+        x_0 = clearance - lowest
+    return sigma, x_0, q_0, stroke
+
+
+def parameter_values(config: HydraulicConfig, scenario) -> np.ndarray:
+    """The parameter vector (``PARAMETERS``) of ``config`` for the lift of
+    ``scenario``."""
+    lift = scenario.lift
+    c, o, v, s, h, b = (config.cylinder, config.oil, config.valve,
+                        config.supply, config.load_holding, config.burst)
+    sigma, x_0, q_0, stroke = rod_geometry(config, lift,
+                                           scenario.start_height)
+    bursts = fault_times(scenario, "hose_burst")
+    values = dict(
+        sigma=sigma, x_0=x_0, q_0=q_0, stroke=stroke, area_a=c.area_a,
+        area_b=c.area_b, volume_a=c.dead_volume_a, volume_b=c.dead_volume_b,
+        hose_a=c.hose_volume_a, hose_b=c.hose_volume_b,
+        coulomb=c.coulomb_friction, viscous=c.viscous_friction,
+        friction_eps=c.friction_regularization, piston_leakage=c.leakage,
+        rho=o.density, E_l=o.bulk_modulus, alpha=o.air_fraction,
+        n_air=o.polytropic_index, p_atm=o.atmospheric_pressure,
+        beta_hose=o.hose_bulk_modulus, beta_cyl=o.cylinder_bulk_modulus,
+        beta_const=o.constant_bulk_modulus,
+        K_v=v.nominal_flow / math.sqrt(v.nominal_pressure_drop),
+        p_lam=v.laminar_pressure, omega_s=2 * math.pi * v.bandwidth,
+        zeta_s=v.damping_ratio, overlap=v.overlap, p_supply=s.pressure,
+        pump_flow=s.pump_flow, volume_s=s.volume, p_crack=s.relief_cracking,
+        p_full=s.relief_full_flow, p_tank=s.tank_pressure,
+        cracking=h.cracking_pressure,
+        K_hold=h.nominal_flow / math.sqrt(v.nominal_pressure_drop),
+        seat_leak=h.seat_leakage, pilot_band=h.pilot_band,
+        cb_setting=h.setting, cb_ratio=h.pilot_ratio, cb_range=h.range,
+        lowering_flow=h.lowering_flow, p_comp=h.compensator_pressure,
+        burst_area=(b.discharge_coefficient * math.pi * b.diameter**2 / 4
+                    * math.sqrt(2 / o.density)),
+        burst_time=bursts[0] if bursts else math.inf)
+    return np.array([values[name] for name in PARAMETERS])
+
+
+def orifice(conductance, dp, p_laminar):
+    """K dp / (dp^2 + p_l^2)^(1/4): sqrt-law far from dp = 0, laminar near
+    it (the module docstring)."""
+    return conductance * dp / spow(dp * dp + p_laminar * p_laminar, 0.25)
+
+
+def mixture_bulk_modulus(p, P):
+    """The oil's with its entrained air at gauge pressure ``p``
+    (Simscape's mixture formula; P: the parameters by name)."""
+    p_atm = P["p_atm"]
+    p_abs = smax(p + p_atm, 0.01 * p_atm)
+    n, alpha, E_l = P["n_air"], P["alpha"], P["E_l"]
+    return E_l * (1 + alpha * spow(p_atm / p_abs, 1 / n)) / (
+        1 + alpha * spow(p_atm, 1 / n) * E_l
+        / (n * spow(p_abs, (n + 1) / n)))
+
+
+def effective_bulk_modulus(p, volume, hose, P):
+    """beta_e of a chamber of ``volume`` of which ``hose`` is hose: the
+    mixture's in series with the hose's and the cylinder's walls (or the
+    constant)."""
+    if value_of(P["beta_const"]) > 0:
+        return P["beta_const"]
+    share = hose / volume
+    return 1 / (1 / mixture_bulk_modulus(p, P) + share / P["beta_hose"]
+                + (1 - share) / P["beta_cyl"])
+
+
+STATE_NAMES = ("spool", "spool_rate", "supply_pressure", "line_pressure",
+               "chamber_a_pressure", "chamber_b_pressure", "pump_work",
+               "valve_loss", "relief_loss", "holding_loss", "friction_loss",
+               "rod_work", "oil_energy")
+"""The drive's states (the pressures in units of P_REF, the energies of
+E_REF, the spool's rate of its natural frequency); absent nodes (a vented
+chamber B, an ideal supply, a line merged with its chamber) stay
+constant."""
+OUTPUT_NAMES = ("spool", "supply_pressure", "line_pressure",
+                "chamber_a_pressure", "chamber_b_pressure", "pump_flow",
+                "relief_flow", "valve_flow", "pump_work", "valve_loss",
+                "relief_loss", "holding_loss", "friction_loss", "rod_work",
+                "oil_energy")
+"""The ``drive_state`` columns, functions of the drive's state alone (so a
+controller may feed back on them): pressures in Pa, flows in m^3/s,
+energies in J. The rod's extension and speed follow from the run's
+actuator_state (``rod_geometry``)."""
+VALVE_FLOWS = ("valve_PA", "valve_AT", "valve_PB", "valve_BT", "lowering")
+HOLDING_FLOWS = ("check", "poppet", "seat", "counterbalance", "burst",
+                 "piston_leak")
+
+
+def pressures(structure: dict, state, P) -> dict:
+    """Node -> gauge pressure (Pa): the supply s, the line L (the chamber
+    A's own when there is no load-holding valve), the chambers A and B (0:
+    vented), the tank T."""
+    single = structure["acting"] == "single"
+    zero = 0.0 * state[0]
+    p = {"T": P["p_tank"] + zero, "A": state[4] * P_REF,
+         "B": zero if single else state[5] * P_REF}
+    p["L"] = state[3] * P_REF if structure["holding"] != "none" else p["A"]
+    if structure["supply"] == "pressure":
+        p["s"] = P["p_supply"] + zero
+    elif structure["supply_volume"]:
+        p["s"] = state[2] * P_REF
+    else:
+        p["s"] = quasistatic_supply(structure, p, openings(state[0], P), P)
+    return p
+
+
+def _supply_balance(structure: dict, p: dict, p_s, openings_, P):
+    """(f, df/dp_s): the pump's flow less the relief's and the valve's at
+    supply pressure ``p_s`` (f decreases with p_s), any scalar type."""
+    a_plus, a_minus = openings_
+    line = "L" if structure["holding"] != "none" else "A"
+    band = P["p_full"] - P["p_crack"]
+    over = p_s - P["p_crack"]
+    relief = P["pump_flow"] * over / band
+    balance = P["pump_flow"] - (relief if value_of(over) > 0 else 0.0)
+    slope = -P["pump_flow"] / band if value_of(over) > 0 else 0.0 * p_s
+    c2 = P["p_lam"] * P["p_lam"]
+    edges = [(a_plus, p[line])]
+    if structure["acting"] == "double":
+        edges.append((a_minus, p["B"]))
+    for opening, downstream in edges:
+        dp = p_s - downstream
+        r = dp * dp + c2
+        root = spow(r, 0.25)
+        balance = balance - P["K_v"] * opening * dp / root
+        slope = slope - P["K_v"] * opening * (0.5 * dp * dp + c2) / (
+            r * root)
+    return balance, slope
+
+
+def _float_supply_root(double: bool, p_line: float, p_b: float,
+                       a_plus: float, a_minus: float, P) -> float:
+    """The root of ``_supply_balance`` on floats: safeguarded Newton on a
+    bracket from below every pressure to above the relief's full-flow
+    pressure, to 1e-3 Pa."""
+    Q, K, c2 = P["pump_flow"], P["K_v"], P["p_lam"] ** 2
+    p_crack, band = P["p_crack"], P["p_full"] - P["p_crack"]
+    edges = ((a_plus, p_line), (a_minus, p_b)) if double else \
+        ((a_plus, p_line),)
+
+    def balance(p_s):
+        f, slope = Q, 0.0
+        if p_s > p_crack:
+            f -= Q * (p_s - p_crack) / band
+            slope -= Q / band
+        for opening, downstream in edges:
+            if opening > 0:
+                dp = p_s - downstream
+                r = dp * dp + c2
+                root = r ** 0.25
+                f -= K * opening * dp / root
+                slope -= K * opening * (0.5 * dp * dp + c2) / (r * root)
+        return f, slope
+
+    # A line above the supply flows back through the valve: the root can
+    # lie below the downstream pressures.
+    low = min(p_line, p_b, 0.0) - 1.0
+    high = max(P["p_full"], p_line, p_b) + 1e6
+    while balance(high)[0] > 0:
+        high = 2 * high + 1e6
+    root = min(max(P["p_full"], low), high)
+    for _ in range(100):
+        f, slope = balance(root)
+        if f > 0:
+            low = root
+        else:
+            high = root
+        step = root - f / slope if slope < 0 else 0.5 * (low + high)
+        if not low < step < high:
+            step = 0.5 * (low + high)
+        if abs(step - root) < 1e-3 or high - low < 1e-3:
+            return step
+        root = step
+    return root
+
+
+def quasistatic_supply(structure: dict, p: dict, openings_, P):
+    """The supply pressure of a pump with no volume of its own (``supply
+    volume`` 0): where its flow balances the relief's and the valve's (the
+    root of a decreasing function, ``_float_supply_root``); for
+    AutoDiffXd, one Newton step from that root carries the derivatives of
+    the implicit function (-f_z / f_p) exactly."""
+    line = "L" if structure["holding"] != "none" else "A"
+    double = structure["acting"] == "double"
+    if isinstance(p["A"], float):
+        return _float_supply_root(double, p[line], p["B"], *openings_, P)
+    numbers = {k: value_of(v) for k, v in P.items()}
+    root = _float_supply_root(double, value_of(p[line]), value_of(p["B"]),
+                              *(value_of(a) for a in openings_), numbers)
+    f, slope = _supply_balance(structure, p, root, openings_, P)
+    return root - f / value_of(slope)
+
+
+def openings(spool, P) -> tuple:
+    """(a_plus, a_minus): the valve's openings beyond its overlap for the
+    spool position (clamped to [-1, 1])."""
+    spool = smin(smax(spool, -1.0), 1.0)
+    span = 1 - P["overlap"]
+    return (smax(0.0, (spool - P["overlap"]) / span),
+            smax(0.0, (-spool - P["overlap"]) / span))
+
+
+def supply_flows(structure: dict, p: dict, a_plus, P) -> tuple:
+    """(the metering edge P -> A's flow, the relief's flow) (m^3/s)."""
+    line = "L" if structure["holding"] != "none" else "A"
+    metered = orifice(P["K_v"] * a_plus, p["s"] - p[line], P["p_lam"])
+    relief = P["pump_flow"] * smax(
+        0.0, (p["s"] - P["p_crack"]) / (P["p_full"] - P["p_crack"])) \
+        if structure["supply"] == "pump" else 0.0 * metered
+    return metered, relief
+
+
+def rod_force(structure: dict, state, q_dot, P):
+    """sigma F on the actuated coordinate: the chambers' push less the
+    seals' friction (the module docstring)."""
+    x_dot = P["sigma"] * q_dot
+    friction = (P["coulomb"] * tanh(x_dot / P["friction_eps"])
+                + P["viscous"] * x_dot)
+    push = state[4] * P_REF * P["area_a"]
+    if structure["acting"] == "double":
+        push = push - state[5] * P_REF * P["area_b"]
+    return P["sigma"] * (push - friction)
+
+
+def drive_outputs(structure: dict, state, P) -> list:
+    """The ``OUTPUT_NAMES`` from the state (and the parameters) alone."""
+    p = pressures(structure, state, P)
+    a_plus, a_minus = openings(state[0], P)
+    metered, relief = supply_flows(structure, p, a_plus, P)
+    supplied = P["pump_flow"] + 0.0 * metered
+    if structure["supply"] != "pump":
+        supplied = metered
+        if structure["acting"] == "double":
+            supplied = supplied + orifice(P["K_v"] * a_minus,
+                                          p["s"] - p["B"], P["p_lam"])
+    return [state[0], p["s"], p["L"], p["A"], p["B"], supplied, relief,
+            metered, *(energy * E_REF for energy in state[6:])]
+
+
+def hydraulic_law(structure: dict, t, state, u, q, q_dot, P) -> list:
+    """The drive's state derivatives for ``structure`` (acting, supply
+    type, load holding type, whether a hose bursts) at time ``t``, its
+    ``state`` (``STATE_NAMES``), the command ``u`` and the actuated
+    coordinate q, q' (any scalar type; P: the parameters by name), every
+    flow computed once."""
+    x_s, v_s = state[0], state[1]
+    single = structure["acting"] == "single"
+    pump = structure["supply"] == "pump"
+    holding = structure["holding"]
+    zero = 0.0 * x_s
+    p = pressures(structure, state, P)
+    line = "L" if holding != "none" else "A"
+    sigma = P["sigma"]
+    x = P["x_0"] + sigma * (q - P["q_0"])
+    x_dot = sigma * q_dot
+    command = smin(smax(u, -1.0), 1.0)
+    omega = P["omega_s"]
+    a_plus, a_minus = openings(x_s, P)
+    K, p_lam = P["K_v"], P["p_lam"]
+    metered, relief = supply_flows(structure, p, a_plus, P)
+
+    # Flows (m^3/s): name -> (flow, from node, to node).
+    flows = {"valve_PA": (metered, "s", line)}
+    if single:
+        dp = p[line] - p["T"]
+        flows["lowering"] = (a_minus * P["lowering_flow"] * dp / spow(
+            dp**4 + P["p_comp"]**4, 0.25), line, "T")
+        flows["piston_leak"] = (P["piston_leakage"] * (p["A"] - p["T"]),
+                                "A", "T")
+    else:
+        flows["valve_AT"] = (orifice(K * a_minus, p[line] - p["T"], p_lam),
+                             line, "T")
+        flows["valve_PB"] = (orifice(K * a_minus, p["s"] - p["B"], p_lam),
+                             "s", "B")
+        flows["valve_BT"] = (orifice(K * a_plus, p["B"] - p["T"], p_lam),
+                             "B", "T")
+        flows["piston_leak"] = (P["piston_leakage"] * (p["A"] - p["B"]),
+                                "A", "B")
+    if holding != "none":
+        drop = p["L"] - p["A"]
+        forward = smax(0.0, drop - P["cracking"])
+        flows["check"] = (orifice(P["K_hold"], forward, p_lam), "L", "A")
+        flows["seat"] = (P["seat_leak"] * drop, "L", "A")
+        if holding == "check":
+            opening = smin(1.0, a_minus / P["pilot_band"])
+            name = "poppet"
+        else:
+            opening = smin(1.0, smax(0.0, (p["A"] + P["cb_ratio"] * p["B"]
+                                           - P["cb_setting"])
+                                     / P["cb_range"]))
+            name = "counterbalance"
+        flows[name] = (orifice(P["K_hold"] * opening, drop, p_lam), "L",
+                       "A")
+    if structure["burst"]:
+        burst = select(t >= P["burst_time"], 1.0, 0.0)
+        flows["burst"] = (orifice(P["burst_area"] * burst, p[line] - p["T"],
+                                  p_lam), line, "T")
+    if pump:
+        flows["relief"] = (relief, "s", "T")
+        supplied = P["pump_flow"]
+    else:
+        supplied = flows["valve_PA"][0] + (
+            zero if single else flows["valve_PB"][0])
+
+    inflow = {node: zero for node in "sLAB"}
+    for flow, source, target in flows.values():
+        if source in inflow:
+            inflow[source] = inflow[source] - flow
+        if target in inflow:
+            inflow[target] = inflow[target] + flow
+    area_a, area_b = P["area_a"], P["area_b"]
+    hose_in_a = P["hose_a"] if holding == "none" else 0.0
+    oil_power = zero
+
+    def rate(node, volume, hose, net):
+        nonlocal oil_power
+        beta = effective_bulk_modulus(p[node], volume, hose, P)
+        dp_dt = beta / volume * net
+        oil_power = oil_power + (p[node] - p["T"]) * volume / beta * dp_dt
+        return dp_dt / P_REF
+
+    derivatives = [omega * v_s,
+                   omega * (command - x_s) - 2 * P["zeta_s"] * omega * v_s,
+                   rate("s", P["volume_s"], 0.0, supplied + inflow["s"])
+                   if pump and structure["supply_volume"] else zero,
+                   rate("L", P["hose_a"], P["hose_a"], inflow["L"])
+                   if holding != "none" else zero,
+                   rate("A", P["volume_a"] + area_a * x + hose_in_a,
+                        hose_in_a, inflow["A"] - area_a * x_dot)]
+    derivatives.append(zero if single else rate(
+        "B", P["volume_b"] + P["hose_b"] + area_b * (P["stroke"] - x),
+        P["hose_b"], inflow["B"] + area_b * x_dot))
+
+    friction = (P["coulomb"] * tanh(x_dot / P["friction_eps"])
+                + P["viscous"] * x_dot)
+
+    def loss(names):
+        total = zero
+        for name in names:
+            if name in flows:
+                flow, source, target = flows[name]
+                total = total + (p[source] - p[target]) * flow
+        return total
+
+    rod_power = ((p["A"] - p["T"]) * area_a - (
+        zero if single else (p["B"] - p["T"]) * area_b)) * x_dot
+    powers = [(p["s"] - p["T"]) * supplied, loss(VALVE_FLOWS),
+              loss(("relief",)), loss(HOLDING_FLOWS), friction * x_dot,
+              rod_power, oil_power]
+    return derivatives + [power / E_REF for power in powers]
+
+
+def _values(vector) -> list:
+    """A Drake vector's entries as a list: Python floats for a double
+    vector (the laws' float path uses Python's math, several times faster
+    on floats than on numpy's scalars), the scalars themselves else."""
+    return vector.tolist()
+
+
+@TemplateSystem.define("HydraulicDrive_")
+def HydraulicDrive_(T):
+
+    class Impl(LeafSystem_[T], LiftDrive):
+        """The hydraulic drive of the module docstring, for any scalar
+        type: its laws (``hydraulic_law``) in continuous time, or stepped
+        with a discrete model of ``time_step`` (``substeps`` of Heun's
+        method each, stable: ``HEUN_STEP``; half a step after the
+        model's, so that each takes the other's latest values). Numeric
+        parameters ``PARAMETERS``. Ports: inputs ``command`` (the valve's
+        opening, [-1, 1]), ``actuator_state``; outputs ``control_force``,
+        ``limited_command`` (the command clamped to [-1, 1]),
+        ``drive_state`` (``OUTPUT_NAMES``, from the state alone)."""
+
+        label = "hydraulic"
+        command_kind = "valve"
+        state_names = OUTPUT_NAMES
+        faults = ("hose_burst",)
+        headline = ("chamber_a_pressure", "chamber A pressure (MPa)", 1e-6)
+        cost_factor = 25.0      # B1, 10 s: 134 s on the redundant model
+
+        def _construct(self, structure: dict, parameters,
+                       time_step: float = 0.0, substeps: int = 1,
+                       converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.structure, self.time_step = dict(structure), time_step
+            self.substeps = substeps
+            self.defaults = np.asarray(parameters, float)
+            self.DeclareNumericParameter(BasicVector_[T](
+                list(self.defaults)))
+            self.DeclareVectorInputPort("command", 1)
+            self.DeclareVectorInputPort("actuator_state", 2)
+            n = len(STATE_NAMES)
+            if time_step > 0:
+                # Half a step after the plant's updates: each update of
+                # the drive takes the plant's latest motion, and the plant
+                # the drive's latest force (leapfrog, stable for the oil
+                # spring's omega dt < 2; updated together, the explicit
+                # coupling grows its oscillation by (omega dt)^2 a step).
+                self._state = self.DeclareDiscreteState(n)
+                self.DeclarePeriodicDiscreteUpdateEvent(
+                    time_step, 0.5 * time_step, self._step)
+                state_ticket = self.xd_ticket()
+            else:
+                self.DeclareContinuousState(n)
+                state_ticket = self.xc_ticket()
+            self.DeclareVectorOutputPort(
+                "control_force", 1, self._force,
+                {state_ticket, self.all_parameters_ticket(),
+                 self.all_input_ports_ticket()})
+            self.DeclareVectorOutputPort(
+                "limited_command", 1, self._limited,
+                {self.all_input_ports_ticket()})
+            self.DeclareVectorOutputPort(
+                "drive_state", len(OUTPUT_NAMES), self._outputs,
+                {state_ticket, self.all_parameters_ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other.structure, other.defaults,
+                            other.time_step, other.substeps,
+                            converter=converter)
+
+        def _states(self, context):
+            if self.time_step > 0:
+                return _values(
+                    context.get_discrete_state_vector().CopyToVector())
+            return _values(
+                context.get_continuous_state_vector().CopyToVector())
+
+        def _parameters(self, context) -> dict:
+            return dict(zip(PARAMETERS, _values(
+                context.get_numeric_parameter(0).CopyToVector())))
+
+        def _law(self, context, state=None, time=None):
+            P = self._parameters(context)
+            u = _values(self.get_input_port(0).Eval(context))[0]
+            q, q_dot = _values(self.get_input_port(1).Eval(context))
+            return hydraulic_law(
+                self.structure, context.get_time() if time is None else time,
+                self._states(context) if state is None else state, u, q,
+                q_dot, P)
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            if self.time_step == 0:          # else: discrete, no states
+                derivatives.get_mutable_vector().SetFromVector(
+                    self._law(context))
+
+        def _step(self, context, discrete_state):
+            """Heun's steps of the law over one period (``substeps`` of
+            them, each stable: ``HEUN_STEP``), the model's state held (the
+            drive and the plant are stepped side by side)."""
+            dt = self.time_step / self.substeps
+            x = np.array(self._states(context))
+            t = context.get_time()
+            for _ in range(self.substeps):
+                k1 = np.array(self._law(context, x.tolist(), t))
+                k2 = np.array(self._law(context, (x + dt * k1).tolist(),
+                                        t + dt))
+                x = x + 0.5 * dt * (k1 + k2)
+                t += dt
+            discrete_state.get_mutable_vector().SetFromVector(x)
+
+        def _force(self, context, output):
+            q_dot = _values(self.get_input_port(1).Eval(context))[1]
+            output.SetAtIndex(0, rod_force(
+                self.structure, self._states(context), q_dot,
+                self._parameters(context)))
+
+        def _limited(self, context, output):
+            output.SetAtIndex(0, clamp(self.get_input_port(0).Eval(
+                context)[0], -1.0, 1.0))
+
+        def _outputs(self, context, output):
+            output.SetFromVector(drive_outputs(
+                self.structure, self._states(context),
+                self._parameters(context)))
+
+        @classmethod
+        def from_scenario(cls, scenario, time_step: float = 0.0):
+            config = scenario.drive.hydraulic.validate()
+            return HydraulicDrive(
+                structure_of(scenario), parameter_values(config, scenario),
+                time_step, substeps(scenario, time_step) if time_step > 0
+                else 1)
+
+        def SetParameters(self, context, scenario) -> None:
+            self.GetMyMutableContextFromRoot(context) \
+                .get_mutable_numeric_parameter(0).SetFromVector(
+                    parameter_values(scenario.drive.hydraulic, scenario))
+
+        def SetRestState(self, context, scenario, height: float,
+                         force: float) -> None:
+            """Valve centred, the chamber's pressure holding ``force`` (eq.
+            39 generalized: F / A_A on the cylinder's axis; the seals'
+            friction is zero at rest), the line at the same pressure, a
+            pump's supply where its relief passes the whole flow (the
+            valve is closed), the energies zero."""
+            config = scenario.drive.hydraulic
+            p_a = scenario.lift.actuator.extension_sign * force \
+                / config.cylinder.area_a
+            p_s = (config.supply.relief_full_flow
+                   if config.supply.type == "pump" else
+                   config.supply.pressure)
+            state = np.zeros(len(STATE_NAMES))
+            state[STATE_NAMES.index("supply_pressure")] = p_s / P_REF
+            state[STATE_NAMES.index("line_pressure")] = p_a / P_REF
+            state[STATE_NAMES.index("chamber_a_pressure")] = p_a / P_REF
+            own = self.GetMyMutableContextFromRoot(context)
+            if self.time_step > 0:
+                own.SetDiscreteState(state)
+            else:
+                own.SetContinuousState(state)
+
+        @classmethod
+        def fastest_rate(cls, scenario) -> float:
+            return fastest_rate(scenario)
+
+        @classmethod
+        def sizing(cls, scenario, height: float, force: float) -> dict:
+            return sizing(scenario, height, force)
+
+        @classmethod
+        def force_axis(cls, scenario):
+            area = scenario.drive.hydraulic.cylinder.area_a
+            return (f"chamber pressure, {1e3 * scenario.drive.hydraulic.cylinder.bore:g} mm bore (MPa)",
+                    1e3 / area / 1e6)
+
+        @classmethod
+        def warnings(cls, scenario, holding: float, where: float) -> list:
+            return speed_warnings(scenario)
+
+        @classmethod
+        def check_scenario(cls, scenario) -> None:
+            check_scenario(scenario)
+
+    return Impl
+
+
+HydraulicDrive = HydraulicDrive_[None]
+
+
+def structure_of(scenario) -> dict:
+    """What shapes the drive's laws (``hydraulic_law``)."""
+    config = scenario.drive.hydraulic
+    return {"acting": config.cylinder.acting, "supply": config.supply.type,
+            "supply_volume": config.supply.volume > 0,
+            "holding": config.load_holding.type,
+            "burst": bool(fault_times(scenario, "hose_burst"))}
+
+
+def node_rates(scenario) -> dict:
+    """1/s: how fast each small volume's pressure relaxes through the
+    steepest orifice it has (at the laminar slope K / sqrt(p_l), the oil
+    as stiff as at the relief's pressure), and the spool's natural
+    frequency: the drive's stiff modes."""
+    config = scenario.drive.hydraulic
+    P = dict(zip(PARAMETERS, parameter_values(config, scenario)))
+    rates = {"spool": P["omega_s"]}
+    c, s, h = config.cylinder, config.supply, config.load_holding
+    high = s.relief_cracking if s.type == "pump" else s.pressure
+    if s.type == "pump" and s.volume > 0:
+        beta = float(effective_bulk_modulus(s.relief_cracking, s.volume,
+                                            0.0, P))
+        slope = max(s.pump_flow / (s.relief_full_flow - s.relief_cracking),
+                    P["K_v"] / math.sqrt(P["p_lam"]))
+        rates["supply"] = beta / s.volume * slope
+    laminar = 1 / math.sqrt(P["p_lam"])
+    # Chamber A at its smallest on the travel (the rod's lowest extension)
+    sigma, x_0, q_0, stroke = rod_geometry(config, scenario.lift,
+                                           scenario.start_height)
+    lift = scenario.lift
+    lowest = min(x_0 + sigma * (lift.actuator_position(lift.theta_of_height(
+        h_)) - q_0) for h_ in (scenario.start_height,
+                               lift.physical.final_height))
+    if h.type != "none":
+        beta = float(effective_bulk_modulus(high, c.hose_volume_a,
+                                            c.hose_volume_a, P))
+        rates["line"] = beta / c.hose_volume_a * (
+            P["K_hold"] + P["K_v"]) * laminar
+        volume = c.dead_volume_a + c.area_a * max(lowest, 0.0)
+        beta = float(effective_bulk_modulus(high, volume, 0.0, P))
+        rates["chamber"] = beta / volume * P["K_hold"] * laminar
+    return rates
+
+
+def fastest_rate(scenario) -> float:
+    """The drive's fastest mode (``node_rates``), rad/s or 1/s."""
+    return max(node_rates(scenario).values())
+
+
+HEUN_STEP = 1.5
+"""A discrete drive's fastest rate times its Heun substep stays below this
+(Heun's, RK2's, real stability interval is 2): the plant's step is cut
+into ``substeps``."""
+
+
+def substeps(scenario, time_step: float) -> int:
+    """How many Heun steps a drive stepped with a discrete plant of
+    ``time_step`` takes per plant step (``HEUN_STEP``)."""
+    return max(1, math.ceil(fastest_rate(scenario) * time_step / HEUN_STEP))
+
+
+MAX_SUBSTEPS = 50
+"""The most substeps of a discrete drive per plant step."""
+
+
+def sizing(scenario, height: float, force: float) -> dict:
+    """The chamber pressure that holds ``force`` at ``height`` (|F| /
+    A_A), the relief's margin over it, and the flow the plan's speed needs
+    there (A_A |dx/dh| v)."""
+    from lift_drake.drives import planned_speed, travel_lever
+
+    config = scenario.drive.hydraulic
+    area = config.cylinder.area_a
+    pressure = abs(force) / area
+    flow = area * travel_lever(scenario, height) * planned_speed(scenario)
+    return {"pressure": (pressure, "Pa"),
+            "relief_margin": (config.supply.relief_cracking - pressure,
+                              "Pa"),
+            "flow": (flow, "m^3/s")}
+
+
+def peak_pressure(scenario) -> tuple[float, float]:
+    """(the largest holding pressure over the travel, its height)."""
+    from lift_drake.design import peak_holding_force
+
+    lift = scenario.lift
+    force, where = peak_holding_force(lift, scenario.start_height,
+                                      lift.physical.final_height)
+    return force / scenario.drive.hydraulic.cylinder.area_a, where
+
+
+def speed_warnings(scenario) -> list:
+    """The plan's speed beyond what the pump's flow gives, with the speed
+    it reaches."""
+    from lift_drake.drives import planned_speed, travel_lever
+
+    config = scenario.drive.hydraulic
+    if config.supply.type != "pump":
+        return []
+    lift = scenario.lift
+    heights = np.linspace(scenario.start_height,
+                          lift.physical.final_height, 41)
+    levers = [travel_lever(scenario, h) for h in heights]
+    k = int(np.argmax(levers))
+    reach = config.supply.pump_flow / (config.cylinder.area_a * levers[k])
+    wanted = planned_speed(scenario)
+    if reach >= wanted:
+        return []
+    return [f"drive.hydraulic.supply.pump_flow = "
+            f"{config.supply.pump_flow:g} m^3/s raises the platform at "
+            f"{reach:.3g} m/s at most (at h = {heights[k]:.3g} m), below "
+            f"the plan's {wanted:g} m/s: the motion will lag its plan"]
+
+
+def check_scenario(scenario) -> None:
+    """The rod within its stroke; the load held below the relief's
+    cracking pressure; a drive stepped with a discrete model stable at
+    its step."""
+    from lift_drake.models import MODELS
+
+    config = scenario.drive.hydraulic.validate()
+    sigma, x_0, q_0, stroke = rod_geometry(config, scenario.lift,
+                                           scenario.start_height)
+    if not 0 <= x_0 <= stroke:
+        raise UserError(
+            f"drive.hydraulic: the rod starts at {x_0:.4g} m of its "
+            f"{stroke:.4g} m stroke: give a longer cylinder.stroke")
+    pressure, where = peak_pressure(scenario)
+    limit = config.supply.relief_cracking if config.supply.type == "pump" \
+        else config.supply.pressure
+    if pressure > limit:
+        force = pressure * config.cylinder.area_a
+        bore = math.sqrt(4 * force / (math.pi * limit))
+        raise UserError(
+            f"drive.hydraulic.cylinder.bore = {config.cylinder.bore:g} m "
+            f"holds {scenario.lift.inertia.load_mass:g} kg at h = "
+            f"{where:.3g} m only at {pressure / 1e6:.4g} MPa, above the "
+            f"supply's {limit / 1e6:.4g} MPa: a bore of at least "
+            f"{bore:.4g} m holds it there")
+    if MODELS.get(scenario.model).is_discrete and \
+            substeps(scenario, scenario.plant.time_step) > MAX_SUBSTEPS:
+        rates = node_rates(scenario)
+        name = max(rates, key=rates.get)
+        raise UserError(
+            f"drive.hydraulic is too stiff for plant.time_step = "
+            f"{scenario.plant.time_step:g} s: its {name}'s mode "
+            f"({rates[name]:.4g} 1/s) needs more than {MAX_SUBSTEPS} "
+            "substeps a step: give a larger volume or a softer orifice "
+            "(valve or load holding nominal_flow, laminar_pressure); "
+            "continuous models have no such limit")
+
+
+@dataclass
+class HydraulicPoint:
+    """The drive holding the lift at rest at one height, valve centred
+    (``operating_point``)."""
+
+    height: float
+    """m."""
+    extension: float
+    """m: the rod's x."""
+    pressure: float
+    """Pa: chamber A's, the holding force over A_A (eq. 39 generalized)."""
+    bulk_modulus: float
+    """Pa: beta_e of chamber A at that pressure."""
+    oil_stiffness: float
+    """N/m: the oil springs on the rod, beta (A_A^2 / V_A + A_B^2 / V_B)
+    (single-acting: the first term)."""
+    lift_stiffness: float
+    """N/m: the lift's own stiffness at the rod at that force, k / G^2
+    with k eq. 71's stiffness for k_c = 0 (negative: the lift alone
+    falls) and G = dx/dtheta."""
+    mass: float
+    """kg: the lift's equivalent inertia reflected to the rod, I_e / G^2
+    (eq. 48)."""
+    chamber_volume: float
+    """m^3: V_A (dead and swept; the line is shut off by the load-holding
+    valve, or part of it)."""
+
+    @property
+    def natural_frequency(self) -> float:
+        """rad/s: sqrt((oil + lift stiffness) / mass), the hydraulic
+        resonance (Merritt's omega_h^2 = beta A^2 / (V m) with the lift's
+        own stiffness added)."""
+        return math.sqrt((self.oil_stiffness + self.lift_stiffness)
+                         / self.mass)
+
+
+def operating_point(scenario, height: float) -> HydraulicPoint:
+    """The hydraulic drive of ``scenario`` holding its lift at rest at
+    ``height``, in closed form (no Drake system): what its linearization
+    must give."""
+    from lift_drake.design import (equilibrium_force_at_height,
+                                   equivalent_inertia, linearize_at)
+
+    config = scenario.drive.hydraulic
+    lift = scenario.lift
+    c = config.cylinder
+    sigma, x_0, q_0, stroke = rod_geometry(config, lift,
+                                           scenario.start_height)
+    theta = lift.theta_of_height(height)
+    q, dq = lift.actuator.kinematics(lift, theta)
+    x = x_0 + sigma * (q - q_0)
+    G = sigma * dq                                  # dx/dtheta
+    force = sigma * equilibrium_force_at_height(lift, height)
+    p_a = force / c.area_a
+    hose = c.hose_volume_a if config.load_holding.type == "none" else 0.0
+    volume_a = c.dead_volume_a + c.area_a * x + hose
+    P = dict(zip(PARAMETERS, parameter_values(config, scenario)))
+    beta = float(effective_bulk_modulus(float(p_a), volume_a, hose, P))
+    oil = beta * c.area_a**2 / volume_a
+    if c.acting == "double":
+        volume_b = c.dead_volume_b + c.hose_volume_b + c.area_b * (
+            stroke - x)
+        beta_b = float(effective_bulk_modulus(0.0, volume_b, c.hose_volume_b,
+                                              P))
+        oil += beta_b * c.area_b**2 / volume_b
+    open_loop = linearize_at(lift, theta, 0.0, 0.0)
+    return HydraulicPoint(
+        height=height, extension=x, pressure=p_a, bulk_modulus=beta,
+        oil_stiffness=oil, lift_stiffness=open_loop.stiffness / G**2,
+        mass=equivalent_inertia(lift, theta) / G**2,
+        chamber_volume=volume_a)
