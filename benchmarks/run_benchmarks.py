@@ -23,9 +23,14 @@
    SAP-plant cases at 1 ms on the pool.
 6. N stages: N = 1..5 (and N = 3 with the cylinder) on every model, 10 s:
    wall time, accuracy, per-step or per-evaluation cost, growth with N.
+7. Drives: B1_hydraulic (10 s) on the minimal model, the SAP plant and
+   the continuous plant against the same lift, plan and tracking
+   controller on the ideal force drive, with the integrator's steps and
+   evaluations, an implicit integrator beside the explicit one, and the
+   height's difference to a tight minimal-model run with the drive.
 
 ``--only SECTION ...`` runs some sections (models, work_precision,
-closed_chain_costs, campaign, sweep, tuning, sweeps, stages) and keeps the others' figures
+closed_chain_costs, campaign, sweep, tuning, sweeps, stages, drives) and keeps the others' figures
 from the existing results.json.
 
 ``--baseline DIR`` times every configuration of 1. on another checkout too
@@ -457,6 +462,106 @@ def _stage_growth(rows, label, key):
     return by_n[3] / by_n[1], math.log(by_n[5] / by_n[1]) / math.log(5)
 
 
+# (label, model, drive, integration scheme or None: the scenario's)
+DRIVE_CONFIGURATIONS = [
+    ("minimal, force", "minimal", "force", None),
+    ("minimal, hydraulic", "minimal", "hydraulic", None),
+    ("plant 1 ms, force", "plant", "force", None),
+    ("plant 1 ms, hydraulic (stepped with it)", "plant", "hydraulic", None),
+    ("continuous plant, force", "continuous_plant", "force", None),
+    ("continuous plant, hydraulic", "continuous_plant", "hydraulic", None),
+]
+DRIVE_TARGETS = {"minimal": 2.0, "plant": 1.5, "continuous_plant": 2.0}
+"""The issue's targets: wall with the hydraulic drive / wall with the
+ideal force, per model."""
+
+
+def drive_scenario(model: str, drive: str, scheme, accuracy=None):
+    """B1_hydraulic on ``model``; ``drive`` 'force': the same lift, plan
+    and limits under the tracking controller on the ideal force."""
+    from lift_drake.scenario import load_scenario
+
+    scenario = load_scenario("B1_hydraulic").replace(model=model)
+    if drive == "force":
+        scenario = scenario.replace(controller="tracking")
+        scenario.drive.type = "force"
+    if scheme is not None:
+        scenario.simulator.integration_scheme = scheme
+    if accuracy is not None:
+        scenario.simulator.accuracy = accuracy
+    return scenario
+
+
+def _drive_run(model, drive, scheme, accuracy=None) -> dict:
+    """Worker (a fresh process): one timed run after the diagram's build
+    (these runs take seconds to minutes: one each)."""
+    from lift_drake.diagram import build_diagram
+    from lift_drake.simulation import simulate
+
+    scenario = drive_scenario(model, drive, scheme, accuracy)
+    built = build_diagram(scenario)
+    result = simulate(scenario, lift_diagram=built)
+    return {"wall_s": result.wall_time, "h": result["h"],
+            "time": result.time,
+            "statistics": {k: v for k, v in result.statistics.items()
+                           if isinstance(v, (int, float))}}
+
+
+IMPLICIT_SECONDS = 1.0
+"""s of B1_hydraulic the integrators are compared over (Radau 3 with a
+finite-difference Jacobian is an order of magnitude slower)."""
+
+
+def _integrator_run(scheme: str) -> dict:
+    """Worker: B1_hydraulic's first IMPLICIT_SECONDS on the minimal model
+    with ``scheme``, advanced without a recording (Drake 1.51's Radau 3
+    fails at t = 0 with dense output on: 'RemoveFinalSegment(): condition
+    !empty() failed')."""
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+    from lift_drake.diagram import build_diagram
+
+    built = build_diagram(drive_scenario("minimal", "hydraulic", scheme))
+    simulator = Simulator(built.diagram, built.create_context())
+    ApplySimulatorConfig(built.scenario.simulator, simulator)
+    start = time.perf_counter()
+    simulator.AdvanceTo(IMPLICIT_SECONDS)
+    integrator = simulator.get_integrator()
+    return {"scheme": scheme, "wall_s": time.perf_counter() - start,
+            "steps": integrator.get_num_steps_taken(),
+            "derivative_evaluations":
+                integrator.get_num_derivative_evaluations()}
+
+
+def drives(progress) -> dict:
+    progress("  reference: minimal, hydraulic, accuracy 1e-10 ...")
+    ref = in_fresh_process(_drive_run, "minimal", "hydraulic", None, 1e-10)
+    rows = []
+    for label, model, drive, scheme in DRIVE_CONFIGURATIONS:
+        progress(f"  {label} ...")
+        run = in_fresh_process(_drive_run, model, drive, scheme)
+        n = min(len(run["h"]), len(ref["h"]))
+        rows.append({"configuration": label, "model": model, "drive": drive,
+                     "wall_s": run["wall_s"],
+                     "steps": run["statistics"].get("steps"),
+                     "derivative_evaluations": run["statistics"].get(
+                         "derivative_evaluations"),
+                     "max_abs_dh": (float(np.max(np.abs(
+                         run["h"][:n] - ref["h"][:n])))
+                         if drive == "hydraulic" else None)})
+    for row in rows:
+        force = next(r for r in rows if r["model"] == row["model"]
+                     and r["drive"] == "force")
+        row["ratio_to_force"] = row["wall_s"] / force["wall_s"]
+    integrators = []
+    for scheme in ("runge_kutta3", "runge_kutta5", "radau3"):
+        progress(f"  minimal, hydraulic, {scheme}, first "
+                 f"{IMPLICIT_SECONDS:g} s ...")
+        integrators.append(in_fresh_process(_integrator_run, scheme))
+    return {"rows": rows, "targets": DRIVE_TARGETS,
+            "integrators": integrators}
+
+
 def markdown(results: dict) -> str:
     m = results["machine"]
     lines = [f"Machine: {m['cpu']}, {m['cores']} cores, Python {m['python']},"
@@ -583,6 +688,28 @@ def markdown(results: dict) -> str:
                           f"N = 3, ~N^{power:.2f} over 1..5 (10 s run "
                           f"x{wall_ratio:.2f}, ~N^{wall_power:.2f})")
         lines += ["", "Growth with N: " + "; ".join(growth) + "."]
+    if "drives" in results:
+        lines += ["", "**Drives** (B1_hydraulic, 10 s, one run each after "
+                  "the build; the force rows: the same lift, plan and limits "
+                  "under the tracking controller on the ideal force; max "
+                  "abs(dh) against the minimal model with the drive at "
+                  "accuracy 1e-10; targets, hydraulic / force: "
+                  + ", ".join(f"{m} {t:g} x" for m, t in
+                              results["drives"]["targets"].items()) + ")",
+                  "", "| configuration | wall (s) | x force | steps |"
+                  " evaluations | max abs(dh) (m) |", "|---|---|---|---|---|---|"]
+        for r in results["drives"]["rows"]:
+            dh = "-" if r["max_abs_dh"] is None else f"{r['max_abs_dh']:.2e}"
+            lines.append(f"| {r['configuration']} | {r['wall_s']:.2f} | "
+                         f"{r['ratio_to_force']:.1f} | {r['steps'] or '-'} | "
+                         f"{r['derivative_evaluations'] or '-'} | {dh} |")
+        lines += ["", f"Explicit against implicit (minimal model with the "
+                  f"drive, first {IMPLICIT_SECONDS:g} s, no recording): "
+                  + "; ".join(f"{r['scheme']} {r['wall_s']:.2f} s, "
+                              f"{r['steps']} steps, "
+                              f"{r['derivative_evaluations']} evaluations"
+                              for r in results["drives"]["integrators"])
+                  + "."]
     if "tuning" in results:
         t = results["tuning"]
         lines += ["", f"**Tuning** `lift-drake tune {t['spec']}`: "
@@ -622,7 +749,7 @@ def work_precision_png(results: dict, filename: Path) -> None:
 
 
 SECTIONS = ("models", "work_precision", "closed_chain_costs", "campaign",
-            "sweep", "tuning", "sweeps", "stages")
+            "sweep", "tuning", "sweeps", "stages", "drives")
 
 
 def main() -> None:
@@ -675,6 +802,9 @@ def main() -> None:
                            ("tuning", tuning), ("sweeps", sweeps)):
         if name in sections:
             results[name] = function(progress)
+    if "drives" in sections:
+        progress("drives on case B1:")
+        results["drives"] = drives(progress)
     if "stages" in sections:
         progress("N stages:")
         results["stages"] = stages(progress, args.repeats,

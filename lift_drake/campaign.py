@@ -7,6 +7,9 @@
   redundant model, as the paper's Table 9 did): Table 9, Figures 8-11;
 * the static and dynamic agreement tests of Section 6.4 on every model:
   Figure 13;
+* the drive scenarios (``DRIVE_CASES``: the lift on a hydraulic circuit
+  and on an electric ball screw) on every model, each an extra section of
+  the report;
 
 and writes into ``output_dir``::
 
@@ -15,6 +18,8 @@ and writes into ``output_dir``::
     tables.md              Tables 8-10 and the agreement, as Markdown
     figures/fig04_*.png .. fig13_agreement.png
     diagram_<model>.dot/.png   the closed-loop diagrams (our Figure 12)
+    drives/<case>.png      each drive scenario's height and drive signal on
+                           every model (its table is in tables.md)
     b1_meshcat.html        case B1 replayed in 3D (Meshcat's own page)
     report.html            all of it on one self-contained page
 """
@@ -35,6 +40,7 @@ import numpy as np
 from lift_drake import figures
 from lift_drake.design import feedback_gains
 from lift_drake.diagram import build_diagram, diagram_graphviz
+from lift_drake.drives import DRIVES
 from lift_drake.io import write_bytes_atomic, write_text_atomic
 from lift_drake.metrics import run_metrics
 from lift_drake.models import MODELS, model_class
@@ -45,6 +51,10 @@ from lift_drake.simulation import simulate_many
 
 REFERENCE_MODEL = "minimal"
 """Section 6.4's dynamic test compares every model with this one."""
+DRIVE_CASES = ("B1_hydraulic", "N3_hydraulic", "N3_electric")
+"""Scenarios with a hydraulic or an electric drive, each run on every
+model (labels '<case>_<model>') and compared with the minimal model's
+run."""
 FIGURES = {  # number: (cases, kind)
     4: ("A", "bar"), 5: ("A", "platform"), 6: ("A", "roller"),
     7: ("A", "forces"), 8: ("B", "bar"), 9: ("B", "platform"),
@@ -102,11 +112,25 @@ def _agreement(runs: dict, models) -> dict:
     for model in models:
         if model == REFERENCE_MODEL or reference is None:
             continue
-        h = runs[f"dynamic_{model}"]["h"]
-        n = min(len(h), len(reference))
-        summary["dynamic_max_height_difference_to_minimal"][model] = float(
-            np.max(np.abs(h[:n] - reference[:n])))
+        summary["dynamic_max_height_difference_to_minimal"][model] = \
+            _max_difference(runs[f"dynamic_{model}"], runs[
+                f"dynamic_{REFERENCE_MODEL}"])
+    for case in DRIVE_CASES:
+        if f"{case}_{REFERENCE_MODEL}" not in runs:
+            continue
+        summary[f"{case}_max_height_difference_to_minimal"] = {
+            model: _max_difference(runs[f"{case}_{model}"],
+                                   runs[f"{case}_{REFERENCE_MODEL}"])
+            for model in models if model != REFERENCE_MODEL
+            and f"{case}_{model}" in runs}
     return summary
+
+
+def _max_difference(run, reference) -> float:
+    """max |h - h_reference| over the samples both runs have (m)."""
+    h, h_ref = run["h"], reference["h"]
+    n = min(len(h), len(h_ref))
+    return float(np.max(np.abs(h[:n] - h_ref[:n])))
 
 
 def _fmt(value, spec) -> str:
@@ -164,7 +188,40 @@ def tables_markdown(results: CampaignResults) -> str:
             "dynamic_max_height_difference_to_minimal"].items():
         lines.append(f"| dynamic: max abs(h - h_minimal) (m) | {model} | "
                      f"{value:.3e} |")
+    for case in DRIVE_CASES:
+        lines += drive_table(results, case)
     return "\n".join(lines) + "\n"
+
+
+def drive_table(results: CampaignResults, case: str) -> list[str]:
+    """The Markdown lines of one drive scenario's section: its metrics on
+    every model, the drive's peak headline signal (pressure, current) and
+    the height's largest difference to the minimal model's run."""
+    runs = {label[len(case) + 1:]: run for label, run in results.runs.items()
+            if label.startswith(f"{case}_")}
+    if not runs:
+        return []
+    scenario = next(iter(runs.values())).scenario
+    column, label, scale = DRIVES.get(scenario.drive.type).headline
+    differences = results.agreement.get(
+        f"{case}_max_height_difference_to_minimal", {})
+    lines = ["", f"**Drive scenario {case}: {scenario.description}**", "",
+             f"| Model | Rise time (s) | Maximum overshoot (%) | Settling time"
+             f" (s) | Steady-state error (m) | Peak {label} | Peak force (N)"
+             f" | max abs(h - h_minimal) (m) | Computational time (s) |",
+             "|---" * 9 + "|"]
+    for model, run in runs.items():
+        m = results.metrics[f"{case}_{model}"]
+        peak = float(np.max(np.abs(run[column]))) * scale
+        force = float(np.max(np.abs(run.lift_force)))   # the drive's
+        lines.append(
+            f"| {model} | {_fmt(m.rise_time, '.4f')} | "
+            f"{_fmt(m.maximum_overshoot, '.3f')} | "
+            f"{_fmt(m.settling_time, '.4f')} | "
+            f"{_fmt(m.steady_state_error, '.3e')} | {peak:.4g} | "
+            f"{force:.4e} | {_fmt(differences.get(model), '.3e')} | "
+            f"{_fmt(m.computational_time, '.3f')} |")
+    return lines
 
 
 def _write_diagram_pictures(output_dir: Path, progress) -> None:
@@ -221,10 +278,11 @@ def machine_info() -> dict:
 
 
 def campaign_scenarios(models=None, duration: float | None = None,
-                       b_model: str = "plant"):
+                       b_model: str = "plant", drives: bool = True):
     """(label, Scenario) of every run of the campaign: the six cases of
     Table 10 (B1-B3 on ``b_model``; the paper's own Table 9 used its
-    redundant model), then the two agreement tests on each model.
+    redundant model), then the two agreement tests and the drive
+    scenarios (``DRIVE_CASES``; ``drives`` False: none) on each model.
     ``duration`` shortens every run (None keeps each scenario's own,
     T_s = 10 s); ``models``: the agreement tests' models (None: every
     registered one)."""
@@ -232,7 +290,7 @@ def campaign_scenarios(models=None, duration: float | None = None,
     jobs = [(case, load_scenario(case)) for case in PAPER_CASES]
     jobs = [(case, s.replace(model=b_model) if case.startswith("B") else s)
             for case, s in jobs]
-    for test in AGREEMENT_TESTS:
+    for test in (*AGREEMENT_TESTS, *(DRIVE_CASES if drives else ())):
         for model in models:
             jobs.append((f"{test}_{model}",
                          load_scenario(test).replace(model=model,
@@ -246,10 +304,11 @@ def campaign_scenarios(models=None, duration: float | None = None,
 def run_campaign(output_dir: str | Path = "output/campaign",
                  duration: float | None = None, models=None,
                  jobs: int | None = None, b_model: str = "plant",
-                 progress=print) -> CampaignResults:
+                 drives: bool = True, progress=print) -> CampaignResults:
     """Runs the campaign with ``jobs`` worker processes (None: one per
     core) and writes its outputs (module docstring) into ``output_dir``;
-    ``b_model`` is the model of cases B1-B3 (Table 9).
+    ``b_model`` is the model of cases B1-B3 (Table 9); ``drives`` False
+    leaves out the drive scenarios.
 
     ``output_dir`` is an output folder (``lift_drake.outputs``): new,
     empty or an earlier campaign's, refused before any work otherwise. The
@@ -260,16 +319,16 @@ def run_campaign(output_dir: str | Path = "output/campaign",
     output_dir = Path(output_dir)
     with publish(output_dir, "campaign", replace=True) as staging:
         results = _run_campaign(staging.root, duration, models, jobs,
-                                b_model, progress)
+                                b_model, drives, progress)
     results.output_dir = output_dir
     return results
 
 
 def _run_campaign(output_dir: Path, duration, models, jobs, b_model,
-                  progress) -> CampaignResults:
+                  drives, progress) -> CampaignResults:
     models = MODELS.names() if models is None else models
     results = CampaignResults(output_dir=output_dir)
-    labelled = campaign_scenarios(models, duration, b_model)
+    labelled = campaign_scenarios(models, duration, b_model, drives)
     start = time.perf_counter()
     done = []
 
@@ -303,6 +362,10 @@ def _run_campaign(output_dir: Path, duration, models, jobs, b_model,
             [results.runs[f"static_{m}"] for m in models],
             [results.runs[f"dynamic_{m}"] for m in models]),
         output_dir / "figures" / "fig13_agreement.png")
+    for case in DRIVE_CASES if drives else ():
+        runs = [results.runs[f"{case}_{m}"] for m in models]
+        figures.save_figure(figures.drive_figure(runs, case),
+                            output_dir / "drives" / f"{case}.png")
     progress("writing diagrams ...")
     _write_diagram_pictures(output_dir, progress)
 

@@ -188,7 +188,7 @@ METRIC_ROWS = (  # (field, label, unit, format)
     ("maximum_overshoot", "maximum overshoot", "%", ".3f"),
     ("settling_time", "settling time (5 %)", "s", ".4f"),
     ("steady_state_error", "steady-state error", "m", ".3e"),
-    ("peak_control_force", "peak control force", "N", ".4e"),
+    ("peak_control_force", "peak force on the lift", "N", ".4e"),
     ("max_constraint_violation", "max closure gap", "m", ".2e"),
     ("computational_time", "computational time", "s", ".3f"),
 )
@@ -210,6 +210,13 @@ def metrics_text(metrics) -> str:
             continue
         text = "not settled" if value != value else format(value, spec)
         lines.append(f"  {label:<22s} {text:>12s} {unit}")
+    for fault in metrics.faults:
+        lines.append(
+            f"  {fault.type.replace('_', ' ')} at t = {fault.time:g} s, h = "
+            f"{fault.height_at_fault:.4f} m: height lost "
+            f"{fault.height_lost:.4g} m, descent speed peak "
+            f"{fault.peak_descent_speed:.4g} m/s, at the end "
+            f"{fault.final_descent_speed:.4g} m/s")
     return "\n".join(lines)
 
 

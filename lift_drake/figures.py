@@ -130,3 +130,32 @@ def agreement_figure(static_results, dynamic_results):
     figure.suptitle("Vertical displacement of the platform: model agreement")
     figure.tight_layout()
     return figure
+
+
+def drive_figure(results, case: str):
+    """A drive scenario on every model: the platform's height (a), the
+    force the drive applies (b) and its headline signal (c: the load
+    chamber's pressure, the motor's current; ``LiftDrive.headline``), one
+    marked line per model."""
+    from lift_drake.drives import DRIVES
+
+    column, label, scale = DRIVES.get(
+        results[0].scenario.drive.type).headline
+    panels = (("a", "$h$ (m)", lambda r: r["h"]),
+              ("b", "force on the lift (kN)", lambda r: 1e-3 * r.lift_force),
+              ("c", label, lambda r: scale * r[column]))
+    figure, axes = plt.subplots(len(panels), 1, sharex=True,
+                                figsize=(9, 2.4 * len(panels) + 0.8))
+    for axis, (letter, ylabel, value) in zip(axes, panels):
+        for result in results:
+            model = result.scenario.model
+            axis.plot(result.time, value(result), "-",
+                      marker=model_class(model).marker,
+                      markevery=max(1, len(result.time) // 20),
+                      markerfacecolor="none", label=model_class(model).label)
+        _style(axis, letter, ylabel)
+    axes[0].legend(loc="best")
+    axes[-1].set_xlabel("$t$ (s)")
+    figure.suptitle(f"Drive scenario {case} on every model")
+    figure.tight_layout()
+    return figure

@@ -325,4 +325,63 @@ def load_yaml_typed(schema, filename: str | Path,
                                child_name=child_name)
     except Exception as e:  # the loader raises several types
         message = " ".join(str(e).split())
+        if "unknown to the schema" in message:
+            import yaml
+
+            data = yaml.safe_load(text)
+            if child_name is not None and isinstance(data, dict):
+                data = data.get(child_name)
+            found = unknown_key(schema, data)
+            if found:
+                message = found
         raise ConfigError(f"{path}: {message}") from None
+
+
+def _schema_fields(schema) -> dict | None:
+    """name -> type of a dataclass's or a Drake config's fields; None for
+    anything else."""
+    import dataclasses
+    import typing
+
+    if dataclasses.is_dataclass(schema):
+        hints = typing.get_type_hints(schema)
+        return {f.name: hints.get(f.name, f.type)
+                for f in dataclasses.fields(schema)}
+    fields = getattr(schema, "__fields__", None)
+    if isinstance(fields, tuple):
+        return {f.name: f.type for f in fields}
+    return None
+
+
+def unknown_key(schema, data, prefix: str = "") -> str | None:
+    """The first key of ``data`` (parsed YAML) that ``schema`` does not
+    have, as a one-line message naming its section and the nearest known
+    key ('lift.inertia.load_mas: unknown; did you mean load_mass?');
+    None if none is found."""
+    import difflib
+    import typing
+
+    fields = _schema_fields(schema)
+    if fields is None or not isinstance(data, dict):
+        return None
+    for key, value in data.items():
+        where = f"{prefix}{key}"
+        if key not in fields:
+            close = difflib.get_close_matches(str(key), list(fields), n=1)
+            return (f"{where}: unknown" + (f"; did you mean {close[0]}?"
+                                           if close else "")
+                    + f" (the keys of {prefix.rstrip('.') or 'the file'}: "
+                    + ", ".join(fields) + ")")
+        kind = fields[key]
+        inner = [kind, *typing.get_args(kind)]       # Optional[...], list[...]
+        for candidate in inner:
+            if isinstance(value, list):
+                for k, item in enumerate(value):
+                    found = unknown_key(candidate, item, f"{where}[{k}].")
+                    if found:
+                        return found
+            else:
+                found = unknown_key(candidate, value, f"{where}.")
+                if found:
+                    return found
+    return None

@@ -24,7 +24,7 @@ Crossing times are interpolated linearly between samples.
 """
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -119,16 +119,58 @@ class RunMetrics:
     computational_time: float
     """s of wall clock in the simulation."""
     peak_control_force: float
-    """max |F_c| (N)."""
+    """max |F_c| (N): the force applied to the lift (the drive's output;
+    with the ideal force drive, the controller's command)."""
     max_constraint_violation: float | None = None
     """m; plant only."""
     descent: bool = False
     """The run lowers the platform (h_e below the start): rise_time is then
     the fall time over 10-90 % of the travel and maximum_overshoot how far
     it goes below h_e (the module docstring)."""
+    faults: list = field(default_factory=list)
+    """One ``FaultMetrics`` per fault of the scenario (``faults``)."""
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+
+@dataclass
+class FaultMetrics:
+    """What a fault did to the platform (``fault_metrics``)."""
+
+    type: str
+    time: float
+    """s: when it happened."""
+    height_at_fault: float
+    """m."""
+    height_lost: float
+    """m: the height at the fault less the lowest after it (0: it held or
+    rose)."""
+    peak_descent_speed: float
+    """m/s: the fastest the platform went down after the fault (0: never)."""
+    final_descent_speed: float
+    """m/s: how fast it was going down at the end of the run."""
+
+
+def fault_metrics(result) -> list:
+    """For each fault the run's scenario has (``Scenario.faults``) within
+    the run: the height it happened at, the height lost and the descent
+    speeds after it (a hose burst without load holding: how far and how
+    fast the platform falls)."""
+    t, h, h_dot = result.time, result["h"], result["h_dot"]
+    found = []
+    for fault in result.scenario.faults:
+        after = t >= fault.time
+        if not after.any():
+            continue
+        start = int(np.argmax(after))
+        found.append(FaultMetrics(
+            type=fault.type, time=fault.time,
+            height_at_fault=float(h[start]),
+            height_lost=float(max(0.0, h[start] - h[start:].min())),
+            peak_descent_speed=float(max(0.0, -h_dot[start:].min())),
+            final_descent_speed=float(max(0.0, -h_dot[-1]))))
+    return found
 
 
 def run_metrics(result) -> RunMetrics:
@@ -149,7 +191,8 @@ def run_metrics(result) -> RunMetrics:
         settling_time=settling_time(t, h, h_e),
         steady_state_error=steady_state_error(h, h_e),
         computational_time=result.wall_time,
-        peak_control_force=float(np.max(np.abs(result["control_force"]))),
+        peak_control_force=float(np.max(np.abs(result.lift_force))),
+        faults=fault_metrics(result),
         max_constraint_violation=(None if violation is None
                                   else float(np.max(violation))))
 

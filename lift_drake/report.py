@@ -2,7 +2,8 @@
 
 ``write_report(results, folder)`` writes ``report.html`` beside the
 campaign's other outputs: Tables 8-10 and the agreement tests (from
-``campaign.tables_markdown``), every figure and block diagram embedded as
+``campaign.tables_markdown``), a section per drive scenario (its table
+and ``drives/<case>.png``), every figure and block diagram embedded as
 PNG data, the machine and the versions, and a link to the B1 meshcat
 recording (``b1_meshcat.html``, a page of its own: Meshcat's recording
 carries its own viewer, several MB, so it is not inlined). The page needs
@@ -59,6 +60,18 @@ def markdown_tables_html(markdown: str) -> str:
     return "\n".join(out)
 
 
+def _section(markdown: str, title: str) -> str:
+    """The lines of ``markdown`` from the bold title starting with
+    ``title`` up to the next bold title."""
+    lines, inside = [], False
+    for line in markdown.splitlines():
+        if line.startswith("**"):
+            inside = line.startswith(f"**{title}")
+        if inside:
+            lines.append(line)
+    return "\n".join(lines)
+
+
 def _image(path: Path, caption: str) -> str:
     data = base64.b64encode(path.read_bytes()).decode("ascii")
     return (f'<figure><img alt="{html.escape(caption)}" '
@@ -110,10 +123,17 @@ def write_report(folder: Path, tables_markdown: str, machine: dict,
              + f", {html.escape(str(machine.get('date')))}. Campaign "
              f'<span id="campaign-id">{html.escape(campaign_id)}</span>.</p>',
              "<h2>Tables 8-10 and the agreement tests</h2>",
-             markdown_tables_html(tables_markdown),
+             markdown_tables_html(tables_markdown.split(
+                 "\n**Drive scenario")[0]),
              "<h2>Figures</h2>"]
     for path in sorted((folder / "figures").glob("*.png")):
         parts.append(_image(path, FIGURE_CAPTIONS.get(path.stem, path.stem)))
+    for path in sorted((folder / "drives").glob("*.png")):
+        parts += [f"<h2>Drive scenario {html.escape(path.stem)}</h2>",
+                  markdown_tables_html(_section(tables_markdown,
+                                                f"Drive scenario {path.stem}:")),
+                  _image(path, f"{path.stem} on every model: height, force "
+                         "on the lift and the drive's signal")]
     parts.append("<h2>Block diagrams (Figure 12)</h2>")
     diagrams = sorted(folder.glob("diagram_*.png"))
     if diagrams:

@@ -1,7 +1,9 @@
 """The actuator sizing chart: the force that holds the lift at rest
 (eq. 39 generalized) against the platform height for N = 1..4 stages of the
 paper's lift, driven by the roller force and by the cylinder of
-scenarios/N3_cylinder.yaml. Writes docs/sizing_chart.png (or --out)."""
+scenarios/N3_cylinder.yaml, with the chamber pressure of the hydraulic
+cylinders of B1_hydraulic (110 mm bore) and N3_hydraulic (150 mm) on the
+right. Writes docs/sizing_chart.png (or --out)."""
 
 import argparse
 
@@ -15,7 +17,9 @@ def main(argv=None) -> int:
     parser.add_argument("--out", default="docs/sizing_chart.png")
     args = parser.parse_args(argv)
     figure = sizing_chart(load_scenario("N3_roller").lift,
-                          load_scenario("N3_cylinder").lift)
+                          load_scenario("N3_cylinder").lift,
+                          drives=(load_scenario("B1_hydraulic"),
+                                  load_scenario("N3_hydraulic")))
     save_figure_file(figure, args.out)
     print(f"wrote {args.out}")
     return 0

@@ -4,7 +4,7 @@ import shutil
 import numpy as np
 import pytest
 
-from lift_drake.campaign import run_campaign
+from lift_drake.campaign import DRIVE_CASES, run_campaign
 from lift_drake.models import MODELS
 from lift_drake.scenario import AGREEMENT_TESTS, PAPER_CASES
 
@@ -13,7 +13,8 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 def test_every_output_is_written_and_parses(campaign):
     out, results, messages = campaign
-    labels = list(PAPER_CASES) + [f"{t}_{m}" for t in AGREEMENT_TESTS
+    labels = list(PAPER_CASES) + [f"{t}_{m}" for t in (*AGREEMENT_TESTS,
+                                                       *DRIVE_CASES)
                                   for m in MODELS.names()]
     for label in labels:
         path = out / "timeseries" / f"{label}.csv"
@@ -35,8 +36,16 @@ def test_every_output_is_written_and_parses(campaign):
                        "fig08_bar.png", "fig09_platform.png",
                        "fig10_roller.png", "fig11_forces.png",
                        "fig13_agreement.png"]
-    for png in (out / "figures").glob("*.png"):
+    assert sorted(p.name for p in (out / "drives").iterdir()) == sorted(
+        f"{case}.png" for case in DRIVE_CASES)
+    for png in [*(out / "figures").glob("*.png"),
+                *(out / "drives").glob("*.png")]:
         assert png.read_bytes()[:8] == PNG_MAGIC
+    for case in DRIVE_CASES:       # a table per drive scenario, every model
+        section = tables.split(f"**Drive scenario {case}:")[1].split(
+            "\n\n")[1]
+        assert [row.split("|")[1].strip() for row in
+                section.splitlines()[2:]] == list(MODELS.names())
     for model in MODELS.names():
         assert "digraph" in (out / f"diagram_{model}.dot").read_text()
         if shutil.which("dot"):
@@ -97,4 +106,9 @@ def test_b_cases_on_another_model():
         ["redundant"] * 3
     assert jobs["static_plant"].duration == 1.0     # its own, shorter
     assert jobs["B2"].duration == 2.0
-    assert len(jobs) == len(PAPER_CASES) + len(AGREEMENT_TESTS) * len(MODELS.names())
+    assert len(jobs) == len(PAPER_CASES) + (
+        len(AGREEMENT_TESTS) + len(DRIVE_CASES)) * len(MODELS.names())
+    assert jobs["N3_electric_redundant"].drive.type == "electric"
+    without = campaign_scenarios(duration=2.0, drives=False)
+    assert len(without) == len(PAPER_CASES) + len(AGREEMENT_TESTS) * len(
+        MODELS.names())

@@ -114,7 +114,7 @@ def test_metrics_table_digits(tmp_path):
              done.stdout.splitlines() if line.startswith("  ")}
     assert "0.1789 s" in lines["rise time"]                 # Table 8
     assert "3.699 %" in lines["maximum overshoot"]
-    assert "7.6157e+05 N" in lines["peak control force"]
+    assert "7.6157e+05 N" in lines["peak force on the lift"]
 
 
 def test_analyze_command(tmp_path):
@@ -143,3 +143,26 @@ def test_statics_of_a_cylinder_lift(tmp_path):
     done = run_cli("statics", "N3_cylinder", "--params",
                    "scenarios/lift_paper.yaml")
     assert done.returncode == 2 and "not both" in done.stderr
+
+
+def test_a_run_with_a_hose_burst_reports_the_descent(tmp_path):
+    """B1_hydraulic on the minimal model without load holding, the hose
+    bursting at 0.2 s: the run prints the height at the burst, the height
+    lost and the descent speeds (their values: tests/drives/
+    test_hydraulic.py and tests/test_metrics.py)."""
+    from lift_drake.paths import SCENARIO_DIR
+
+    text = (SCENARIO_DIR / "B1_hydraulic.yaml").read_text().replace(
+        "model: plant", "model: minimal").replace(
+        "duration: 10.0", "duration: 0.6\nfaults: [{type: hose_burst, "
+        "time: 0.2}]").replace(
+        "    load_holding: {nominal_flow: 1.6e-3}",
+        "    load_holding: {type: none}")
+    path = tmp_path / "burst.yaml"
+    path.write_text(text)
+    done = run_cli("run", str(path), "--out", str(tmp_path / "out"))
+    assert done.returncode == 0, done.stderr
+    [line] = [line for line in done.stdout.splitlines()
+              if "hose burst at t = 0.2 s" in line]
+    lost = float(line.split("height lost ")[1].split(" m")[0])
+    assert lost > 1e-3           # it falls: 0.4 s through a 4 mm hole

@@ -80,3 +80,42 @@ def test_motion_metrics_of_a_tracked_smoothstep():
     lifted = m_e * lift.g * 0.7
     assert lifted < m.actuator_energy < 1.01 * lifted
     assert m.peak_force == pytest.approx(np.abs(run["control_force"]).max())
+
+
+def test_a_fault_reports_the_height_lost_and_the_descent_speed():
+    """A platform at 1.0 m that, from the fault at t = 2 s, sinks at a
+    speed v (1 - exp(-(t - 2)/tau)) until t = 6 s and is then stopped: it
+    loses v (4 - tau (1 - exp(-4/tau))) by the stop, its peak descent speed
+    is v (1 - exp(-4/tau)), and at the end it is still. (Exact samples of
+    the closed form; the lowest sample is the stop's, so to round-off.)"""
+    from lift_drake.drives import Fault
+    from lift_drake.metrics import fault_metrics
+    from lift_drake.models import LIFT_STATE_NAMES
+    from lift_drake.scenario import load_scenario
+    from lift_drake.simulation import RunResult
+
+    v, tau = 0.05, 0.5
+    t = np.linspace(0.0, 8.0, 8001)
+    s = np.clip(t - 2.0, 0.0, 4.0)
+    h = 1.0 - v * (s - tau * (1 - np.exp(-s / tau)))
+    h_dot = np.where((t > 2.0) & (t < 6.0), -v * (1 - np.exp(-s / tau)), 0.0)
+    state = np.zeros((len(t), 6))
+    state[:, 2], state[:, 3] = h, h_dot
+    scenario = load_scenario("A1")
+    scenario.faults = [Fault(type="hose_burst", time=2.0),
+                       Fault(type="emergency_stop", time=20.0)]  # after T
+    result = RunResult(scenario=scenario, time=t,
+                       signals={"lift_state": state,
+                                "control_force": np.zeros((len(t), 1))},
+                       signal_columns={"lift_state": LIFT_STATE_NAMES,
+                                       "control_force": ("control_force",)},
+                       wall_time=0.0)
+    [burst] = fault_metrics(result)
+    assert burst.type == "hose_burst" and burst.height_at_fault == 1.0
+    assert burst.height_lost == pytest.approx(
+        v * (4 - tau * (1 - math.exp(-4 / tau))), rel=1e-12)
+    assert burst.peak_descent_speed == pytest.approx(
+        v * (1 - math.exp(-4 / tau)), rel=1e-5)
+    # (the peak is the sample 1 ms before the stop: relative difference
+    # exp(-8) 1e-3 / tau = 7e-7)
+    assert burst.final_descent_speed == 0.0

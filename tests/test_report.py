@@ -9,6 +9,8 @@ import subprocess
 
 import pytest
 
+from lift_drake.campaign import DRIVE_CASES
+
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu",
                   "--disable-quic", "--no-first-run",
@@ -42,10 +44,12 @@ def parse(text: str) -> _Page:
 def test_report_is_self_contained(campaign):
     out, results, _ = campaign
     page = parse((out / "report.html").read_text())
-    assert page.tables == 4            # Tables 8, 9, 10 and the agreement
-    figures = len(list((out / "figures").glob("*.png")))
+    # Tables 8, 9, 10, the agreement and one per drive scenario.
+    assert page.tables == 4 + len(DRIVE_CASES)
+    figures = len(list((out / "figures").glob("*.png"))) + len(
+        list((out / "drives").glob("*.png")))
     diagrams = len(list(out.glob("diagram_*.png")))
-    assert figures == 9
+    assert figures == 9 + len(DRIVE_CASES)
     assert len(page.images) == figures + diagrams
     for image in page.images:
         # Every picture is inline PNG data: no other file is needed.
@@ -87,8 +91,8 @@ def test_report_renders_in_chromium(campaign, tmp_path):
                      probe.as_uri())
     assert done.returncode == 0, done.stderr[-2000:]
     body = parse(done.stdout).body
-    assert body.get("data-tables") == "4"
-    assert int(body["data-images"]) >= 9
+    assert body.get("data-tables") == str(4 + len(DRIVE_CASES))
+    assert int(body["data-images"]) >= 9 + len(DRIVE_CASES)
     assert body.get("data-loaded") == body["data-images"]
 
     screenshot = tmp_path / "report.png"

@@ -98,3 +98,25 @@ def test_an_empty_file_is_the_defaults(tmp_path):
     done = run_cli("run", path, "--duration", "0.1", "--out",
                    tmp_path / "out")
     assert done.returncode == 0, done.stderr
+
+
+@pytest.mark.parametrize("text, expected", [
+    ("lift:\n  inertia: {load_mas: 800}\n",
+     "lift.inertia.load_mas: unknown; did you mean load_mass?"),
+    ("simulator: {acuracy: 1.0e-6}\n",
+     "simulator.acuracy: unknown; did you mean accuracy?"),
+    ("drive: {type: hydraulic, hydraulic: {cylinder: {bor: 0.1}}}\n",
+     "drive.hydraulic.cylinder.bor: unknown; did you mean bore?"),
+    ("faults: [{tipe: hose_burst}]\n",
+     "faults[0].tipe: unknown; did you mean type?"),
+    ("qqqq: 1\n", "qqqq: unknown (the keys of the file: name,"),
+])
+def test_an_unknown_key_names_its_section_and_the_nearest_known_one(
+        tmp_path, text, expected):
+    """Drake's loader says only "The fields ['load_mas'] were unknown to
+    the schema": the error names the key's place and suggests the nearest
+    known key of that section (none when nothing is close)."""
+    done = run_cli("run", scenario_file(tmp_path, text), "--out",
+                   tmp_path / "out")
+    assert done.returncode == 2
+    assert expected in one_line(done)
