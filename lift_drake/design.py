@@ -203,17 +203,23 @@ class DesignSummary:
     sigma_c: float
     cylinder_lengths: tuple | None = None
     """(l_0, l_e) of a cylinder actuator; None for the roller."""
+    paper_geometry: bool = True
+    """The paper's geometry and heights (Tables 1-2), whose angles and
+    roller positions Table 3 lists; False: a lift of the user's, whose
+    values are computed the same way but are not the paper's."""
 
     def to_text(self) -> str:
         lin = self.linearization
         poles = ", ".join(f"{p.real:.4f}" if p.imag == 0
                           else f"{p.real:.4f}{p.imag:+.4f}j"
                           for p in lin.poles)
+        start, end = (("Table 3", "Table 3") if self.paper_geometry
+                      else ("at h_0", "at h_e"))
         rows = [
-            ("theta_0", self.theta_0, "rad", "Table 3"),
-            ("theta_e", self.theta_e, "rad", "Table 3"),
-            ("s_0", self.s_0, "m", "Table 3"),
-            ("s_e", self.s_e, "m", "Table 3"),
+            ("theta_0", self.theta_0, "rad", start),
+            ("theta_e", self.theta_e, "rad", end),
+            ("s_0", self.s_0, "m", start),
+            ("s_e", self.s_e, "m", end),
         ]
         if self.cylinder_lengths is not None:
             rows += [(name, value, "m", "cylinder length")
@@ -247,7 +253,9 @@ def design_summary(params: LiftParameters) -> DesignSummary:
         linearization=linearize_at(params, params.theta_e, k_c, sigma_c),
         k_c=k_c, sigma_c=sigma_c,
         cylinder_lengths=((params.actuator_initial, params.actuator_final)
-                          if params.actuator.type == "cylinder" else None))
+                          if params.actuator.type == "cylinder" else None),
+        paper_geometry=(params.geometry == LiftParameters().geometry
+                        and params.physical == LiftParameters().physical))
 
 
 STATICS_COLUMNS = ("height", "theta", "actuator_position", "stroke",

@@ -12,6 +12,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 
 from lift_drake.io import write_bytes_atomic  # noqa: E402
 from lift_drake.models import model_class  # noqa: E402
@@ -33,7 +34,8 @@ TITLES = {
     "bar": "Angular displacement and velocity of the bar",
     "platform": "Vertical displacement and velocity of the platform",
     "roller": "Horizontal displacement and velocity of the roller",
-    "forces": "Feedforward, feedback and total control force",
+    "forces": "Feedforward, feedback and total control force (negative in "
+              "the paper's convention: F_c < 0 pushes roller A toward O)",
 }
 TRANSIENT = 0.5
 """Seconds shown in the right-hand column: the paper's controller does
@@ -73,7 +75,8 @@ def _style(axis, label: str, ylabel: str | None) -> None:
     """The one axis style of every figure: grid, panel label (a), (b) ...
     in the upper left, no offset on the tick labels."""
     axis.grid(True, alpha=0.3)
-    axis.ticklabel_format(axis="y", useOffset=False, style="plain")
+    if axis.get_yscale() == "linear":
+        axis.ticklabel_format(axis="y", useOffset=False, style="plain")
     axis.text(0.015, 0.96, f"({label})", transform=axis.transAxes,
               va="top", ha="left", fontweight="bold")
     if ylabel:
@@ -111,8 +114,12 @@ def case_figure(results, kind: str, title_prefix: str = ""):
 
 def agreement_figure(static_results, dynamic_results):
     """Figure 13: platform height in the static (a) and dynamic (b) tests,
-    one marked line per model."""
-    figure, axes = plt.subplots(1, 2, figsize=(11, 4))
+    one marked line per model, and (c) each model's |h - h_minimal| in
+    the dynamic test, where (b)'s curves lie on each other."""
+    reference = next((r for r in dynamic_results
+                      if r.scenario.model == "minimal"), None)
+    figure, axes = plt.subplots(1, 2 + (reference is not None),
+                                figsize=(16 if reference else 11, 4))
     for axis, results, (label, title) in (
             (axes[0], static_results, ("a", "static test")),
             (axes[1], dynamic_results, ("b", "dynamic test"))):
@@ -127,6 +134,23 @@ def agreement_figure(static_results, dynamic_results):
         axis.set_xlabel("$t$ (s)")
         _style(axis, label, "$h$ (m)")
         axis.legend(loc="best")
+    if reference is not None:
+        axis = axes[2]
+        for k, result in enumerate(dynamic_results):
+            model = result.scenario.model
+            if result is reference:
+                continue
+            n = min(len(result.time), len(reference.time))
+            difference = np.abs(result["h"][:n] - reference["h"][:n])
+            axis.semilogy(result.time[:n], np.maximum(difference, 1e-16),
+                          "-", color=f"C{k}",    # (b)'s colour of the model
+                          marker=model_class(model).marker,
+                          markevery=max(1, n // 20), markerfacecolor="none",
+                          label=model_class(model).label)
+        axis.set_title("dynamic test: difference from the minimal model")
+        axis.set_xlabel("$t$ (s)")
+        _style(axis, "c", r"$|h - h_{minimal}|$ (m)")
+        axis.legend(loc="best", fontsize=8)
     figure.suptitle("Vertical displacement of the platform: model agreement")
     figure.tight_layout()
     return figure

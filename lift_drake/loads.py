@@ -315,6 +315,14 @@ def planar_loads(lift, height: float, pantographs: int = 2,
 # --- tables, files, figures ----------------------------------------------
 
 CSV_COLUMNS = ("joint", "body", "fx", "fy", "fz", "magnitude")
+ONE_SIDED = {"A_guide": 1.0, "A'_guide": 1.0, "B_guide": -1.0,
+             "B'_guide": -1.0}
+"""The supports that push one way only, and the sign of the vertical
+force each can apply to its roller (the joint's body i): a bottom roller
+rests on the floor's guide (pushed up, +1), the platform rests on its top
+rollers (pushes them down, -1). A reaction of the other sign pulls the
+roller off its guide: a lift-off unless the guide holds it from both
+sides (``lift_offs``)."""
 
 
 def static_rows(statics: list) -> list:
@@ -386,15 +394,56 @@ def _peaks(rows, key_body) -> dict:
     return peaks
 
 
+def _twin(joint: str) -> str:
+    """The same joint of the other pantograph (A_guide <-> A'_guide)."""
+    head, _, tail = joint.partition("_")
+    return (head[:-1] if head.endswith("'") else head + "'") + "_" + tail
+
+
+def lift_offs(rows, key_body) -> dict:
+    """joint -> where a one-sided support (``ONE_SIDED``) would have to
+    pull: {'at': the first height or time, 'fz': the most adverse vertical
+    force (N, on the joint's body i), 'where_most': its height or time,
+    'determined': the first height or time at which the joint and its twin
+    of the other pantograph pull together (None: never)}. Rigid statics
+    leave the split between the pantographs undetermined (the minimum-norm
+    one is reported, the module docstring), their sum not: a pull of the sum is a lift-off whatever
+    the structure's stiffness, a pull of one share alone may not be. The
+    supports that only push as they can are left out."""
+    vertical = {}                   # x -> joint -> fz on its body i
+    for x, f in rows:
+        if f.joint in ONE_SIDED and f.body == key_body.get(f.joint, f.body):
+            vertical.setdefault(float(x), {})[f.joint] = float(f.force[2])
+    found = {}
+    for x, forces in vertical.items():
+        for joint, fz in forces.items():
+            sign = ONE_SIDED[joint]
+            if sign * fz >= 0:
+                continue
+            both = fz + forces.get(_twin(joint), 0.0)
+            entry = found.setdefault(joint, {"at": x, "fz": fz,
+                                             "where_most": x,
+                                             "determined": None})
+            if sign * fz < sign * entry["fz"]:
+                entry.update(fz=fz, where_most=x)
+            if sign * both < 0 and entry["determined"] is None:
+                entry["determined"] = x
+    return found
+
+
 def summary(static, run=None) -> dict:
     """Per joint: the static maximum over the heights, the dynamic peak
     over the run and their ratio (the dynamic amplification factor), each
-    on the joint's body i."""
+    on the joint's body i; for a one-sided support (``ONE_SIDED``) which
+    way it pushes and where it would have to pull instead
+    (``lift_offs``: None where it never does)."""
     body_i = {}
     for _, f in static:
         body_i.setdefault(f.joint, f.body)
     statics = _peaks(static, body_i)
     dynamics = _peaks(run, body_i) if run else {}
+    static_offs = lift_offs(static, body_i)
+    run_offs = lift_offs(run, body_i) if run else {}
     joints = {}
     for joint, (value, height) in statics.items():
         entry = {"body": body_i[joint], "static_max": value,
@@ -404,6 +453,11 @@ def summary(static, run=None) -> dict:
             entry.update(dynamic_peak=peak, dynamic_peak_time=time,
                          amplification=peak / value if value > 0
                          else math.inf)
+        if joint in ONE_SIDED:
+            entry["pushes"] = "up" if ONE_SIDED[joint] > 0 else "down"
+            entry["lifts_off_statics"] = static_offs.get(joint)
+            if run:
+                entry["lifts_off_run"] = run_offs.get(joint)
         joints[joint] = entry
     pins = {j: e for j, e in joints.items() if j != ACTUATOR}
     result = {"joints": joints,
@@ -416,6 +470,10 @@ def summary(static, run=None) -> dict:
 
 
 def loads_figure(rows, xlabel: str, title: str):
+    """Small multiples: a panel per joint, its front pantograph's force
+    solid and its rear twin's dashed (magnitudes on the joint's body i,
+    kN), the points where a one-sided support would have to pull marked
+    x (``lift_offs``)."""
     import matplotlib.pyplot as plt
 
     body_i = {}
@@ -424,18 +482,37 @@ def loads_figure(rows, xlabel: str, title: str):
     series = {}
     for x, f in rows:
         if f.body == body_i[f.joint]:
-            series.setdefault(f.joint, ([], []))
-            series[f.joint][0].append(x)
-            series[f.joint][1].append(np.linalg.norm(f.force) / 1e3)
-    figure, axis = plt.subplots(figsize=(8, 5))
-    for k, (joint, (x, y)) in enumerate(series.items()):
-        axis.plot(x, y, label=joint, ls="--" if "'" in joint else "-",
-                  color=plt.cm.tab20(k % 20))
-    axis.set_xlabel(xlabel)
-    axis.set_ylabel("|force| on the joint's body i (kN)")
-    axis.set_title(title, fontsize=10)
-    axis.grid(True, alpha=0.3)
-    axis.legend(fontsize=7, ncol=4)
+            points = series.setdefault(f.joint, ([], [], []))
+            points[0].append(x)
+            points[1].append(np.linalg.norm(f.force) / 1e3)
+            points[2].append(ONE_SIDED.get(f.joint, 0.0) * f.force[2] < 0)
+    panels = {}                    # front joint name -> its joints
+    for joint in series:
+        panels.setdefault(joint.replace("'", ""), []).append(joint)
+    columns = min(4, len(panels))
+    count = -(-len(panels) // columns)
+    figure, axes = plt.subplots(count, columns, sharex=True, squeeze=False,
+                                figsize=(3.2 * columns, 2.2 * count + 0.8))
+    for axis, (name, joints) in zip(axes.flat, panels.items()):
+        for joint in joints:
+            x, y, pulls = (np.asarray(v) for v in series[joint])
+            axis.plot(x, y, "--" if "'" in joint else "-", color="k",
+                      lw=1.0, label=f"{joint} ({body_i[joint]})")
+            if pulls.any():
+                axis.plot(x[pulls], y[pulls], "x", color="C3",
+                          label=f"{joint} must pull (lift-off)")
+        axis.set_title(name, fontsize=9)
+        axis.grid(True, alpha=0.3)
+        axis.tick_params(labelsize=7)
+        axis.legend(fontsize=6, loc="best")
+    for axis in axes.flat[len(panels):]:
+        axis.set_visible(False)
+    for axis in axes[:, 0]:
+        axis.set_ylabel("|force| (kN)", fontsize=8)
+    for axis in axes[-1]:
+        axis.set_xlabel(xlabel, fontsize=8)
+    figure.suptitle(f"{title}: each joint's force on its body i, front "
+                    "pantograph solid, rear dashed", fontsize=10)
     figure.tight_layout()
     return figure
 
@@ -474,7 +551,13 @@ def write_loads(folder, static, run=None, note: str = "") -> list:
 
 
 def summary_text(data: dict) -> str:
-    lines = [f"{'joint':<10s}{'body':<22s}{'static max (N)':>15s}"
+    """The summary as a table: each row the magnitude of the force in one
+    joint, or of one actuator (a cylinder is one per pantograph: the
+    whole lift's force is their sum, ``lift-drake statics``)."""
+    lines = ["the force in each joint, one joint at a time (a pantograph's "
+             "own: front and rear rows apart; an actuator row: that one "
+             "actuator's force), magnitudes",
+             f"{'joint':<10s}{'body':<22s}{'static max (N)':>15s}"
              f"{'at h (m)':>10s}{'dynamic peak (N)':>18s}{'at t (s)':>10s}"
              f"{'ratio':>8s}"]
     for joint, e in data["joints"].items():
@@ -488,4 +571,28 @@ def summary_text(data: dict) -> str:
     lines.append(f"most loaded joint: {data['most_loaded']} (statics)"
                  + (f", {data['most_loaded_in_run']} (the run)"
                     if "most_loaded_in_run" in data else ""))
+    for joint, e in data["joints"].items():
+        for key, where in (("lifts_off_statics", "h"),
+                           ("lifts_off_run", "t")):
+            off = e.get(key)
+            if off:
+                unit = "m" if where == "h" else "s"
+                pull = "down" if e["pushes"] == "up" else "up"
+                sure = off["determined"] is not None
+                lines.append(
+                    (f"LIFT-OFF: {joint} must pull {e['body']} {pull}"
+                     if sure else
+                     f"possible lift-off: {joint}'s share pulls "
+                     f"{e['body']} {pull}")
+                    + f" first at {where} = "
+                    f"{off['determined'] if sure else off['at']:.3f} {unit}"
+                    " (fz = "
+                    f"{off['fz']:.6g} N at {where} = "
+                    f"{off['where_most']:.3f} {unit}): "
+                    + (f"the two pantographs' {joint.split('_')[0].strip(chr(39))}"
+                       " guides pull together, so a guide that only pushes "
+                       f"{e['pushes']} lets the rollers lift off; it must "
+                       "hold them from both sides" if sure else
+                       "the front/rear split is the minimum-norm one, which "
+                       "rigid statics leave undetermined; their sum pushes"))
     return "\n".join(lines)

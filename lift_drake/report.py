@@ -101,7 +101,9 @@ FIGURE_CAPTIONS = {
     "fig11_forces": "Figure 11: cases B1-B3: feedforward, feedback and "
                     "total force",
     "fig13_agreement": "Figure 13: Section 6.4's static and dynamic "
-                       "agreement tests on every model",
+                       "agreement tests on every model, and each model's "
+                       "difference from the minimal model in the dynamic "
+                       "test",
 }
 
 

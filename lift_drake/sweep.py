@@ -60,6 +60,15 @@ holds about 1 kB per case."""
 METRICS = ("rise_time", "maximum_overshoot", "settling_time",
            "steady_state_error", "peak_force", "peak_tilt",
            "max_constraint_violation", "wall_time")
+METRIC_LABELS = {"rise_time": "rise time (s)",
+                 "maximum_overshoot": "maximum overshoot (%)",
+                 "settling_time": "settling time (s)",
+                 "steady_state_error": "steady-state error (m)",
+                 "peak_force": "peak force on the lift (N)",
+                 "peak_tilt": "peak platform tilt (rad)",
+                 "max_constraint_violation": "max constraint violation (m)",
+                 "wall_time": "wall time of the case (s)"}
+"""How figures name each of METRICS, with its unit."""
 
 
 @dataclass
@@ -985,6 +994,9 @@ def heatmap_figure(paths: list[str], rows, metric: str):
                     fontsize=7)
     axis.set_xlabel(x_path)
     axis.set_ylabel(y_path)
-    figure.colorbar(image, label=metric)
+    label = METRIC_LABELS.get(metric, metric)
+    figure.colorbar(image, label=label)
+    axis.set_title(f"{label[0].upper()}{label[1:]} over {len(rows)} cases",
+                   fontsize=10)
     figure.tight_layout()
     return figure

@@ -32,6 +32,29 @@ def quiet_meshcat():
         logger.setLevel(level)
 
 
+CAMERA_FIELD_OF_VIEW = 75.0
+"""Degrees: Meshcat's default camera's vertical field of view (three.js's
+default)."""
+
+
+def frame_lift(meshcat, lift) -> None:
+    """Points meshcat's camera at the whole lift at its highest point (any
+    N, any size): from the front-left and a little above, at the distance
+    at which the sphere around it (the raised height with its payload, the
+    bars' span at h_0, the platform's width) fills the view's height."""
+    span = max(lift.L * np.cos(lift.theta_0), lift.geometry.platform_length)
+    # The platform's top at h_e and the payload's box on it (drawn 0.4 W
+    # high, sdf_model._add_load), with a margin.
+    height = lift.physical.final_height + 0.6 * lift.geometry.platform_width
+    target = np.array([span / 2, 0.0, height / 2])
+    # The sphere around that box within 95 % of the view cone's half-angle.
+    radius = np.linalg.norm([span, lift.geometry.platform_width, height]) / 2
+    distance = radius / (0.95 * np.sin(np.radians(CAMERA_FIELD_OF_VIEW) / 2))
+    direction = np.array([0.55, -0.75, 0.35])
+    meshcat.SetCameraPose(target + distance * direction
+                          / np.linalg.norm(direction), target)
+
+
 def animate(result, meshcat, frame_rate: float = 30.0) -> int:
     """Records ``result`` (a RunResult) into ``meshcat`` at ``frame_rate``
     frames per second of simulated time; returns the number of frames."""
@@ -56,6 +79,7 @@ def animate(result, meshcat, frame_rate: float = 30.0) -> int:
     else:
         frames = [lift.consistent_positions(h)
                   for h in np.interp(times, result.time, result["h"])]
+    frame_lift(meshcat, result.scenario.lift)
     meshcat.StartRecording(frames_per_second=frame_rate,
                            set_visualizations_while_recording=False)
     for t, q in zip(times, frames):

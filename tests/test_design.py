@@ -5,7 +5,7 @@ import pytest
 from lift_drake.design import (design_gains, design_summary,
                                equilibrium_force, feedback_gains,
                                final_force, initial_force, linearize_at)
-from lift_drake.parameters import LiftParameterError
+from lift_drake.parameters import LiftParameterError, LiftParameters
 
 
 def test_table3_gains(paper):
@@ -110,3 +110,15 @@ def test_summary_of_a_cylinder_lift_gives_its_lengths():
     assert "l_0" in text and "0.352554" in text
     assert "l_e" in text and "0.756973" in text
     assert "l_0" not in design_summary(load_scenario("A1").lift).to_text()
+
+
+def test_the_summary_cites_table_3_only_for_the_papers_lift():
+    """Table 3 lists the paper's angles and roller positions: a user's own
+    lift gets the same quantities labelled by where they are taken."""
+    from lift_drake.scenario import load_scenario
+
+    paper = design_summary(LiftParameters()).to_text()
+    assert paper.count("(Table 3)") == 4
+    own = design_summary(load_scenario("N3_cylinder").lift).to_text()
+    assert "Table 3" not in own
+    assert "theta_0" in own and "(at h_0)" in own and "(at h_e)" in own

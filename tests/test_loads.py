@@ -216,3 +216,39 @@ def model_signal(model):
     from lift_drake.models import model_class
 
     return model_class(model).load_signals[0]
+
+
+def test_a_support_that_would_have_to_pull_is_flagged():
+    """The paper's lift at rest: its front and rear bottom guides
+    together push up at every height, so nothing is a sure lift-off (the
+    minimum-norm split leaves the rear share pulling below 0.65 m, which
+    rigid statics do not determine: flagged as possible only). A
+    ground-pinned cylinder (N3_cylinder) pulls both bottom rollers down,
+    which a floor cannot: both bottom guides are flagged from h_0 with the
+    force the statics give there; the top rollers (the platform resting
+    on them) are not."""
+    from lift_drake.loads import ONE_SIDED, static_loads, static_rows, summary
+    from lift_drake.scenario import load_scenario
+
+    def table(name):
+        lift = load_scenario(name).lift
+        heights = np.linspace(lift.physical.initial_height,
+                              lift.physical.final_height, 5)
+        statics = [static_loads(lift, h) for h in heights]
+        return statics, summary(static_rows(statics))["joints"]
+
+    _, paper = table("B1")
+    for joint in ONE_SIDED:
+        off = paper[joint]["lifts_off_statics"]
+        assert off is None or off["determined"] is None
+    assert paper["A'_guide"]["lifts_off_statics"]["at"] == 0.3
+    statics, cylinder = table("N3_cylinder")
+    for joint in ("A_guide", "A'_guide"):
+        off = cylinder[joint]["lifts_off_statics"]
+        assert off is not None
+        assert off["at"] == off["determined"] == statics[0].height
+        fz = [f.force[2] for s in statics for f in s.forces
+              if f.joint == joint and f.body == cylinder[joint]["body"]]
+        assert off["fz"] == min(fz) < 0
+    for joint in ("B_guide", "B'_guide"):
+        assert cylinder[joint]["lifts_off_statics"] is None

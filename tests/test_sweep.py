@@ -230,3 +230,12 @@ def test_batches_shrink_toward_the_end(n, workers):
     assert max(sizes) <= MAX_BATCH
     assert all(a >= b for a, b in zip(sizes, sizes[1:]))
     assert sizes[-1] == 1
+
+
+def test_every_metric_has_a_label_with_its_unit():
+    """The heat map's colour bar and title name the metric with its unit."""
+    from lift_drake.sweep import METRIC_LABELS, METRICS
+
+    assert set(METRIC_LABELS) == set(METRICS)
+    for metric in METRICS:
+        assert METRIC_LABELS[metric].endswith(")"), metric

@@ -815,6 +815,10 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
                 visualization or VisualizationConfig(), builder,
                 plant=plant, scene_graph=lift.scene_graph, meshcat=meshcat,
                 lcm=self.lcm)
+            if meshcat is not None:
+                from lift_drake.visualization import frame_lift
+
+                frame_lift(meshcat, params)
         builder.BuildInto(self)
         self.set_name("plant_model")
 

@@ -106,3 +106,18 @@ def test_the_brake_holds():
     scenario = electric_scenario(command="current", brake="engaged")
     times, data = run(scenario, 0.0, 0.6, 2.0)
     assert np.abs(data["lift"][2] - 0.6).max() < 1e-6
+
+
+def test_with_an_inductance_the_current_lags_its_command():
+    """L > 0: a current step of 5 A rises as 5 (1 - exp(-t R / L)) (the
+    winding's first-order lag, tau = L / R = 10 ms), the brake engaged so
+    that the back-EMF stays near zero (the rotor turns only by the brake's
+    compliance: a few mrad), to 1e-3 of the step."""
+    scenario = electric_scenario(command="current", brake="engaged",
+                                 inductance=0.01)
+    config = scenario.drive.electric
+    times, data = run(scenario, 5.0, 0.3, 0.1)
+    current = data["drive"][column("current")]
+    tau = config.inductance / config.resistance
+    np.testing.assert_allclose(current, 5.0 * (1 - np.exp(-times / tau)),
+                               atol=5e-3)
