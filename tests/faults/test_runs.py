@@ -227,8 +227,11 @@ def test_killed_campaign_leaves_no_worker_and_the_old_result(tmp_path,
 
 def test_concurrent_campaigns_leave_one_complete_result(tmp_path):
     out = tmp_path / "campaign"
-    first = _start_campaign(out, "--duration", "0.2", "--jobs", "1")
-    second = _start_campaign(out, "--duration", "0.2", "--jobs", "1")
+    # Without the drive scenarios: the point is the folder, not the runs.
+    first = _start_campaign(out, "--duration", "0.2", "--jobs", "1",
+                            "--no-drives")
+    second = _start_campaign(out, "--duration", "0.2", "--jobs", "1",
+                             "--no-drives")
     assert first.wait(timeout=300) == 0 and second.wait(timeout=300) == 0
     metrics = json.loads((out / "metrics.json").read_text())
     report = (out / "report.html").read_text()
@@ -237,7 +240,7 @@ def test_concurrent_campaigns_leave_one_complete_result(tmp_path):
     from lift_drake.campaign import campaign_scenarios
 
     assert len(list((out / "timeseries").glob("*.csv"))) == \
-        len(campaign_scenarios())
+        len(campaign_scenarios(drives=False))
     assert not list((out / ".lift_drake").glob("staging-*"))
     assert sorted(os.listdir(tmp_path)) == ["campaign"]
 

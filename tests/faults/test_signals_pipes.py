@@ -79,7 +79,7 @@ def test_a_closed_pipe_does_not_stop_a_campaign(tmp_path):
     """``lift-drake campaign --out F | head -1`` exited 0 after 13 s
     without writing F."""
     command = " ".join([*CLI, "campaign", "--duration", "0.2", "--jobs",
-                        "1", "--out", "F"])
+                        "1", "--no-drives", "--out", "F"])
     status, err = _piped(command, tmp_path)
     assert status == 0, err
     assert (tmp_path / "F" / "report.html").is_file()
