@@ -225,7 +225,7 @@ def check_faults(scenario) -> None:
             raise UserError(
                 f"faults[{k}].type = {fault.type!r} is invalid for drive "
                 f"{scenario.drive.type!r}, which models "
-                f"{', '.join(drive.faults)}: use "
+                f"{', '.join(drive.faults) or 'only emergency_stop'}: use "
                 + ", ".join(DRIVES.names(
                     where=lambda d: fault.type in d.faults)))
         if not (isinstance(fault.time, (int, float))
@@ -303,8 +303,6 @@ def drive_config(type: str = "force", **settings) -> "DriveConfig":
 def travel_lever(scenario, height: float) -> float:
     """|dq/dh| (the actuated coordinate's travel per platform height) at
     ``height``: what turns a platform speed into the drive's."""
-    import math
-
     lift = scenario.lift
     theta = lift.theta_of_height(height)
     lever = lift.actuator.kinematics(lift, theta)[1]

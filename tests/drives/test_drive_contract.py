@@ -55,6 +55,19 @@ def test_a_controller_and_a_drive_that_do_not_fit_are_refused():
         scenario.replace(drive=drive_config("hydraulic")).validate()
 
 
+def test_a_fault_the_drive_does_not_model_is_refused():
+    """A hose burst needs a hose: on the ideal force drive it is refused
+    naming what that drive models and the drive that has it."""
+    from lift_drake.drives import Fault
+
+    scenario = load_scenario("A1")
+    scenario.faults = [Fault(type="hose_burst", time=1.0)]
+    with pytest.raises(UserError, match="faults.0..type = 'hose_burst' is "
+                       "invalid for drive 'force', which models only "
+                       "emergency_stop: use hydraulic"):
+        scenario.validate()
+
+
 def test_the_force_drive_changes_nothing():
     """The default drive is a pass-through: B1 is the paper's bit for
     bit (the same as wiring the controller to the model)."""
