@@ -23,11 +23,11 @@ from pydrake.symbolic import Variable
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, Multiplexer
 
-from lift_drake.controllers import LiftController
 from lift_drake.controllers.plans import PlanReference
-from lift_drake.controllers.tracking import platform_plan
+from lift_drake.controllers.tracking import (DrivePlanController,
+                                          platform_plan)
 from lift_drake.errors import UserError
-from lift_drake.parameters import LiftParameters, check_positive
+from lift_drake.parameters import check_positive
 from lift_drake.scalars import symbolic_function
 
 PARAMETERS = ("sigma", "r", "k_x")
@@ -77,13 +77,14 @@ def speed_law():
     return [q_ref, dq_ref, q, dq], params, [omega]
 
 
-class SpeedTrackingController(Diagram, LiftController):
+class SpeedTrackingController(Diagram, DrivePlanController):
     """See the module docstring. Ports: input ``actuator_state``; outputs
     ``control_force`` (the motor speed command, rad/s) and
     ``reference_position`` (q_ref)."""
 
     command_kind = "speed"
     logged_outputs = ("reference_position",)
+    law_parameters = staticmethod(parameter_values)
 
     def __init__(self, scenario):
         Diagram.__init__(self)
@@ -120,28 +121,4 @@ class SpeedTrackingController(Diagram, LiftController):
                 "controller 'speed_tracking' commands a motor's speed: "
                 f"drive.type = {scenario.drive.type!r} is invalid, use "
                 "electric")
-
-    @classmethod
-    def from_scenario(cls, scenario) -> "SpeedTrackingController":
-        return cls(scenario)
-
-    @classmethod
-    def linear_gains(cls, lift: LiftParameters) -> tuple[float, float]:
-        """No force on the actuated coordinate from the controller itself
-        (the screw holds it): the lift's own loop for the step bounds."""
-        return 0.0, 0.0
-
-    def reference_end(self, lift: LiftParameters) -> float:
-        return platform_plan(lift, self._tracking).end_time()
-
-    def SetParameters(self, context, lift: LiftParameters,
-                      scenario=None) -> None:
-        self._plan.platform = platform_plan(lift, self._tracking)
-        self._plan.GetMyMutableContextFromRoot(context) \
-            .get_mutable_numeric_parameter(0).SetFromVector(
-                [lift.inertia.load_mass])
-        if scenario is not None:
-            self._law.GetMyMutableContextFromRoot(context) \
-                .get_mutable_numeric_parameter(0).SetFromVector(
-                    parameter_values(scenario))
 

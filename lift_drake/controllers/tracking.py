@@ -174,3 +174,42 @@ class TrackingController(Diagram, LiftController):
         integral = self._integral.GetMyMutableContextFromRoot(context)
         integral.get_mutable_numeric_parameter(0).SetFromVector(
             [self.config.integral_gain, self.config.back_calculation_time])
+
+
+class DrivePlanController(LiftController):
+    """What the controllers of a drive's own command share (the valve
+    controller, the speed controller): the platform plan of
+    ``scenario.tracking`` in a ``PlanReference`` (``self._plan``), a law
+    (``self._law``) whose numeric parameters the drive gives
+    (``law_parameters``), and no force feedback of their own on the
+    actuated coordinate (the drive closes the loop)."""
+
+    @staticmethod
+    def law_parameters(scenario) -> np.ndarray:
+        """The law's numeric parameters for ``scenario``."""
+        raise NotImplementedError
+
+    @classmethod
+    def from_scenario(cls, scenario):
+        return cls(scenario)
+
+    @classmethod
+    def linear_gains(cls, lift: LiftParameters) -> tuple[float, float]:
+        """No force on the actuated coordinate from the controller itself
+        (the oil or the screw holds it): the lift's own loop for the step
+        bounds."""
+        return 0.0, 0.0
+
+    def reference_end(self, lift: LiftParameters) -> float:
+        return platform_plan(lift, self._tracking).end_time()
+
+    def SetParameters(self, context, lift: LiftParameters,
+                      scenario=None) -> None:
+        self._plan.platform = platform_plan(lift, self._tracking)
+        self._plan.GetMyMutableContextFromRoot(context) \
+            .get_mutable_numeric_parameter(0).SetFromVector(
+                [lift.inertia.load_mass])
+        if scenario is not None:
+            self._law.GetMyMutableContextFromRoot(context) \
+                .get_mutable_numeric_parameter(0).SetFromVector(
+                    self.law_parameters(scenario))

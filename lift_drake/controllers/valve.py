@@ -36,11 +36,11 @@ from pydrake.symbolic import (Variable, abs as sabs, max as smax,
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, Multiplexer
 
-from lift_drake.controllers import LiftController
 from lift_drake.controllers.plans import PlanReference
-from lift_drake.controllers.tracking import platform_plan
+from lift_drake.controllers.tracking import (DrivePlanController,
+                                          platform_plan)
 from lift_drake.errors import UserError
-from lift_drake.parameters import LiftParameters, check_positive
+from lift_drake.parameters import check_positive
 from lift_drake.scalars import symbolic_function
 
 PARAMETERS = ("sigma", "x_0", "q_0", "area", "K_v", "p_lam", "overlap",
@@ -123,7 +123,7 @@ def valve_law():
     return inputs, params, [u, flow, x_ref]
 
 
-class ValveTrackingController(Diagram, LiftController):
+class ValveTrackingController(Diagram, DrivePlanController):
     """See the module docstring. Ports: inputs ``actuator_state``,
     ``drive_state`` (the hydraulic drive's); outputs ``control_force``
     (the valve command u), ``flow_command`` (Q, m^3/s),
@@ -133,6 +133,7 @@ class ValveTrackingController(Diagram, LiftController):
     logged_outputs = ("flow_command", "reference_position",
                       "feedforward_force")
     feedback_inputs = ("drive_state",)
+    law_parameters = staticmethod(parameter_values)
 
     def __init__(self, scenario):
         Diagram.__init__(self)
@@ -180,27 +181,3 @@ class ValveTrackingController(Diagram, LiftController):
                 f"controller 'valve_tracking' commands a hydraulic valve: "
                 f"drive.type = {scenario.drive.type!r} is invalid, use "
                 "hydraulic")
-
-    @classmethod
-    def from_scenario(cls, scenario) -> "ValveTrackingController":
-        return cls(scenario)
-
-    @classmethod
-    def linear_gains(cls, lift: LiftParameters) -> tuple[float, float]:
-        """No force feedback on the actuated coordinate (the loop closes
-        through the oil): the lift's own loop for the step bounds."""
-        return 0.0, 0.0
-
-    def reference_end(self, lift: LiftParameters) -> float:
-        return platform_plan(lift, self._tracking).end_time()
-
-    def SetParameters(self, context, lift: LiftParameters,
-                      scenario=None) -> None:
-        self._plan.platform = platform_plan(lift, self._tracking)
-        self._plan.GetMyMutableContextFromRoot(context) \
-            .get_mutable_numeric_parameter(0).SetFromVector(
-                [lift.inertia.load_mass])
-        if scenario is not None:
-            self._law.GetMyMutableContextFromRoot(context) \
-                .get_mutable_numeric_parameter(0).SetFromVector(
-                    parameter_values(scenario))
