@@ -28,9 +28,11 @@
    controller on the ideal force drive, with the integrator's steps and
    evaluations, an implicit integrator beside the explicit one, and the
    height's difference to a tight minimal-model run with the drive.
+8. Static stability: ``lift-drake stability``'s analysis of 1,000 cases.
 
 ``--only SECTION ...`` runs some sections (models, work_precision,
-closed_chain_costs, campaign, sweep, tuning, sweeps, stages, drives) and keeps the others' figures
+closed_chain_costs, campaign, sweep, tuning, sweeps, stages, drives,
+stability) and keeps the others' figures
 from the existing results.json.
 
 ``--baseline DIR`` times every configuration of 1. on another checkout too
@@ -562,6 +564,25 @@ def drives(progress) -> dict:
             "integrators": integrators}
 
 
+def stability(progress) -> dict:
+    """``lift-drake stability``'s analysis of B1 over 1,000 cases (10
+    heights x 5 placements x 20 directions), the best of 3 (target 10 s)."""
+    from lift_drake.scenario import load_scenario
+    from lift_drake.stability import analyze_stability
+
+    scenario = load_scenario("B1")
+    scenario.stability.heights = 10
+    scenario.stability.directions = 20
+    progress("  static stability of B1, 1,000 cases ...")
+    walls = []
+    for _ in range(3):
+        start = time.perf_counter()
+        result = analyze_stability(scenario)
+        walls.append(time.perf_counter() - start)
+    return {"cases": len(result.cases), "wall_s": min(walls),
+            "walls": walls, "target_s": 10.0}
+
+
 def markdown(results: dict) -> str:
     m = results["machine"]
     lines = [f"Machine: {m['cpu']}, {m['cores']} cores, Python {m['python']},"
@@ -710,6 +731,12 @@ def markdown(results: dict) -> str:
                               f"{r['derivative_evaluations']} evaluations"
                               for r in results["drives"]["integrators"])
                   + "."]
+    if "stability" in results:
+        t = results["stability"]
+        lines += ["", f"**Static stability** `lift-drake stability B1`'s "
+                  f"analysis, {t['cases']:,} cases: {t['wall_s']:.2f} s "
+                  f"(best of 3: {', '.join(f'{w:.2f}' for w in t['walls'])};"
+                  f" target {t['target_s']:g} s)."]
     if "tuning" in results:
         t = results["tuning"]
         lines += ["", f"**Tuning** `lift-drake tune {t['spec']}`: "
@@ -749,7 +776,7 @@ def work_precision_png(results: dict, filename: Path) -> None:
 
 
 SECTIONS = ("models", "work_precision", "closed_chain_costs", "campaign",
-            "sweep", "tuning", "sweeps", "stages", "drives")
+            "sweep", "tuning", "sweeps", "stages", "drives", "stability")
 
 
 def main() -> None:
@@ -805,6 +832,8 @@ def main() -> None:
     if "drives" in sections:
         progress("drives on case B1:")
         results["drives"] = drives(progress)
+    if "stability" in sections:
+        results["stability"] = stability(progress)
     if "stages" in sections:
         progress("N stages:")
         results["stages"] = stages(progress, args.repeats,

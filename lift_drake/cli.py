@@ -11,6 +11,7 @@
     lift-drake scenarios                   list the named scenarios
     lift-drake design [LIFT]               Section 4 design summary
     lift-drake statics [LIFT] [--heights H ...] [--out DIR]  eq. 39 and stroke
+    lift-drake stability SCENARIO [--out DIR]   tipping on the chassis
     lift-drake write-sdf [LIFT] [--out FILE]
 
 Every error a user can cause (a bad file, an invalid value) is printed as one
@@ -154,6 +155,18 @@ def _cmd_statics(args) -> None:
             for path in write_statics(args.out, params, rows, scenario,
                                       drive):
                 print(f"wrote {path}")
+
+
+def _cmd_stability(args) -> None:
+    from lift_drake.stability import (analyze_stability, summary_text,
+                                      write_stability)
+
+    scenario = _scenario_from(args)
+    with _output(args.out, "stability"):
+        result = analyze_stability(scenario)
+        print(summary_text(result))
+        for path in write_stability(args.out, result):
+            print(f"wrote {path}")
 
 
 def _cmd_write_sdf(args) -> None:
@@ -611,6 +624,16 @@ def build_parser() -> argparse.ArgumentParser:
     statics.add_argument("--out", help="folder for statics.csv and "
                          "statics.png (default: print only)")
     statics.set_defaults(func=_cmd_statics)
+
+    stability = sub.add_parser(
+        "stability", help="static stability on the chassis: wheel "
+        "reactions, tipping margins, the allowed load over the height")
+    stability.add_argument("scenario", help="a named scenario or a scenario "
+                           "YAML file (its lift and its 'stability' section:"
+                           " chassis, slope, wind, manual force, placements)")
+    stability.add_argument("--out", default="output/stability",
+                           help="output folder (default: output/stability)")
+    stability.set_defaults(func=_cmd_stability)
 
     sdf = sub.add_parser("write-sdf", help="write the lift's SDF for a set "
                          "of parameters")

@@ -33,6 +33,7 @@ from lift_drake.parameters import LiftParameterError, LiftParameters, \
     check_height, check_nonnegative, check_positive
 from lift_drake.outputs import check_name
 from lift_drake.paths import SCENARIO_DIR
+from lift_drake.stability import StabilityConfig
 
 
 def _default_simulator_config() -> SimulatorConfig:
@@ -173,6 +174,10 @@ class Scenario:
     faults: list[Fault] = field(default_factory=list)
     """Events of the run: an emergency stop, a hose burst
     (``drives.Fault``)."""
+    stability: StabilityConfig = field(default_factory=StabilityConfig)
+    """The chassis and the load cases of ``lift-drake stability``
+    (``lift_drake.stability``; illustrative defaults, the standard's
+    values the user's). The dynamic models keep the base welded."""
     record_loads: bool = False
     """Record the joints' forces (``lift_drake.loads``) with the run:
     the models that give them (the redundant model) add their
@@ -195,6 +200,7 @@ class Scenario:
             if self.mechanism is not None:
                 self.load_mechanism()
             model.check_scenario(self)
+            self.stability.validate()
             if self.lift.actuator.type not in model.actuator_types:
                 raise UserError(
                     f"lift.actuator.type = {self.lift.actuator.type!r} is "
@@ -341,11 +347,12 @@ class Scenario:
                       "lift.control", "lift.physical.initial_height",
                       "lift.physical.final_height", "drive.servo",
                       "drive.hydraulic", "drive.electric", "valve_tracking",
-                      "speed_tracking")
+                      "speed_tracking", "stability")
     """What a built diagram takes from another scenario through its
     context (``LiftDiagram.create_context``): the run's settings, the load
     mass, the controller's parameters, the start and target heights, the
-    drives' numeric settings. The other fields shape the diagram itself,
+    drives' numeric settings (and the static stability's settings, which
+    no diagram uses). The other fields shape the diagram itself,
     and so do the drives' ``structural_paths`` (a cylinder's acting, a
     supply's type, ...)."""
 

@@ -166,3 +166,21 @@ def test_a_run_with_a_hose_burst_reports_the_descent(tmp_path):
               if "hose burst at t = 0.2 s" in line]
     lost = float(line.split("height lost ")[1].split(" m")[0])
     assert lost > 1e-3           # it falls: 0.4 s through a 4 mm hole
+
+
+def test_stability_command(tmp_path):
+    """lift-drake stability: the table by height, the verdict and its three
+    files (their numbers: tests/test_stability.py)."""
+    import json
+
+    done = run_cli("stability", "B1", "--out", str(tmp_path / "s"))
+    assert done.returncode == 0, done.stderr
+    assert "worst margin" in done.stdout and "it stands" in done.stdout
+    data = json.loads((tmp_path / "s" / "stability_summary.json")
+                      .read_text())
+    assert data["cases"] == 11 * 5 * 8 and data["stands"] is True
+    header = (tmp_path / "s" / "stability_cases.csv").read_text() \
+        .splitlines()[0]
+    assert header.startswith("height,placement_dx,placement_dy,direction,"
+                             "reaction_1")
+    assert (tmp_path / "s" / "stability.png").stat().st_size > 0
