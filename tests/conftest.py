@@ -6,6 +6,19 @@ from lift_drake.parameters import LiftParameters
 
 PROJECT_ROOT = Path(__file__).resolve().parent.parent
 """The source checkout the tests run in (its scripts/ and data folders)."""
+SHARED_GROUPS = {"test_campaign": "campaign", "test_report": "campaign"}
+"""Test modules that share a session fixture (the short campaign) run in
+one worker: with pytest-xdist each worker computes its own."""
+
+
+def pytest_collection_modifyitems(config, items):
+    """A pytest-xdist group per test module (``--dist loadgroup``): a
+    module's fixtures are computed once, in the worker that runs it, and
+    the modules of ``SHARED_GROUPS`` share one worker."""
+    for item in items:
+        module = item.module.__name__.rsplit(".", 1)[-1]
+        item.add_marker(pytest.mark.xdist_group(
+            SHARED_GROUPS.get(module, module)))
 
 
 @pytest.fixture
