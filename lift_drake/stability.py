@@ -429,10 +429,10 @@ def _allowed(loads, fixed, hull, unit, required: float) -> float:
     over, stab = tipping_moments(hull, fixed)
     limit = math.inf
     for o, s, c in zip(over, stab, unit):
-        if c > 0:        # the load overturns about this line
+        # About a line the load overturns (c > 0) its mass is bounded;
+        # about the others it only stabilizes, and bounds nothing.
+        if c > 0:
             limit = min(limit, max(0.0, (s - required * o) / (required * c)))
-        elif s < required * o:
-            limit = min(limit, 0.0)    # it never stands with any load here
     return limit
 
 

@@ -14,6 +14,8 @@ from fault_helpers import one_line, run_cli
 from lift_drake.errors import UserError
 from lift_drake.sweep import check_scheduler_address
 
+pytestmark = pytest.mark.timing      # rerun beside a load in .ci/run
+
 
 class Server:
     """A TCP server on localhost that greets each connection with

@@ -8,7 +8,11 @@ import subprocess
 import sys
 import time
 
+import pytest
+
 from fault_helpers import CLI, scenario_file
+
+pytestmark = pytest.mark.timing      # rerun beside a load in .ci/run
 
 HOLD = """
 import sys, time

@@ -12,6 +12,8 @@ import pytest
 from fault_helpers import scenario_file
 from lift_drake.tuning import Evaluation, TuningResult, load_spec, tune
 
+pytestmark = pytest.mark.timing      # rerun beside a load in .ci/run
+
 SPEC = """name: quick
 base: A1
 motion_time: 3.0

@@ -12,6 +12,8 @@ from fault_helpers import earlier_output, one_line, run_cli
 from lift_drake.errors import UserError
 from lift_drake.outputs import MARKER, open_output
 
+pytestmark = pytest.mark.timing      # rerun beside a load in .ci/run
+
 
 def test_a_campaign_never_deletes_a_users_folder(tmp_path):
     """The reported loss: ``mkdir -p c/mydata; echo x >

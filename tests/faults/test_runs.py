@@ -18,6 +18,8 @@ from lift_drake.errors import RunError, UserError
 from lift_drake.scenario import Scenario, load_scenario
 from lift_drake.simulation import simulate
 
+pytestmark = pytest.mark.timing      # rerun beside a load in .ci/run
+
 
 def no_csv_but_partial(out: Path):
     """A failed run writes no CSV under the normal name."""

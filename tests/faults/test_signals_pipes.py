@@ -12,6 +12,8 @@ import pytest
 
 from fault_helpers import CLI, run_cli
 
+pytestmark = pytest.mark.timing      # rerun beside a load in .ci/run
+
 LONG_RUN = ["run", "B1", "--model", "plant", "--duration", "100"]
 
 
