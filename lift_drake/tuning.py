@@ -25,7 +25,7 @@ Each variable is kept in a range where the minimal model's runs stay
 cheap and meaningful (``Design.BOUNDS``).
 
 A candidate is run on the minimal model at both ends of the payload range,
-through the actuator model (saturation at the force limit, the spec's lag)
+through a servo drive (saturation at the force limit, the spec's lag)
 with the back-calculation anti-windup. Each limit gives a normalized
 margin (limit - value) / limit; the tuner maximizes the smallest margin
 over limits and payloads (the motion time's, 0 for a plan that fits, only
