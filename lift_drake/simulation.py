@@ -691,6 +691,14 @@ def _stop_pool(pool) -> None:
             process.terminate()
     for process in processes:
         process.join(timeout=5)
+    # The pool's manager thread notices its dead workers and closes its
+    # wake-up pipe; left running, it races concurrent.futures' exit hook,
+    # which checks the pipe's flag and then writes to it: "OSError: Bad
+    # file descriptor" printed at the interpreter's exit after a SIGTERM
+    # (seen once in CI). Joined, the thread has closed and flagged it.
+    manager = getattr(pool, "_executor_manager_thread", None)
+    if manager is not None:
+        manager.join(timeout=5)
 
 
 def _expected_cost(scenario: Scenario) -> float:

@@ -177,6 +177,9 @@ class StabilityConfig:
     required_margin: float = 1.0
     """The stabilizing over the overturning moment the allowed load keeps
     on every tipping line."""
+    sensing_trip_factor: float = 1.2
+    """Overload sensing must trip after the rated load and before this
+    times it (EN 280, ANSI A92.20: 120 %; ``lift_drake.load_sensing``)."""
 
     def validate(self, prefix: str = "stability") -> "StabilityConfig":
         self.chassis.validate(f"{prefix}.chassis")
@@ -190,6 +193,11 @@ class StabilityConfig:
         check_nonnegative(f"{prefix}.rail_height", self.rail_height)
         check_positive(f"{prefix}.overload_factor", self.overload_factor)
         check_positive(f"{prefix}.required_margin", self.required_margin)
+        if not (isinstance(self.sensing_trip_factor, (int, float))
+                and 1 < self.sensing_trip_factor < 10):
+            raise UserError(f"{prefix}.sensing_trip_factor = "
+                            f"{self.sensing_trip_factor!r} is invalid: must "
+                            "lie in (1, 10)")
         _check_points(f"{prefix}.placements", self.placements, 2)
         for name in ("directions", "heights"):
             value = getattr(self, name)
@@ -471,6 +479,7 @@ def summary(result: StabilityResult) -> dict:
     """The worst case, the lowest wheel reaction and the allowed load."""
     config = result.scenario.stability
     worst = result.worst()
+    window = _sensing(result)
     return {"cases": len(result.cases),
             "stands": worst.margin >= config.required_margin
             and result.lowest_reaction().smallest_reaction >= 0,
@@ -479,7 +488,24 @@ def summary(result: StabilityResult) -> dict:
             "lowest_reaction": _case_dict(result, result.lowest_reaction()),
             "rated_load": result.scenario.lift.inertia.load_mass,
             "allowed_rated_load": {f"{h:.6g}": v for h, v
-                                   in result.allowed_load.items()}}
+                                   in result.allowed_load.items()},
+            "load_sensing": None if window is None else {
+                "estimate_band_max": float(window.band.max()),
+                "threshold_above": window.lowest,
+                "threshold_below": window.highest,
+                "one_threshold": window.feasible}}
+
+
+def _sensing(result: StabilityResult):
+    """The overload sensing window for the scenario's rated load (None
+    without one)."""
+    from lift_drake.load_sensing import sensing_window
+
+    rated = result.scenario.lift.inertia.load_mass
+    if rated <= 0:
+        return None
+    return sensing_window(result.scenario.lift, rated,
+                          result.scenario.stability.sensing_trip_factor)
 
 
 def summary_text(result: StabilityResult) -> str:
@@ -510,6 +536,10 @@ def summary_text(result: StabilityResult) -> str:
     lines.append(f"worst margin {worst.margin:.4g} at h = {worst.height:.3f}"
                  f" m, direction {worst.direction:g} deg (required "
                  f"{config.required_margin:g}): it {verdict}")
+    window = _sensing(result)
+    if window is not None:
+        lines.append(window.text(result.scenario.lift.inertia.load_mass,
+                                 config.sensing_trip_factor))
     return "\n".join(lines)
 
 
