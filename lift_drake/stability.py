@@ -52,6 +52,7 @@ is used by this static analysis only.
 """
 
 import csv
+import functools
 import io
 import json
 import math
@@ -379,6 +380,24 @@ class StabilityResult:
     def lowest_reaction(self) -> StabilityCase:
         return min(self.cases, key=lambda c: c.smallest_reaction)
 
+    def stands(self) -> bool:
+        """Every case keeps the required margin on every wheel."""
+        return (self.worst().margin
+                >= self.scenario.stability.required_margin
+                and self.lowest_reaction().smallest_reaction >= 0)
+
+    @functools.cached_property
+    def sensing(self):
+        """The overload sensing window for the scenario's rated load
+        (``load_sensing.sensing_window``; None without a rated load)."""
+        from lift_drake.load_sensing import sensing_window
+
+        rated = self.scenario.lift.inertia.load_mass
+        if rated <= 0:
+            return None
+        return sensing_window(self.scenario.lift, rated,
+                              self.scenario.stability.sensing_trip_factor)
+
 
 def analyze_stability(scenario) -> StabilityResult:
     """The static stability of ``scenario`` (its ``stability`` settings)
@@ -393,6 +412,10 @@ def analyze_stability(scenario) -> StabilityResult:
     cases, allowed, track = [], {}, {}
     for h in heights:
         loads = machine_loads(scenario, float(h))
+        # The moments of everything but the load, per direction: the
+        # allowed load's closed form needs them at every placement.
+        fixed = [tipping_moments(hull, [*loads.dead, *extra])
+                 for extra in loads.wind]
         load_limit = math.inf
         for j, point in enumerate(loads.payload_point):
             payload = (point, loads.payload_mass * loads.unit_weight)
@@ -420,8 +443,7 @@ def analyze_stability(scenario) -> StabilityResult:
                     overturning=float(over[edge]),
                     stabilizing=float(stab[edge])))
                 load_limit = min(load_limit, _allowed(
-                    loads, [*loads.dead, *extra], hull, unit,
-                    config.required_margin))
+                    *fixed[d], unit, config.required_margin))
         allowed[float(h)] = load_limit / config.overload_factor
     return StabilityResult(scenario=scenario, hull=hull, cases=cases,
                            allowed_load=allowed,
@@ -430,11 +452,11 @@ def analyze_stability(scenario) -> StabilityResult:
                                           in track.items()})
 
 
-def _allowed(loads, fixed, hull, unit, required: float) -> float:
+def _allowed(over, stab, unit, required: float) -> float:
     """The largest payload mass (kg) with ``required`` margin on every
-    tipping line, the other loads ``fixed``; ``unit``: the signed moment
-    of 1 kg at the placement about each line (> 0 overturning)."""
-    over, stab = tipping_moments(hull, fixed)
+    tipping line, the other loads overturning by ``over`` and stabilizing
+    by ``stab`` about each; ``unit``: the signed moment of 1 kg at the
+    placement about each line (> 0 overturning)."""
     limit = math.inf
     for o, s, c in zip(over, stab, unit):
         # About a line the load overturns (c > 0) its mass is bounded;
@@ -479,10 +501,9 @@ def summary(result: StabilityResult) -> dict:
     """The worst case, the lowest wheel reaction and the allowed load."""
     config = result.scenario.stability
     worst = result.worst()
-    window = _sensing(result)
+    window = result.sensing
     return {"cases": len(result.cases),
-            "stands": worst.margin >= config.required_margin
-            and result.lowest_reaction().smallest_reaction >= 0,
+            "stands": result.stands(),
             "required_margin": config.required_margin,
             "worst_case": _case_dict(result, worst),
             "lowest_reaction": _case_dict(result, result.lowest_reaction()),
@@ -494,18 +515,6 @@ def summary(result: StabilityResult) -> dict:
                 "threshold_above": window.lowest,
                 "threshold_below": window.highest,
                 "one_threshold": window.feasible}}
-
-
-def _sensing(result: StabilityResult):
-    """The overload sensing window for the scenario's rated load (None
-    without one)."""
-    from lift_drake.load_sensing import sensing_window
-
-    rated = result.scenario.lift.inertia.load_mass
-    if rated <= 0:
-        return None
-    return sensing_window(result.scenario.lift, rated,
-                          result.scenario.stability.sensing_trip_factor)
 
 
 def summary_text(result: StabilityResult) -> str:
@@ -532,11 +541,11 @@ def summary_text(result: StabilityResult) -> str:
                      f"{f'({dx:g}, {dy:g})':>14s}{lowest:15.6g}"
                      f"{allowed:19.6g}")
     worst = result.worst()
-    verdict = ("stands" if summary(result)["stands"] else "DOES NOT STAND")
+    verdict = "stands" if result.stands() else "DOES NOT STAND"
     lines.append(f"worst margin {worst.margin:.4g} at h = {worst.height:.3f}"
                  f" m, direction {worst.direction:g} deg (required "
                  f"{config.required_margin:g}): it {verdict}")
-    window = _sensing(result)
+    window = result.sensing
     if window is not None:
         lines.append(window.text(result.scenario.lift.inertia.load_mass,
                                  config.sensing_trip_factor))
