@@ -360,7 +360,8 @@ def _run_campaign(output_dir: Path, duration, models, jobs, b_model,
     figures.save_figure(
         figures.agreement_figure(
             [results.runs[f"static_{m}"] for m in models],
-            [results.runs[f"dynamic_{m}"] for m in models]),
+            [results.runs[f"dynamic_{m}"] for m in models],
+            REFERENCE_MODEL),
         output_dir / "figures" / "fig13_agreement.png")
     for case in DRIVE_CASES if drives else ():
         runs = [results.runs[f"{case}_{m}"] for m in models]

@@ -112,12 +112,13 @@ def case_figure(results, kind: str, title_prefix: str = ""):
     return figure
 
 
-def agreement_figure(static_results, dynamic_results):
+def agreement_figure(static_results, dynamic_results,
+                     reference_model: str = "minimal"):
     """Figure 13: platform height in the static (a) and dynamic (b) tests,
-    one marked line per model, and (c) each model's |h - h_minimal| in
+    one marked line per model, and (c) each model's |h - h_reference| in
     the dynamic test, where (b)'s curves lie on each other."""
     reference = next((r for r in dynamic_results
-                      if r.scenario.model == "minimal"), None)
+                      if r.scenario.model == reference_model), None)
     figure, axes = plt.subplots(1, 2 + (reference is not None),
                                 figsize=(16 if reference else 11, 4))
     for axis, results, (label, title) in (
@@ -147,9 +148,10 @@ def agreement_figure(static_results, dynamic_results):
                           marker=model_class(model).marker,
                           markevery=max(1, n // 20), markerfacecolor="none",
                           label=model_class(model).label)
-        axis.set_title("dynamic test: difference from the minimal model")
+        axis.set_title("dynamic test: difference from the "
+                       f"{model_class(reference_model).label}")
         axis.set_xlabel("$t$ (s)")
-        _style(axis, "c", r"$|h - h_{minimal}|$ (m)")
+        _style(axis, "c", r"$|h - h_{reference}|$ (m)")
         axis.legend(loc="best", fontsize=8)
     figure.suptitle("Vertical displacement of the platform: model agreement")
     figure.tight_layout()

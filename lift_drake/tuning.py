@@ -56,9 +56,6 @@ TUNING_PERIOD = 2e-3
 """s: the output period of the candidates' runs (``_quick``)."""
 MAX_RUN_SAMPLES = 1_000_000
 """The samples of a candidate's run at most (``scenario.MAX_SAMPLES``)."""
-TUNED_DRIVES = ("force", "servo")
-"""The drives of a base scenario ``tune`` accepts: it replaces them by a
-servo of the specification's force limit and lag."""
 LIMITS = ("max_force", "max_overshoot", "max_settling_time",
           "max_acceleration", "motion_time")
 """The specification's limits, in the order margins are reported."""
@@ -448,11 +445,16 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
     spec.validate()
     start = time.perf_counter()
     base = load_scenario(spec.base, folder)
-    if base.drive.type not in TUNED_DRIVES:
+    # It replaces a force drive by a servo of the spec's limit and lag.
+    from lift_drake.drives import DRIVES
+
+    force_drives = DRIVES.names(
+        where=lambda d: d.command_for(base) == "force")
+    if base.drive.type not in force_drives:
         raise UserError(
             f"base = {spec.base!r} has drive {base.drive.type!r}: tune "
             "designs the tracking controller on a force drive ("
-            + ", ".join(TUNED_DRIVES) + "; the spec's max_force and "
+            + ", ".join(force_drives) + "; the spec's max_force and "
             "actuator_time_constant make its servo); for a hydraulic or "
             "electric drive the valve and speed controllers design their "
             "gains from the linearized drive (docs/drives.md)")
