@@ -12,6 +12,9 @@
     lift-drake design [LIFT]               Section 4 design summary
     lift-drake statics [LIFT] [--heights H ...] [--out DIR]  eq. 39 and stroke
     lift-drake stability SCENARIO [--out DIR]   tipping on the chassis
+    lift-drake chain SDF|A01|A02|A04 [--duration T] [--velocity J=V ...]
+                     [--point NAME=BODY:X,Y,Z ...] [--out DIR]
+                                           any linkage's closed chain
     lift-drake write-sdf [LIFT] [--out FILE]
 
 Every error a user can cause (a bad file, an invalid value) is printed as one
@@ -166,6 +169,82 @@ def _cmd_stability(args) -> None:
         result = analyze_stability(scenario)
         print(summary_text(result))
         for path in write_stability(args.out, result):
+            print(f"wrote {path}")
+
+
+EXAMPLES = {"A01": "pendulum_sdf", "A02": "n_four_bar_sdf",
+            "A04": "bricard_sdf"}
+"""The IFToMM benchmark problems ``lift-drake chain`` knows by name."""
+
+
+def _assignments(values, what: str) -> dict:
+    """{name: float} from NAME=VALUE arguments."""
+    found = {}
+    for text in values or ():
+        name, sep, value = text.partition("=")
+        try:
+            found[name] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep or not name or not math.isfinite(found.get(name, 0.0)):
+            raise UserError(f"--{what} {text!r} is invalid: must be "
+                            "JOINT=VALUE with a finite number")
+    return found
+
+
+def _chain_points(values) -> dict:
+    points = {}
+    for text in values or ():
+        label, _, rest = text.partition("=")
+        body, _, xyz = rest.partition(":")
+        try:
+            point = tuple(float(x) for x in xyz.split(","))
+        except ValueError:
+            point = ()
+        if not label or not body or len(point) != 3 or \
+                not all(map(math.isfinite, point)):
+            raise UserError(f"--point {text!r} is invalid: must be "
+                            "NAME=BODY:X,Y,Z (m, in the body's frame)")
+        points[label] = (body, point)
+    return points
+
+
+def _cmd_chain(args) -> None:
+    from pydrake.systems.analysis import SimulatorConfig
+
+    from lift_drake import linkages
+    from lift_drake.chain import ChainConfig, simulate_chain, write_chain
+    from lift_drake.io import read_input_file
+    from lift_drake.outputs import name_from_stem
+
+    if args.sdf in EXAMPLES:
+        make = getattr(linkages, EXAMPLES[args.sdf])
+        text = make(args.windows) if args.sdf == "A02" else make()
+        name = args.sdf
+    else:
+        path = Path(args.sdf)
+        text = read_input_file(path, "SDF file")
+        name = name_from_stem(path.stem)
+    config = ChainConfig(
+        duration=args.duration, sample_period=args.sample_period,
+        gravity=args.gravity, positions=_assignments(args.position,
+                                                     "position"),
+        velocities=_assignments(args.velocity, "velocity"),
+        points=_chain_points(args.point),
+        simulator=SimulatorConfig(integration_scheme=args.scheme,
+                                  accuracy=args.accuracy,
+                                  max_step_size=args.max_step))
+    with _output(args.out, "chain"):
+        started = time.perf_counter()
+        run = simulate_chain(text, config)
+        wall = time.perf_counter() - started
+        summary = run.summary()
+        print(f"{name}: {summary['samples']} samples over "
+              f"{summary['duration']:g} s in {wall:.2f} s, "
+              f"{summary['steps']} steps; energy drift "
+              f"{summary['energy_drift']:.2e}, largest closure gap "
+              f"{summary['max_closure_residual']:.2e} m")
+        for path in write_chain(args.out, run, name):
             print(f"wrote {path}")
 
 
@@ -634,6 +713,42 @@ def build_parser() -> argparse.ArgumentParser:
     stability.add_argument("--out", default="output/stability",
                            help="output folder (default: output/stability)")
     stability.set_defaults(func=_cmd_stability)
+
+    chain = sub.add_parser(
+        "chain", help="simulate any linkage's closed chain from its SDF "
+        "(drake:ball_constraint closures exact): joint histories, energy, "
+        "closure gaps as CSV")
+    chain.add_argument("sdf", help="an SDF file, or an IFToMM benchmark "
+                       "problem: A01 (pendulum), A02 (N four-bar), A04 "
+                       "(Bricard)")
+    chain.add_argument("--windows", type=_positive_int, default=40,
+                       help="A02's N (default 40, the benchmark's)")
+    chain.add_argument("--duration", type=_finite_float, default=1.0,
+                       help="simulated time, s (default 1)")
+    chain.add_argument("--sample-period", type=_finite_float, default=0.01,
+                       help="s between samples (default 0.01)")
+    chain.add_argument("--gravity", type=_finite_float, default=9.81,
+                       help="m/s^2 along -z (default 9.81)")
+    chain.add_argument("--accuracy", type=_finite_float, default=1e-8,
+                       help="the integrator's relative accuracy (default "
+                       "1e-8)")
+    chain.add_argument("--scheme", default="runge_kutta5",
+                       help="Drake's integration scheme (default "
+                       "runge_kutta5)")
+    chain.add_argument("--max-step", type=_finite_float, default=0.01,
+                       help="largest step, s (default 0.01)")
+    chain.add_argument("--position", action="append", metavar="JOINT=VALUE",
+                       help="an initial joint position (rad or m; the "
+                       "others are solved so that the closures hold)")
+    chain.add_argument("--velocity", action="append", metavar="JOINT=VALUE",
+                       help="an initial joint speed (the others are solved "
+                       "from the closures)")
+    chain.add_argument("--point", action="append",
+                       metavar="NAME=BODY:X,Y,Z",
+                       help="a point to record (position and velocity)")
+    chain.add_argument("--out", default="output/chain",
+                       help="output folder (default: output/chain)")
+    chain.set_defaults(func=_cmd_chain)
 
     sdf = sub.add_parser("write-sdf", help="write the lift's SDF for a set "
                          "of parameters")

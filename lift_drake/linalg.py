@@ -72,3 +72,24 @@ def solve(A, b):
     for k in range(n - 1, -1, -1):
         x[k] = (x[k] - A[k, k + 1:] @ x[k + 1:]) / A[k, k]
     return x.reshape(np.shape(b))
+
+
+def lu_factor(A: np.ndarray):
+    """(LU, pivots, reciprocal condition number in the 1-norm) of the
+    square matrix ``A`` by LAPACK (dgetrf, dgecon): the condition estimate
+    costs O(n^2) after the O(n^3) factorization; 0 for a singular ``A``."""
+    from scipy.linalg.lapack import dgecon, dgetrf
+
+    lu, pivots, info = dgetrf(A)
+    if info > 0:
+        return lu, pivots, 0.0
+    rcond, _ = dgecon(lu, np.abs(A).sum(axis=0).max(), norm="1")
+    return lu, pivots, float(rcond)
+
+
+def lu_solve(factor, b: np.ndarray) -> np.ndarray:
+    """x with A x = b from ``lu_factor(A)``."""
+    from scipy.linalg.lapack import dgetrs
+
+    lu, pivots, _ = factor
+    return dgetrs(lu, pivots, b)[0]

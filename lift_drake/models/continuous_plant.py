@@ -37,6 +37,7 @@ model of the contract.
 import xml.etree.ElementTree as ET
 
 import numpy as np
+from scipy.linalg import cholesky, solve_triangular
 from scipy.linalg.lapack import dgesv
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.multibody.parsing import Parser
@@ -49,7 +50,7 @@ from pydrake.systems.framework import (BasicVector_, Diagram, DiagramBuilder,
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.errors import UserError
-from lift_drake.linalg import partition, solve
+from lift_drake.linalg import lu_factor, lu_solve, partition, solve
 from lift_drake.models.plant import (LOAD, LiftPlant, PlantOutputsModel,
                                      guide_friction, guide_velocity_indices)
 from lift_drake.parameters import LiftParameters
@@ -68,8 +69,23 @@ CLOSING_TOLERANCE = 1e-9
 """A closure that projection cannot bring below this gap (m) from the
 SDF's own configuration cannot close: the SDF is refused."""
 MAX_CONDITION = 1e10
-"""Largest condition number of the dependent block J_r,d the chosen
-partition may reach before it is declared degenerate."""
+"""Largest condition number (1-norm estimate) of the dependent block
+J_r,d the chosen partition may reach before it is declared degenerate and
+re-chosen."""
+NEAR_SINGULAR = 1e-2
+"""A KKT system whose LU pivot ratio (smallest / largest) falls below this
+fraction of the largest ratio seen with the partition is near a singular
+configuration: its derivative is taken at the state projected onto the
+closures (``ClosedChain.derivatives``). The lift's ratio varies by 20 %
+along its travel; the N four-bar's falls as the distance to its flat
+position, by 1e-2 at about 0.005 rad from it."""
+PIVOT_RATIO = 1e-10
+"""A projected state whose KKT pivot ratio is below this fraction of the
+reference is solved by the rank-revealing solve (its condition number is
+then about 1e10 times the regular one)."""
+RANK_TOLERANCE = 1e-10
+"""Singular values below this fraction of the largest count as zero in
+the rank-revealing solve and the minimum-norm projection."""
 
 
 class ClosureError(UserError):
@@ -106,11 +122,15 @@ class ClosedChain:
     def __init__(self, sdf_text: str, gravity: float | None = None,
                  default_positions=None):
         plant = self.plant = MultibodyPlant(0.0)
-        Parser(plant).AddModelsFromString(sdf_text, "sdf")
+        try:
+            Parser(plant).AddModelsFromString(sdf_text, "sdf")
+            self.specs = read_ball_constraints(sdf_text)
+        except (RuntimeError, ET.ParseError) as error:
+            first = str(error).strip().splitlines()[0] if str(error) else ""
+            raise UserError(f"the SDF does not parse: {first}") from None
         if gravity is not None:
             plant.mutable_gravity_field().set_gravity_vector(
                 [0, 0, -gravity])
-        self.specs = read_ball_constraints(sdf_text)
         ids = plant.GetConstraintIds()
         if len(ids) != len(self.specs):
             raise UserError(
@@ -180,10 +200,15 @@ class ClosedChain:
         self._selections = {}
         self._stack = np.empty((n_rows, self.n_v))
         self._bias_stack = np.empty(n_rows)
-        q = (plant.GetPositions(self._contexts[float])
-             if default_positions is None else np.array(default_positions,
-                                                        float))
-        self.partition = partition(self.jacobian(q), tolerance=1e-9)
+        self.sdf_positions = plant.GetPositions(self._contexts[float])
+        """q of the SDF's own configuration (all joints at zero)."""
+        q = (self.sdf_positions if default_positions is None
+             else np.array(default_positions, float))
+        self._counts = {"partitions": 0, "projected_evaluations": 0,
+                        "rank_revealing_solves": 0,
+                        "minimum_norm_projections": 0}
+        self._pivot_reference = self._rcond_reference = 0.0
+        self.repartition(q)
         size = self.n_v + self.partition.rank
         self._kkt = np.zeros((size, size))
         q, _ = self._check_closes(q)
@@ -308,28 +333,78 @@ class ClosedChain:
             tau = tau + self.applied_force(v, T)
         return tau
 
-    def accelerations(self, x, u, T=float, return_multipliers=False):
+    def accelerations(self, x, u, T=float):
         """v' of the closed chain at state x = [q; v] under actuation u
-        (see the module docstring); with ``return_multipliers`` also the
-        closure forces lambda on the independent rows (N)."""
+        (see the module docstring)."""
+        return self.derivatives(x, u, T)[self.n_q:]
+
+    def derivatives(self, x, u, T=float, projected=False):
+        """x' = [q'; v'] of the closed chain at state x = [q; v] under
+        actuation u: q' = v and v' from the KKT system on the partition's
+        rows (see the module docstring).
+
+        Near a singular configuration (the KKT's smallest LU pivot, relative
+        to its largest, fallen by ``NEAR_SINGULAR`` from the largest ratio
+        seen with the partition) x is first projected onto the closures
+        and x' is that of the projected state: off the closures, the
+        rows that are about to vanish turn the state's small drift into
+        accelerations of drift / sigma (sigma: the vanishing singular
+        value) that can throw the motion onto another branch of the
+        configuration space; on them, the accelerations are the motion's
+        own. Where the projected state's system is degenerate as well
+        (pivot ratio below ``PIVOT_RATIO`` of the reference), the
+        rank-revealing solve."""
         plant, context = self._plant_context(T, x=x)
         M = plant.CalcMassMatrix(context)
-        tau = self._forces(plant, context, x[self.n_q:], u, T)
+        v = x[self.n_q:]
+        tau = self._forces(plant, context, v, u, T)
         rows = self.partition.independent_rows
-        J_r, bias_r = self.jacobian(T=T, with_bias=True, select=rows)
         n, m = self.n_v, len(rows)
-        if T is float:
-            K = self._kkt                # its lower right block stays zero
-        else:
+        if not m:
+            return np.concatenate([v, solve(M, tau)])
+        J_r, bias_r = self.jacobian(T=T, with_bias=True, select=rows)
+        if T is not float:
             K = np.full((n + m, n + m), 0.0, dtype=object)
+            K[:n, :n], K[:n, n:], K[n:, :n] = M, J_r.T, J_r
+            return np.concatenate(
+                [v, solve(K, np.concatenate([tau, -bias_r]))[:n]])
+        K = self._kkt                    # its lower right block stays zero
+        if K.shape[0] != n + m:          # the partition was re-chosen
+            K = self._kkt = np.zeros((n + m, n + m))
         K[:n, :n], K[:n, n:], K[n:, :n] = M, J_r.T, J_r
-        rhs = np.concatenate([tau, -bias_r])
-        # LAPACK's dgesv directly: numpy's solve costs 4 us more per call,
-        # a tenth of an evaluation here.
-        solution = (dgesv(K, rhs)[2] if T is float else solve(K, rhs))
-        if return_multipliers:
-            return solution[:n], -solution[n:]
-        return solution[:n]
+        # LAPACK's dgesv directly: numpy's solve costs 4 us more per call, a
+        # tenth of an evaluation here. Its LU's pivots tell a system that
+        # is degenerating (a singular configuration ahead, or rows the
+        # partition no longer suits) at no cost.
+        lu, _, solution, info = dgesv(K, np.concatenate([tau, -bias_r]))
+        pivots = np.abs(np.diag(lu))
+        ratio = 0.0 if info else pivots.min() / pivots.max()
+        reference = self._pivot_reference
+        if projected:
+            if ratio <= PIVOT_RATIO * reference:
+                return np.concatenate([v, self._rank_revealing_solve(M, tau)])
+            return np.concatenate([v, solution[:n]])
+        if ratio >= NEAR_SINGULAR * reference:
+            self._pivot_reference = max(reference, ratio)
+            return np.concatenate([v, solution[:n]])
+        self._counts["projected_evaluations"] += 1
+        q, v, _ = self.project(x[:self.n_q], v)
+        return self.derivatives(np.concatenate([q, v]), u, projected=True)
+
+    def _rank_revealing_solve(self, M, tau):
+        """v' from the KKT system on *all* the closure rows, by the
+        least-squares solve that drops its singular values below
+        ``RANK_TOLERANCE`` of the largest: the accelerations where the
+        closure Jacobian has lost rank (the dropped directions follow the
+        dynamics alone), with the minimum-norm multipliers. At the state
+        already set in the plant's float context."""
+        self._counts["rank_revealing_solves"] += 1
+        J, bias = self.jacobian(with_bias=True)
+        n, m = self.n_v, len(J)
+        K = np.zeros((n + m, n + m))
+        K[:n, :n], K[:n, n:], K[n:, :n] = M, J.T, J
+        return np.linalg.lstsq(K, np.concatenate([tau, -bias]),
+                               rcond=RANK_TOLERANCE)[0][:n]
 
     def closure_forces(self, x, u) -> np.ndarray:
         """(n_closures, 3): the force each closure applies to its body A
@@ -346,40 +421,143 @@ class ClosedChain:
         residual = plant.CalcMassMatrix(context) @ vdot - tau
         return minimum_norm_solve(self.jacobian().T, residual).reshape(-1, 3)
 
+    # --- projection onto the closures ---------------------------------
+
+    def _dependent_factor(self, J):
+        """The LU of the partition's dependent block J_r,d, or None where
+        it is degenerate or near a singular configuration: its reciprocal
+        condition number (1-norm estimate) below ``NEAR_SINGULAR`` of the
+        largest seen, or its condition number above ``MAX_CONDITION``."""
+        part = self.partition
+        factor = lu_factor(np.ascontiguousarray(
+            J[np.ix_(part.independent_rows, part.dependent_coordinates)]))
+        rcond = factor[2]
+        self._rcond_reference = max(self._rcond_reference, rcond)
+        if rcond * MAX_CONDITION <= 1.0:
+            return None
+        return factor
+
+    def _near_singular(self, factor) -> bool:
+        return factor[2] < NEAR_SINGULAR * self._rcond_reference
+
+    def repartition(self, q) -> None:
+        """Re-chooses the partition at configuration ``q`` (Gaussian
+        elimination with full pivoting, as at the start)."""
+        self.partition = partition(self.jacobian(q), tolerance=1e-9)
+        self._counts["partitions"] += 1
+
     def project(self, q, v, max_iterations: int = 20):
         """Coordinate partitioning: the independent coordinates and speeds
         kept, the dependent ones solved from the independent rows (Newton
         with the Jacobian refreshed, then the velocity constraints).
-        Returns (q, v, largest closure gap)."""
+
+        Where the partition's dependent block degenerates the partition is
+        re-chosen at ``q``. Near a singular configuration no partition
+        will do: two branches of the configuration space cross there, and
+        with its independent coordinates held Newton lands on whichever
+        branch they parametrize, not necessarily the one the motion is on;
+        there the projection is the minimum-norm one, to the nearest point
+        (``project_minimum_norm``). Returns (q, v, largest closure gap)."""
+        q, v = np.array(q, float), np.array(v, float)
+        if not self.specs:
+            return q, v, 0.0
+        J = self.jacobian(q)
+        factor = self._dependent_factor(J)
+        if factor is None:
+            self.repartition(q)
+            factor = self._dependent_factor(J)
+        if factor is None or self._near_singular(factor):
+            return self.project_minimum_norm(q, v, max_iterations)
         part = self.partition
         rows, dep, ind = (part.independent_rows, part.dependent_coordinates,
                           part.independent_coordinates)
+        for iteration in range(max_iterations):
+            gaps = self.gaps(q)
+            if np.abs(gaps).max() <= PROJECTION_TOLERANCE:
+                break
+            if iteration:
+                J = self.jacobian(q)
+                factor = self._dependent_factor(J)
+                if factor is None:
+                    return self.project_minimum_norm(q, v, max_iterations)
+            q[dep] -= lu_solve(factor, gaps[rows])
+        else:
+            gaps = self.gaps(q)
+        # The last Newton Jacobian, at most one correction (1e-11 m after a
+        # step) away from q: the velocity constraints to that relative
+        # error, far below the integrator's.
+        v[dep] = -lu_solve(factor, J[np.ix_(rows, ind)] @ v[ind])
+        return q, v, float(np.abs(gaps).max())
+
+    def project_minimum_norm(self, q, v, max_iterations: int = 20):
+        """The projection that needs no partition: Gauss-Newton steps of
+        least norm on all the closure rows for q (the singular values
+        below ``RANK_TOLERANCE`` of the largest dropped), then the
+        correction of v onto J v = 0 of least norm in the mass matrix's
+        metric. Returns (q, v, largest closure gap)."""
+        self._counts["minimum_norm_projections"] += 1
         q, v = np.array(q, float), np.array(v, float)
-        J = None
         for _ in range(max_iterations):
             gaps = self.gaps(q)
             if np.abs(gaps).max() <= PROJECTION_TOLERANCE:
                 break
-            J = self.jacobian(q)
-            J_rd = J[np.ix_(rows, dep)]
-            q[dep] -= np.linalg.solve(J_rd, gaps[rows])
+            q -= np.linalg.lstsq(self.jacobian(q), gaps,
+                                 rcond=RANK_TOLERANCE)[0]
         else:
             gaps = self.gaps(q)
-        if J is None:
-            J = self.jacobian(q)
-        # The last Newton Jacobian, at most one correction (1e-11 m after a
-        # step) away from q: the velocity constraints to that relative
-        # error, far below the integrator's.
-        J_rd = J[np.ix_(rows, dep)]
-        condition = np.linalg.cond(J_rd)
-        if not condition < MAX_CONDITION:
-            raise RuntimeError(
-                f"the closure partition chosen at the initial configuration "
-                f"is degenerate here (condition number {condition:.3g})")
-        v[dep] = -np.linalg.solve(J_rd, J[np.ix_(rows, ind)] @ v[ind])
+        J = self.jacobian(q)
+        plant, context = self._plant_context(float, q=q)
+        try:
+            L = cholesky(plant.CalcMassMatrix(context), lower=True)
+        except np.linalg.LinAlgError:        # massless bodies: Euclidean
+            v -= np.linalg.lstsq(J, J @ v, rcond=RANK_TOLERANCE)[0]
+        else:
+            # In the kinetic energy's metric: the speeds' correction that
+            # changes the kinetic energy least (to second order).
+            J_hat = solve_triangular(L, J.T, lower=True).T     # J L^-T
+            w = L.T @ v
+            w -= np.linalg.lstsq(J_hat, J_hat @ w, rcond=RANK_TOLERANCE)[0]
+            v = solve_triangular(L.T, w)
         return q, v, float(np.abs(gaps).max())
 
+    def close(self, q, keep=(), names=(), max_iterations: int = 50):
+        """q moved onto the closures with the coordinates ``keep`` fixed
+        (Gauss-Newton of least norm on the others): the initial
+        configuration of a run whose caller set some joints (``names``,
+        for the error). A ClosureError if the closures cannot all hold."""
+        q = np.array(q, float)
+        if not self.specs:
+            return q
+        free = np.setdiff1d(np.arange(self.n_q), np.asarray(keep, int))
+        for _ in range(max_iterations):
+            gaps = self.gaps(q)
+            if np.abs(gaps).max() <= PROJECTION_TOLERANCE or not len(free):
+                break
+            J = self.jacobian(q)[:, free]
+            q[free] -= np.linalg.lstsq(J, gaps, rcond=RANK_TOLERANCE)[0]
+        distances = self.closure_distances(q)
+        worst = int(np.argmax(distances))
+        if distances[worst] > CLOSING_TOLERANCE:
+            _, name_A, _, name_B, _ = self.specs[worst]
+            given = (f" with {', '.join(names)} as given" if len(names)
+                     else "")
+            raise ClosureError(
+                f"ball constraint {worst + 1} ({name_A} - {name_B}) cannot "
+                f"close{given}: {distances[worst]:.3g} m apart after "
+                f"{max_iterations} Newton steps (tolerance "
+                f"{CLOSING_TOLERANCE:g} m)")
+        return q
+
+    def solve_statistics(self) -> dict:
+        """How often the robust paths were taken since the chain was made:
+        the partitions chosen (the first included), the derivative
+        evaluations solved by the rank-revealing solve, the minimum-norm
+        projections."""
+        return dict(self._counts)
+
     def _check_closes(self, q):
+        if not self.specs:
+            return q, np.zeros(0)
         before = self.closure_distances(q)
         try:
             q, _, _ = self.project(q, np.zeros(self.n_v))
@@ -469,13 +647,14 @@ def ClosedChainSystem_(T):
                 self._masses).CopyToVector(), scalar)
             self.chain.damping = context.get_numeric_parameter(
                 self.damping_parameter).CopyToVector()
-            vdot = self.chain.accelerations(x, u, scalar)
             derivatives.get_mutable_vector().SetFromVector(
-                np.concatenate([x[self.chain.n_q:], vdot]))
+                self.chain.derivatives(x, u, scalar))
 
         def _project(self, context, state):
             x = context.get_continuous_state_vector().CopyToVector()
             n = self.chain.n_q
+            if not self.chain.specs:
+                return EventStatus.DidNothing()
             drift = float(np.abs(self.chain.gaps(x[:n])).max())
             residual = drift
             if drift >= PROJECTION_THRESHOLD:
