@@ -53,24 +53,27 @@ def n_four_bar_closed_form(n, times):
     return np.cos(solution.y[0]), np.sin(solution.y[0])
 
 
-def test_a02_passes_its_singular_positions_on_the_parallelogram_branch():
-    """N = 1 over 5 s: the flat position is crossed four times (there the
-    mobility jumps from 1 to 2 and a second branch of the configuration
-    space crosses the parallelogram's)."""
-    chain = ClosedChain(n_four_bar_sdf(1), gravity=G)
-    assert chain.partition.rank == 2
-    run = simulate_chain(n_four_bar_sdf(1), _config(
-        5.0, 1e-8, sample_period=0.05, velocities={"pivot_0": 1.0},
+@pytest.mark.parametrize("n", [1, 3])
+def test_a02_passes_its_singular_positions_on_the_parallelogram_branch(n):
+    """Over 5 s the flat position is crossed four times; there the
+    mobility jumps from 1 to n + 1 and n other branches of the
+    configuration space cross the parallelogram's."""
+    chain = ClosedChain(n_four_bar_sdf(n), gravity=G)
+    assert chain.partition.rank == 2 * n
+    run = simulate_chain(n_four_bar_sdf(n), _config(
+        5.0, 1e-10, sample_period=0.05, velocities={"pivot_0": 1.0},
         points={"B0": ("crank_0", (0.5, 0, 0))}))
-    x, z = n_four_bar_closed_form(1, run.times)
+    x, z = n_four_bar_closed_form(n, run.times)
     b0 = run.points["B0"]
     assert np.ptp(np.unwrap(np.arctan2(b0[:, 2], b0[:, 0]))) > 4 * math.pi
-    # The IFToMM high-precision bound on B0, 1e-3 m (measured 2.3e-4 m:
-    # between the passages the error stays at the integrator's 1e-11 m,
-    # each passage adds up to 1e-4 m; without the projection near the
-    # singular positions the motion leaves the branch at the first one).
-    assert np.hypot(b0[:, 0] - x, b0[:, 2] - z).max() < 1e-3
-    assert run.statistics["projected_evaluations"] > 0
+    # Near each passage the closure direction that vanishes is released
+    # (its singular value below 1e-4 of the largest) for the ~1e-5 s it
+    # takes: B0 stays within 4e-6 m (n = 1) and 1.4e-6 m (n = 3) of the
+    # closed form at accuracy 1e-10, the energy within 2.2e-6 and 4.4e-7
+    # (J/J); the IFToMM high-precision bound is 1e-3 m.
+    assert np.hypot(b0[:, 0] - x, b0[:, 2] - z).max() < 1e-4
+    assert run.energy_drift < 1e-5
+    assert run.statistics["augmented_lagrangian_evaluations"] > 0
     assert run.statistics["max_closure_residual"] <= 1e-9
     assert run.closure_gap.max() <= 1e-9
 

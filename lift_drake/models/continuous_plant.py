@@ -37,7 +37,7 @@ model of the contract.
 import xml.etree.ElementTree as ET
 
 import numpy as np
-from scipy.linalg import cholesky, solve_triangular
+from scipy.linalg import cho_factor, cho_solve
 from scipy.linalg.lapack import dgesv
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.multibody.parsing import Parser
@@ -72,20 +72,23 @@ MAX_CONDITION = 1e10
 """Largest condition number (1-norm estimate) of the dependent block
 J_r,d the chosen partition may reach before it is declared degenerate and
 re-chosen."""
-NEAR_SINGULAR = 1e-2
+APPROACH = 1e-1
 """A KKT system whose LU pivot ratio (smallest / largest) falls below this
-fraction of the largest ratio seen with the partition is near a singular
-configuration: its derivative is taken at the state projected onto the
-closures (``ClosedChain.derivatives``). The lift's ratio varies by 20 %
-along its travel; the N four-bar's falls as the distance to its flat
-position, by 1e-2 at about 0.005 rad from it."""
-PIVOT_RATIO = 1e-10
-"""A projected state whose KKT pivot ratio is below this fraction of the
-reference is solved by the rank-revealing solve (its condition number is
-then about 1e10 times the regular one)."""
+fraction of the largest ratio seen approaches a singular configuration
+(``ClosedChain.approaching``): the N four-bar's falls in proportion to its
+distance to the flat position, by 1e-1 at about 0.05 rad from it."""
+RELEASE = 1e-4
+"""Near a singular configuration a closure direction whose singular value
+(of J M^-1/2, relative to the largest) falls below this is released: the
+augmented Lagrangian's penalty and the projections' damping are scaled so
+that it no longer holds the motion (see ``ClosedChain.derivatives``)."""
+AL_ITERATIONS = 4
+"""Augmented Lagrangian iterations per evaluation: each divides the
+closures' acceleration residual by (sigma / (RELEASE sigma_max))^2 (1e-8
+at a regular configuration)."""
 RANK_TOLERANCE = 1e-10
-"""Singular values below this fraction of the largest count as zero in
-the rank-revealing solve and the minimum-norm projection."""
+"""Singular values below this fraction of the largest count as zero where
+the initial configuration is solved (``ClosedChain.close``)."""
 
 
 class ClosureError(UserError):
@@ -117,10 +120,15 @@ class ClosedChain:
     """A continuous MultibodyPlant from ``sdf_text`` with its ball closures
     as exact constraints (see the module docstring). ``gravity``: the
     vertical gravity (m/s^2), default Drake's. ``default_positions``: q of
-    the initial configuration (default: the SDF's, projected)."""
+    the initial configuration (default: the SDF's, projected).
+    ``singular_passages``: watch for singular configurations and pass them
+    (``derivatives``); off, the KKT system of the partition's rows is
+    solved everywhere (the lift's model: its stroke keeps the scissor away
+    from its flat position, and its KKT pivots vary by a factor 14 along
+    the travel, which would look like an approach)."""
 
     def __init__(self, sdf_text: str, gravity: float | None = None,
-                 default_positions=None):
+                 default_positions=None, singular_passages: bool = True):
         plant = self.plant = MultibodyPlant(0.0)
         try:
             Parser(plant).AddModelsFromString(sdf_text, "sdf")
@@ -204,13 +212,13 @@ class ClosedChain:
         """q of the SDF's own configuration (all joints at zero)."""
         q = (self.sdf_positions if default_positions is None
              else np.array(default_positions, float))
-        self._counts = {"partitions": 0, "projected_evaluations": 0,
-                        "rank_revealing_solves": 0,
-                        "minimum_norm_projections": 0}
-        self._pivot_reference = self._rcond_reference = 0.0
+        self._counts = {"partitions": 0,
+                        "augmented_lagrangian_evaluations": 0,
+                        "damped_projections": 0}
+        self._pivot_reference = self._sigma_reference = 0.0
+        self._approach = 1.0
+        self.singular_passages = singular_passages
         self.repartition(q)
-        size = self.n_v + self.partition.rank
-        self._kkt = np.zeros((size, size))
         q, _ = self._check_closes(q)
         self.default_positions = q
 
@@ -338,22 +346,29 @@ class ClosedChain:
         (see the module docstring)."""
         return self.derivatives(x, u, T)[self.n_q:]
 
-    def derivatives(self, x, u, T=float, projected=False):
+    def derivatives(self, x, u, T=float):
         """x' = [q'; v'] of the closed chain at state x = [q; v] under
         actuation u: q' = v and v' from the KKT system on the partition's
         rows (see the module docstring).
 
-        Near a singular configuration (the KKT's smallest LU pivot, relative
-        to its largest, fallen by ``NEAR_SINGULAR`` from the largest ratio
-        seen with the partition) x is first projected onto the closures
-        and x' is that of the projected state: off the closures, the
-        rows that are about to vanish turn the state's small drift into
-        accelerations of drift / sigma (sigma: the vanishing singular
-        value) that can throw the motion onto another branch of the
-        configuration space; on them, the accelerations are the motion's
-        own. Where the projected state's system is degenerate as well
-        (pivot ratio below ``PIVOT_RATIO`` of the reference), the
-        rank-revealing solve."""
+        Approaching a singular configuration (the KKT's smallest LU pivot,
+        relative to its largest, below ``APPROACH`` of the largest ratio
+        seen) v' comes instead from all the closure rows by the augmented
+        Lagrangian method (Bayo and Ledesma, "Augmented Lagrangian and
+        mass-orthogonal projection methods for constrained multibody
+        dynamics", Nonlinear Dynamics 9, 1996), at the acceleration level:
+
+            (M + a J^T J) v'_k = tau - J^T l_k - a J^T b,
+            l_k+1 = l_k + a (J v'_k + b),
+
+        with the penalty a = m / (RELEASE sigma_max)^2 (m: the largest
+        diagonal entry of M, sigma_max: J's largest singular value at the
+        partition's choice). Where the closures' singular values are
+        regular the iterations converge to the KKT solution (by 1e-8 each);
+        where one vanishes (the singular configuration: two branches of
+        the configuration space cross) its direction is released smoothly
+        instead of turning the state's drift into accelerations of
+        drift / sigma, which throw the motion onto the other branch."""
         plant, context = self._plant_context(T, x=x)
         M = plant.CalcMassMatrix(context)
         v = x[self.n_q:]
@@ -369,42 +384,47 @@ class ClosedChain:
             return np.concatenate(
                 [v, solve(K, np.concatenate([tau, -bias_r]))[:n]])
         K = self._kkt                    # its lower right block stays zero
-        if K.shape[0] != n + m:          # the partition was re-chosen
-            K = self._kkt = np.zeros((n + m, n + m))
         K[:n, :n], K[:n, n:], K[n:, :n] = M, J_r.T, J_r
         # LAPACK's dgesv directly: numpy's solve costs 4 us more per call, a
         # tenth of an evaluation here. Its LU's pivots tell a system that
-        # is degenerating (a singular configuration ahead, or rows the
-        # partition no longer suits) at no cost.
+        # is degenerating at no cost.
         lu, _, solution, info = dgesv(K, np.concatenate([tau, -bias_r]))
         pivots = np.abs(np.diag(lu))
         ratio = 0.0 if info else pivots.min() / pivots.max()
-        reference = self._pivot_reference
-        if projected:
-            if ratio <= PIVOT_RATIO * reference:
-                return np.concatenate([v, self._rank_revealing_solve(M, tau)])
+        if not self.singular_passages:
             return np.concatenate([v, solution[:n]])
-        if ratio >= NEAR_SINGULAR * reference:
-            self._pivot_reference = max(reference, ratio)
+        self._pivot_reference = max(self._pivot_reference, ratio)
+        self._approach = ratio / self._pivot_reference
+        if self._approach >= APPROACH:
             return np.concatenate([v, solution[:n]])
-        self._counts["projected_evaluations"] += 1
-        q, v, _ = self.project(x[:self.n_q], v)
-        return self.derivatives(np.concatenate([q, v]), u, projected=True)
+        return np.concatenate([v, self._augmented_lagrangian(M, tau)])
 
-    def _rank_revealing_solve(self, M, tau):
-        """v' from the KKT system on *all* the closure rows, by the
-        least-squares solve that drops its singular values below
-        ``RANK_TOLERANCE`` of the largest: the accelerations where the
-        closure Jacobian has lost rank (the dropped directions follow the
-        dynamics alone), with the minimum-norm multipliers. At the state
-        already set in the plant's float context."""
-        self._counts["rank_revealing_solves"] += 1
+    def approaching(self) -> bool:
+        """Whether the last derivative evaluated approached a singular
+        configuration (``derivatives``). Then every step's end is
+        projected, speeds included (``project``): the velocity equations'
+        residual r = J v, left alone, stays constant along the motion, and
+        as the singular value sigma of the closing rows vanishes it becomes
+        a speed r / sigma along the branch that crosses."""
+        return self._approach < APPROACH
+
+    def _penalty(self, M) -> float:
+        return float(np.abs(np.diag(M)).max()) / (
+            RELEASE * self._sigma_reference) ** 2
+
+    def _augmented_lagrangian(self, M, tau):
+        """v' by ``AL_ITERATIONS`` augmented Lagrangian iterations on all
+        the closure rows (``derivatives``), at the state already set in
+        the plant's float context."""
+        self._counts["augmented_lagrangian_evaluations"] += 1
         J, bias = self.jacobian(with_bias=True)
-        n, m = self.n_v, len(J)
-        K = np.zeros((n + m, n + m))
-        K[:n, :n], K[:n, n:], K[n:, :n] = M, J.T, J
-        return np.linalg.lstsq(K, np.concatenate([tau, -bias]),
-                               rcond=RANK_TOLERANCE)[0][:n]
+        a = self._penalty(M)
+        factor = cho_factor(M + a * J.T @ J)
+        lam = np.zeros(len(J))
+        for _ in range(AL_ITERATIONS):
+            vdot = cho_solve(factor, tau - J.T @ (lam + a * bias))
+            lam += a * (J @ vdot + bias)
+        return vdot
 
     def closure_forces(self, x, u) -> np.ndarray:
         """(n_closures, 3): the force each closure applies to its body A
@@ -425,49 +445,45 @@ class ClosedChain:
 
     def _dependent_factor(self, J):
         """The LU of the partition's dependent block J_r,d, or None where
-        it is degenerate or near a singular configuration: its reciprocal
-        condition number (1-norm estimate) below ``NEAR_SINGULAR`` of the
-        largest seen, or its condition number above ``MAX_CONDITION``."""
+        it is degenerate (condition number above ``MAX_CONDITION``)."""
         part = self.partition
         factor = lu_factor(np.ascontiguousarray(
             J[np.ix_(part.independent_rows, part.dependent_coordinates)]))
-        rcond = factor[2]
-        self._rcond_reference = max(self._rcond_reference, rcond)
-        if rcond * MAX_CONDITION <= 1.0:
-            return None
-        return factor
-
-    def _near_singular(self, factor) -> bool:
-        return factor[2] < NEAR_SINGULAR * self._rcond_reference
+        return factor if factor[2] * MAX_CONDITION > 1.0 else None
 
     def repartition(self, q) -> None:
         """Re-chooses the partition at configuration ``q`` (Gaussian
         elimination with full pivoting, as at the start)."""
-        self.partition = partition(self.jacobian(q), tolerance=1e-9)
+        J = self.jacobian(q)
+        self.partition = partition(J, tolerance=1e-9)
         self._counts["partitions"] += 1
+        self._sigma_reference = max(self._sigma_reference,
+                                    float(np.linalg.norm(J, 2)))
+        size = self.n_v + self.partition.rank
+        self._kkt = np.zeros((size, size))
 
     def project(self, q, v, max_iterations: int = 20):
         """Coordinate partitioning: the independent coordinates and speeds
         kept, the dependent ones solved from the independent rows (Newton
         with the Jacobian refreshed, then the velocity constraints).
-
         Where the partition's dependent block degenerates the partition is
-        re-chosen at ``q``. Near a singular configuration no partition
-        will do: two branches of the configuration space cross there, and
-        with its independent coordinates held Newton lands on whichever
-        branch they parametrize, not necessarily the one the motion is on;
-        there the projection is the minimum-norm one, to the nearest point
-        (``project_minimum_norm``). Returns (q, v, largest closure gap)."""
+        re-chosen at ``q``; approaching a singular configuration
+        (``approaching``) no partition will do, and the projection is the
+        damped one (``project_damped``). Returns (q, v, largest closure
+        gap)."""
         q, v = np.array(q, float), np.array(v, float)
         if not self.specs:
             return q, v, 0.0
+        if self.approaching():
+            return self.project_damped(q, v, max_iterations)
         J = self.jacobian(q)
         factor = self._dependent_factor(J)
         if factor is None:
             self.repartition(q)
+            J = self.jacobian(q)
             factor = self._dependent_factor(J)
-        if factor is None or self._near_singular(factor):
-            return self.project_minimum_norm(q, v, max_iterations)
+            if factor is None:
+                return self.project_damped(q, v, max_iterations)
         part = self.partition
         rows, dep, ind = (part.independent_rows, part.dependent_coordinates,
                           part.independent_coordinates)
@@ -479,7 +495,7 @@ class ClosedChain:
                 J = self.jacobian(q)
                 factor = self._dependent_factor(J)
                 if factor is None:
-                    return self.project_minimum_norm(q, v, max_iterations)
+                    return self.project_damped(q, v, max_iterations)
             q[dep] -= lu_solve(factor, gaps[rows])
         else:
             gaps = self.gaps(q)
@@ -489,35 +505,33 @@ class ClosedChain:
         v[dep] = -lu_solve(factor, J[np.ix_(rows, ind)] @ v[ind])
         return q, v, float(np.abs(gaps).max())
 
-    def project_minimum_norm(self, q, v, max_iterations: int = 20):
-        """The projection that needs no partition: Gauss-Newton steps of
-        least norm on all the closure rows for q (the singular values
-        below ``RANK_TOLERANCE`` of the largest dropped), then the
-        correction of v onto J v = 0 of least norm in the mass matrix's
-        metric. Returns (q, v, largest closure gap)."""
-        self._counts["minimum_norm_projections"] += 1
+    def project_damped(self, q, v, max_iterations: int = 20):
+        """The projection that needs no partition, in the mass matrix's
+        metric (the mass-orthogonal projections of Bayo and Ledesma):
+        damped Gauss-Newton steps on all the closure rows for q, then the
+        correction of v onto J v = 0, both damped as the augmented
+        Lagrangian's penalty releases (``RELEASE``): a direction whose
+        singular value vanishes is not corrected by gap / sigma. Returns
+        (q, v, largest closure gap)."""
+        self._counts["damped_projections"] += 1
         q, v = np.array(q, float), np.array(v, float)
+        plant, context = self._plant_context(float, q=q)
+
+        def step(J, r):
+            """x minimizing |x|_M^2 + a |J x - r|^2 (a: the penalty)."""
+            M = plant.CalcMassMatrix(context)
+            a = self._penalty(M)
+            return cho_solve(cho_factor(M + a * J.T @ J), a * J.T @ r)
+
         for _ in range(max_iterations):
             gaps = self.gaps(q)
             if np.abs(gaps).max() <= PROJECTION_TOLERANCE:
                 break
-            q -= np.linalg.lstsq(self.jacobian(q), gaps,
-                                 rcond=RANK_TOLERANCE)[0]
+            q -= step(self.jacobian(q), gaps)
         else:
             gaps = self.gaps(q)
         J = self.jacobian(q)
-        plant, context = self._plant_context(float, q=q)
-        try:
-            L = cholesky(plant.CalcMassMatrix(context), lower=True)
-        except np.linalg.LinAlgError:        # massless bodies: Euclidean
-            v -= np.linalg.lstsq(J, J @ v, rcond=RANK_TOLERANCE)[0]
-        else:
-            # In the kinetic energy's metric: the speeds' correction that
-            # changes the kinetic energy least (to second order).
-            J_hat = solve_triangular(L, J.T, lower=True).T     # J L^-T
-            w = L.T @ v
-            w -= np.linalg.lstsq(J_hat, J_hat @ w, rcond=RANK_TOLERANCE)[0]
-            v = solve_triangular(L.T, w)
+        v -= step(J, J @ v)
         return q, v, float(np.abs(gaps).max())
 
     def close(self, q, keep=(), names=(), max_iterations: int = 50):
@@ -657,7 +671,7 @@ def ClosedChainSystem_(T):
                 return EventStatus.DidNothing()
             drift = float(np.abs(self.chain.gaps(x[:n])).max())
             residual = drift
-            if drift >= PROJECTION_THRESHOLD:
+            if drift >= PROJECTION_THRESHOLD or self.chain.approaching():
                 q, v, residual = self.chain.project(x[:n], x[n:])
                 state.get_mutable_continuous_state().SetFromVector(
                     np.concatenate([q, v]))
@@ -719,7 +733,8 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
         probe.Finalize()
         lift_probe = LiftPlant(probe, None, params)
         q0 = lift_probe.consistent_positions(params.physical.initial_height)
-        chain = self.chain = ClosedChain(sdf, params.g, q0)
+        chain = self.chain = ClosedChain(sdf, params.g, q0,
+                                         singular_passages=False)
         if params.friction.coulomb > 0:
             indices = guide_velocity_indices(chain.plant)
             chain.applied_force = lambda v, T: guide_friction(
