@@ -44,11 +44,11 @@ MAX_CHAIN_SAMPLES = 1_000_000
 
 
 def _default_simulator() -> SimulatorConfig:
-    """Third order with error control at relative accuracy 1e-8: the
-    IFToMM problems' high-precision bounds (1e-3 m on A02's B0 over 20 s)
-    with margin; fifth order pays only at tighter accuracies."""
-    return SimulatorConfig(integration_scheme="runge_kutta3", accuracy=1e-8,
-                           max_step_size=0.01)
+    """Fifth order with error control at relative accuracy 1e-8 and steps
+    of at most 0.05 s: the IFToMM problems' high-precision bound (1e-3 m on
+    A02's B0 over 20 s) is met from accuracy 1e-6 on (4e-4 m there)."""
+    return SimulatorConfig(integration_scheme="runge_kutta5", accuracy=1e-8,
+                           max_step_size=0.05)
 
 
 @dataclass

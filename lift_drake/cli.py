@@ -735,8 +735,8 @@ def build_parser() -> argparse.ArgumentParser:
     chain.add_argument("--scheme", default="runge_kutta5",
                        help="Drake's integration scheme (default "
                        "runge_kutta5)")
-    chain.add_argument("--max-step", type=_finite_float, default=0.01,
-                       help="largest step, s (default 0.01)")
+    chain.add_argument("--max-step", type=_finite_float, default=0.05,
+                       help="largest step, s (default 0.05)")
     chain.add_argument("--position", action="append", metavar="JOINT=VALUE",
                        help="an initial joint position (rad or m; the "
                        "others are solved so that the closures hold)")

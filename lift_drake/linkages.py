@@ -3,7 +3,8 @@
 The IFToMM library of multibody benchmarks (Gonzalez, Dopico, Lugris,
 Cuadrado, "A benchmarking system for MBS simulation software: problem
 standardization and performance measurement", Multibody System Dynamics
-15, 2006; the problems' specifications are published with the library)
+16 (2006) 179-190; the problems' specifications are published with the
+library)
 poses mechanisms that break the assumptions closed-chain solvers like to
 make. They are written here in the project's own SDF, with the tree joints
 a MultibodyPlant needs and the loops closed by ``drake:ball_constraint``

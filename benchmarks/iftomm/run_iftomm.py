@@ -1,12 +1,13 @@
 """The IFToMM multibody benchmark problems on lift_drake's closed chain.
 
     python benchmarks/iftomm/run_iftomm.py [--windows 10 20 40]
-        [--duration 20] [--accuracy 1e-8] [--out benchmarks/iftomm/results]
+        [--duration 20] [--accuracy 1e-6] [--out benchmarks/iftomm/results]
         [--baseline DIR]
 
 The problems are written as SDF by ``lift_drake.linkages`` (copies land in
 --out) and integrated by ``lift_drake.chain.simulate_chain`` (Runge-Kutta
-5 with error control, closures projected after every step):
+5 with error control, steps of at most 0.05 s, closures projected after
+every step):
 
 - A01, the simple pendulum, 1 kg on a massless 1 m bar released
   horizontal: its period against the closed form 4 sqrt(L/g) K(1/2);
@@ -52,7 +53,7 @@ HIGH_PRECISION = 1e-3
 def _config(duration, accuracy, **kwargs):
     return ChainConfig(duration=duration, gravity=G, simulator=SimulatorConfig(
         integration_scheme="runge_kutta5", accuracy=accuracy,
-        max_step_size=0.01), **kwargs)
+        max_step_size=0.05), **kwargs)
 
 
 def _timed(sdf, config):
@@ -160,7 +161,8 @@ def lift_b1(checkout=None):
 
 def markdown(results) -> str:
     lines = ["# IFToMM benchmark problems on lift_drake's closed chain", "",
-             f"Accuracy {results['accuracy']:g} (Runge-Kutta 5), "
+             f"Accuracy {results['accuracy']:g} for A02 (1e-10 for A01 and "
+             f"A04; Runge-Kutta 5, steps of at most 0.05 s), "
              f"{results['machine']}.", "",
              "| problem | wall (s) | steps | evaluations | energy drift "
              "| largest closure gap (m) | other |",
@@ -203,7 +205,7 @@ def main(argv=None):
     parser.add_argument("--windows", type=int, nargs="+",
                         default=[10, 20, 40])
     parser.add_argument("--duration", type=float, default=20.0)
-    parser.add_argument("--accuracy", type=float, default=1e-8)
+    parser.add_argument("--accuracy", type=float, default=1e-6)
     parser.add_argument("--out", type=Path, default=HERE / "results")
     parser.add_argument("--baseline", help="another checkout for the "
                         "lift's before/after")

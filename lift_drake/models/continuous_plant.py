@@ -17,8 +17,11 @@ It is rank deficient, so the rows r are chosen once, at the
 initial configuration, by Gaussian elimination with full pivoting
 (``linalg.partition``), which also splits the coordinates into dependent
 ones (a pivot each) and independent ones (the lift: one). The choice is
-checked at every projection: the dependent block's condition number must
-stay below ``MAX_CONDITION``.
+checked at every projection: where the dependent block's condition number
+exceeds ``MAX_CONDITION`` the partition is chosen again there. Near a
+singular configuration, where J itself loses rank, the accelerations come
+from an augmented Lagrangian on all rows and the projections are damped
+(``ClosedChain.derivatives``, ``ClosedChain.project_damped``).
 
 Drift: after every integration step that leaves a closure gap above
 ``PROJECTION_THRESHOLD`` the state is projected back onto the closures by
