@@ -5,11 +5,14 @@ The SDF plant draws itself live (``build_diagram(scenario, meshcat)``).
 that recorded ``plant_positions`` (the SAP and the continuous plant) with
 its own coordinates, the others in the consistent configuration of the
 run's platform height h(t); so a meshcat recording
-(``Meshcat.StaticHtml()``) can be saved for every model.
+(``Meshcat.StaticHtml()``) can be saved for every model. A lift on
+cylinders has them drawn between their pins (``CylinderDrawing``).
 """
 
 import numpy as np
-from pydrake.geometry import MeshcatVisualizer, MeshcatVisualizerParams
+from pydrake.geometry import (Cylinder, MeshcatVisualizer,
+                              MeshcatVisualizerParams, Rgba)
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 
 from lift_drake.models.plant import AddLiftPlant
@@ -55,6 +58,65 @@ def frame_lift(meshcat, lift) -> None:
                           / np.linalg.norm(direction), target)
 
 
+CYLINDER_PATH = "lift_drake/cylinders"
+"""Where the cylinders are drawn in meshcat's scene tree."""
+CYLINDER_COLOR = Rgba(0.15, 0.35, 0.75, 1.0)
+ROD_COLOR = Rgba(0.75, 0.75, 0.78, 1.0)
+
+
+class CylinderDrawing:
+    """The lift's cylinders (``actuator.type: cylinder``) drawn in meshcat
+    between their pins, as visuals without bodies (the model's cylinder is
+    a massless two-force member, ``mechanism.Actuation``): a barrel from the
+    ground pin G of the cylinder's closed length, and a rod from the bar's
+    pin P toward G that reaches into the barrel at the full stroke. Radii
+    scale with the closed length (barrel 1/25 of it, rod half the
+    barrel). ``update`` places them for the plant's configuration."""
+
+    def __init__(self, meshcat, lift):
+        from lift_drake.mechanism import lift_mechanism
+
+        self.meshcat, self.params = meshcat, lift.params
+        actuator = lift.params.actuator
+        self.cylinders = []
+        if actuator.type != "cylinder":
+            return
+        mechanism = lift_mechanism(lift.params)
+        plant = lift.plant
+        closed, stroke = (actuator.closed_length,
+                          actuator.open_length - actuator.closed_length)
+        self.barrel = closed
+        self.rod = min(stroke + 0.1 * closed, closed)
+        radius = closed / 25
+        for k, actuation in enumerate(mechanism.actuators):
+            body = plant.GetBodyByName(
+                mechanism.bodies[actuation.body - 1].name)
+            path = f"{CYLINDER_PATH}/{k}"
+            meshcat.SetObject(f"{path}/barrel", Cylinder(radius, closed),
+                              CYLINDER_COLOR)
+            meshcat.SetObject(f"{path}/rod", Cylinder(radius / 2, self.rod),
+                              ROD_COLOR)
+            self.cylinders.append(
+                (path, body, np.reshape(actuation.point, (3, 1)),
+                 np.asarray(actuation.anchor, float)))
+
+    def update(self, plant, plant_context, time=None) -> None:
+        """Places every cylinder for the configuration in
+        ``plant_context``; with ``time``, as a frame of the recording."""
+        for path, body, point, anchor in self.cylinders:
+            P = plant.CalcPointsPositions(plant_context, body.body_frame(),
+                                          point, plant.world_frame())[:, 0]
+            line = P - anchor
+            unit = line / np.linalg.norm(line)
+            R = RotationMatrix.MakeFromOneVector(unit, 2)  # its axis: z
+            for part, start, sign, length in (
+                    ("barrel", anchor, 1.0, self.barrel),
+                    ("rod", P, -1.0, self.rod)):
+                centre = start + sign * unit * length / 2
+                self.meshcat.SetTransform(f"{path}/{part}",
+                                          RigidTransform(R, centre), time)
+
+
 def animate(result, meshcat, frame_rate: float = 30.0) -> int:
     """Records ``result`` (a RunResult) into ``meshcat`` at ``frame_rate``
     frames per second of simulated time; returns the number of frames."""
@@ -80,12 +142,14 @@ def animate(result, meshcat, frame_rate: float = 30.0) -> int:
         frames = [lift.consistent_positions(h)
                   for h in np.interp(times, result.time, result["h"])]
     frame_lift(meshcat, result.scenario.lift)
+    cylinders = CylinderDrawing(meshcat, lift)
     meshcat.StartRecording(frames_per_second=frame_rate,
                            set_visualizations_while_recording=False)
     for t, q in zip(times, frames):
         context.SetTime(t)
         lift.plant.SetPositions(plant_context, q)
         diagram.ForcedPublish(context)
+        cylinders.update(lift.plant, plant_context, t)
     meshcat.StopRecording()
     meshcat.PublishRecording()
     return len(times)

@@ -35,3 +35,53 @@ def test_the_camera_sees_the_whole_raised_lift(stages):
                 ray = np.array([x, y, z]) - probe.camera
                 angle = np.degrees(np.arccos(ray @ axis / np.linalg.norm(ray)))
                 assert angle < CAMERA_FIELD_OF_VIEW / 2
+
+
+class SceneProbe:
+    """Stands in for Meshcat: keeps the objects and transforms it is
+    given."""
+
+    def __init__(self):
+        self.objects, self.transforms = {}, {}
+
+    def SetObject(self, path, shape, rgba):
+        self.objects[path] = shape
+
+    def SetTransform(self, path, X, time=None):
+        self.transforms[path] = X
+
+
+def test_the_cylinders_are_drawn_between_their_pins():
+    """N3_cylinder at 2 m: each cylinder's barrel starts at its ground pin
+    G and its rod ends at its bar pin P, both along P - G, and |P - G| is
+    the actuator's length l(theta) (the cylinder's closed form,
+    ActuatorConfig.kinematics)."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from lift_drake.models.plant import AddLiftPlant
+    from lift_drake.visualization import CYLINDER_PATH, CylinderDrawing
+
+    params = load_scenario("N3_cylinder").lift
+    lift = AddLiftPlant(DiagramBuilder(), params)
+    context = lift.plant.CreateDefaultContext()
+    lift.plant.SetPositions(context, lift.consistent_positions(2.0))
+    probe = SceneProbe()
+    drawing = CylinderDrawing(probe, lift)
+    drawing.update(lift.plant, context)
+    actuator = params.actuator
+    length = actuator.kinematics(params, params.theta_of_height(2.0))[0]
+    assert len(drawing.cylinders) == 2           # one per pantograph
+    for k, (_, _, _, anchor) in enumerate(drawing.cylinders):
+        barrel = probe.transforms[f"{CYLINDER_PATH}/{k}/barrel"]
+        rod = probe.transforms[f"{CYLINDER_PATH}/{k}/rod"]
+        axis = barrel.rotation().matrix()[:, 2]
+        start = barrel.translation() - axis * actuator.closed_length / 2
+        end = rod.translation() + axis * drawing.rod / 2
+        # Kinematics to round-off: the pins' positions from the plant.
+        assert np.allclose(start, anchor, atol=1e-12)
+        assert np.linalg.norm(end - anchor) == pytest.approx(length,
+                                                             abs=1e-9)
+        assert np.allclose(rod.rotation().matrix()[:, 2], axis, atol=1e-12)
+    # A roller lift has none.
+    roller = AddLiftPlant(DiagramBuilder(), load_scenario("B1").lift)
+    assert CylinderDrawing(SceneProbe(), roller).cylinders == []
