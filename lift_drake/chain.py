@@ -75,6 +75,10 @@ class ChainConfig:
     frame, m); their world positions and velocities are recorded."""
     simulator: SimulatorConfig = field(default_factory=_default_simulator)
     """Drake's integrator settings (scheme, accuracy, largest step)."""
+    singular_passages: bool = True
+    """Watch for singular configurations and pass them (``ClosedChain.
+    derivatives``); False solves the partition's KKT system everywhere
+    (faster where the mechanism never comes near one)."""
 
 
 @dataclass
@@ -192,9 +196,9 @@ def initial_state(chain: ClosedChain, positions: dict, velocities: dict):
 def simulate_chain(sdf_text: str, config: ChainConfig | None = None,
                    applied_force=None) -> ChainRun:
     """Integrates the closed chain of ``sdf_text`` (see the module
-    docstring). ``applied_force``: a function (v, scalar type) ->
-    generalized forces added to the plant's (``ClosedChain.
-    applied_force``)."""
+    docstring). ``applied_force``: a function (plant, context, v, scalar
+    type) -> generalized forces added to the plant's (``ClosedChain.
+    applied_force``; ``linkages.andrews_forces`` is one)."""
     from lift_drake.scenario import check_simulator_config
 
     config = config or ChainConfig()
@@ -207,7 +211,8 @@ def simulate_chain(sdf_text: str, config: ChainConfig | None = None,
         raise UserError(
             f"duration / sample_period = {samples - 1} samples: at most "
             f"{MAX_CHAIN_SAMPLES - 1} (raise sample_period)")
-    chain = ClosedChain(sdf_text, gravity=config.gravity)
+    chain = ClosedChain(sdf_text, gravity=config.gravity,
+                        singular_passages=config.singular_passages)
     chain.applied_force = applied_force
     plant = chain.plant
     tracked = {}

@@ -12,7 +12,7 @@
     lift-drake design [LIFT]               Section 4 design summary
     lift-drake statics [LIFT] [--heights H ...] [--out DIR]  eq. 39 and stroke
     lift-drake stability SCENARIO [--out DIR]   tipping on the chassis
-    lift-drake chain SDF|A01|A02|A04 [--duration T] [--velocity J=V ...]
+    lift-drake chain SDF|A01..A04 [--duration T] [--velocity J=V ...]
                      [--point NAME=BODY:X,Y,Z ...] [--out DIR]
                                            any linkage's closed chain
     lift-drake write-sdf [LIFT] [--out FILE]
@@ -173,8 +173,9 @@ def _cmd_stability(args) -> None:
 
 
 EXAMPLES = {"A01": "pendulum_sdf", "A02": "n_four_bar_sdf",
-            "A04": "bricard_sdf"}
-"""The IFToMM benchmark problems ``lift-drake chain`` knows by name."""
+            "A03": "andrews_squeezer_sdf", "A04": "bricard_sdf"}
+"""The IFToMM benchmark problems ``lift-drake chain`` knows by name (A03
+with its drive and spring, without gravity)."""
 
 
 def _assignments(values, what: str) -> dict:
@@ -217,17 +218,22 @@ def _cmd_chain(args) -> None:
     from lift_drake.io import read_input_file
     from lift_drake.outputs import name_from_stem
 
+    applied_force, gravity, watch = None, args.gravity, True
     if args.sdf in EXAMPLES:
         make = getattr(linkages, EXAMPLES[args.sdf])
         text = make(args.windows) if args.sdf == "A02" else make()
         name = args.sdf
+        if name == "A03":
+            # Its KKT pivots vary by more than 10 along its regular motion.
+            applied_force, gravity, watch = linkages.andrews_forces, 0.0, False
     else:
         path = Path(args.sdf)
         text = read_input_file(path, "SDF file")
         name = name_from_stem(path.stem)
     config = ChainConfig(
         duration=args.duration, sample_period=args.sample_period,
-        gravity=args.gravity, positions=_assignments(args.position,
+        gravity=gravity, singular_passages=watch,
+        positions=_assignments(args.position,
                                                      "position"),
         velocities=_assignments(args.velocity, "velocity"),
         points=_chain_points(args.point),
@@ -236,13 +242,13 @@ def _cmd_chain(args) -> None:
                                   max_step_size=args.max_step))
     with _output(args.out, "chain"):
         started = time.perf_counter()
-        run = simulate_chain(text, config)
+        run = simulate_chain(text, config, applied_force)
         wall = time.perf_counter() - started
         summary = run.summary()
         print(f"{name}: {summary['samples']} samples over "
               f"{summary['duration']:g} s in {wall:.2f} s, "
-              f"{summary['steps']} steps; energy drift "
-              f"{summary['energy_drift']:.2e}, largest closure gap "
+              f"{summary['steps']} steps; mechanical energy's relative "
+              f"change {summary['energy_drift']:.2e}, largest closure gap "
               f"{summary['max_closure_residual']:.2e} m")
         for path in write_chain(args.out, run, name):
             print(f"wrote {path}")
@@ -719,8 +725,8 @@ def build_parser() -> argparse.ArgumentParser:
         "(drake:ball_constraint closures exact): joint histories, energy, "
         "closure gaps as CSV")
     chain.add_argument("sdf", help="an SDF file, or an IFToMM benchmark "
-                       "problem: A01 (pendulum), A02 (N four-bar), A04 "
-                       "(Bricard)")
+                       "problem: A01 (pendulum), A02 (N four-bar), A03 "
+                       "(Andrews' squeezer), A04 (Bricard)")
     chain.add_argument("--windows", type=_positive_int, default=40,
                        help="A02's N (default 40, the benchmark's)")
     chain.add_argument("--duration", type=_finite_float, default=1.0,

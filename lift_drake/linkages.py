@@ -18,6 +18,10 @@ a MultibodyPlant needs and the loops closed by ``drake:ball_constraint``
   1 m and 1 kg; at the horizontal position every window flattens and the
   mobility jumps from 1 to n + 1 (the closure Jacobian loses n of its 2 n
   independent rows).
+- ``andrews_squeezer_sdf`` (A03): Andrews' squeezing mechanism, seven
+  bodies on a 1 mm scale driven by a torque and a spring, with a point
+  shared by four of them (three closures); ``andrews_forces`` applies the
+  drive and the spring.
 - ``bricard_sdf`` (A04): five rods of 1 m and 1 kg on six revolute joints
   whose loop is overconstrained: Grubler's count gives 0 degrees of
   freedom, the axes' arrangement leaves 1 (the closure's 6 rows have rank
@@ -209,3 +213,145 @@ def bricard_sdf(length: float = 1.0, mass: float = 1.0) -> str:
   IFToMM benchmark A04 as a Bricard loop on the edges of a cube: five rods
   of {length:g} m and {mass:g} kg, six revolute joints (Grubler count 0,
   mobility 1).""")
+
+
+ANDREWS = dict(
+    m=(0.04325, 0.00365, 0.02373, 0.00706, 0.07050, 0.00706, 0.05498),
+    I=(2.194e-6, 4.410e-7, 5.255e-6, 5.667e-7, 1.169e-5, 5.667e-7,
+       1.912e-5),
+    xa=-0.06934, ya=-0.00227, xb=-0.03635, yb=0.03273, xc=0.014, yc=0.072,
+    d=0.028, da=0.0115, e=0.02, ea=0.01421, rr=0.007, ra=0.00092,
+    ss=0.035, sa=0.01874, sb=0.01043, sc=0.018, sd=0.02, ta=0.02308,
+    tb=0.00916, u=0.04, ua=0.01228, ub=0.00449, zf=0.02, zt=0.04,
+    fa=0.01421, mom=0.033, c0=4530.0, l0=0.07785,
+    angles=dict(beta=-0.0617138900142764496358948458001, theta=0.0,
+                gamma=0.455279819163070380255912382449,
+                phi=0.222668390165885884674473185609,
+                delta=0.487364979543842550225598953530,
+                omega=-0.222668390165885884674473185609,
+                epsilon=1.23054744454982119249735015568))
+"""Andrews' squeezing mechanism as the IFToMM library and the literature
+give it (G. C. Andrews, "A general re-statement of the laws of dynamics
+based on graph theory", 1977; E. Hairer, G. Wanner, "Solving Ordinary
+Differential Equations II", Springer 1996, Section VII.7; W. Schiehlen,
+"Multibody Systems Handbook", Springer 1990): masses (kg), moments of
+inertia about the centres of mass (kg m^2), the fixed points A, B, C and
+the bodies' dimensions (m), the drive's torque ``mom`` (N m), the spring's
+stiffness ``c0`` (N/m) and free length ``l0`` (m), and the consistent
+initial angles (rad; at rest)."""
+
+
+def _e(angle):
+    return np.array([math.cos(angle), math.sin(angle), 0.0])
+
+
+def _n(angle):
+    return np.array([math.sin(angle), -math.cos(angle), 0.0])
+
+
+def andrews_points() -> dict:
+    """The squeezer's joints and centres of mass at its initial angles, in
+    the x-y plane (its plane; it has no gravity): O the crank's pivot, P
+    the crank's tip, E the point bodies 2, 3, 4 and 6 share, B, A the
+    fixed pivots, H the joint of bodies 5 and 4, G the joint of bodies 7
+    and 6, D the spring's point on body 3, and the centres c1..c7."""
+    p = ANDREWS
+    a = p["angles"]
+    beta, theta, gamma = a["beta"], a["theta"], a["gamma"]
+    phi, delta, omega, eps = a["phi"], a["delta"], a["omega"], a["epsilon"]
+    O = np.zeros(3)
+    A = np.array([p["xa"], p["ya"], 0.0])
+    B = np.array([p["xb"], p["yb"], 0.0])
+    P = p["rr"] * _e(beta)
+    E = P - p["d"] * _e(beta + theta)
+    H = A + p["zt"] * _e(delta)
+    G = A + p["u"] * _n(eps)
+    return dict(
+        O=O, A=A, B=B, P=P, E=E, H=H, G=G,
+        C=np.array([p["xc"], p["yc"], 0.0]),
+        D=B + p["sd"] * _e(gamma) + p["sc"] * _n(gamma),
+        c1=p["ra"] * _e(beta), c2=P - p["da"] * _e(beta + theta),
+        c3=B + p["sa"] * _e(gamma) + p["sb"] * _n(gamma),
+        c4=H + (p["e"] - p["ea"]) * _n(phi + delta),
+        c5=A + p["ta"] * _e(delta) + p["tb"] * _n(delta),
+        c6=G + (p["zf"] - p["fa"]) * _e(omega + eps),
+        c7=A + p["ua"] * _n(eps) + p["ub"] * _e(eps))
+
+
+def andrews_squeezer_sdf() -> str:
+    """A03, Andrews' squeezing mechanism (``ANDREWS``), in the x-y plane
+    with the joints' axes along z: body 1 (the crank, angle beta) on O,
+    body 2 (theta, relative to 1) on its tip P, body 3 (gamma) on B, body
+    5 (delta) and body 7 (epsilon) on A, body 4 (phi, relative to 5) on H,
+    body 6 (omega, relative to 7) on G. Bodies 2, 3, 4 and 6 share the
+    point E: body 2's E is held to the others' by three balls (6
+    independent rows of 9, the plane's z rows vanishing): 7 coordinates,
+    one degree of freedom. Every body's frame is at its centre of mass;
+    its only moment that matters is the one about z. Run it with
+    ``andrews_forces`` and no gravity."""
+    p, x = ANDREWS, andrews_points()
+    links = ""
+    for k in range(7):
+        inertia = p["I"][k]
+        links += _link(f"body_{k + 1}", x[f"c{k + 1}"], RotationMatrix(),
+                       p["m"][k], (inertia, inertia, inertia))
+    Z = (0.0, 0.0, 1.0)
+    joints = "".join(
+        _joint(name, "revolute", parent, child, x[point], Z)
+        for name, parent, child, point in (
+            ("beta", "ground", "body_1", "O"),
+            ("theta", "body_1", "body_2", "P"),
+            ("gamma", "ground", "body_3", "B"),
+            ("delta", "ground", "body_5", "A"),
+            ("phi", "body_5", "body_4", "H"),
+            ("epsilon", "ground", "body_7", "A"),
+            ("omega", "body_7", "body_6", "G")))
+    balls = "".join(_ball("body_2", x["E"] - x["c2"], f"body_{k}",
+                          x["E"] - x[f"c{k}"]) for k in (3, 4, 6))
+    return _model("andrews_squeezer", links + joints + balls, """
+  IFToMM benchmark A03, Andrews' squeezing mechanism: seven bodies in the
+  x-y plane, no gravity; drive (a torque on body 1) and spring (from body
+  3's point D to the fixed point C) applied by lift_drake.linkages.
+  andrews_forces.""")
+
+
+def andrews_spring(plant, context):
+    """(length l, D - C (world), the spring's point D's Jacobian J_D):
+    the spring from D on body 3 to the fixed point C at the state in
+    ``context`` (float)."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    x = andrews_points()
+    body = plant.GetBodyByName("body_3")
+    frame, world = body.body_frame(), plant.world_frame()
+    local = (x["D"] - x["c3"]).reshape(3, 1)
+    D = plant.CalcPointsPositions(context, frame, local, world)[:, 0]
+    J = plant.CalcJacobianTranslationalVelocity(
+        context, JacobianWrtVariable.kV, frame, local, world, world)
+    line = D - x["C"]
+    return float(np.linalg.norm(line)), line, J
+
+
+def andrews_forces(plant, context, v, T=float):
+    """The squeezer's applied generalized forces (``ClosedChain.
+    applied_force``): the drive's constant torque ``mom`` on the crank's
+    angle beta, and the spring c0 (l - l0) pulling D toward C, J_D^T F
+    with F = -c0 (l - l0) (D - C) / l. Float only."""
+    if T is not float:
+        raise NotImplementedError("andrews_forces takes float states only")
+    p = ANDREWS
+    length, line, J = andrews_spring(plant, context)
+    tau = -p["c0"] * (length - p["l0"]) / length * (J.T @ line)
+    beta = plant.GetJointByName("beta").velocity_start()
+    tau[beta] += p["mom"]
+    return tau
+
+
+def andrews_work(plant, context, beta_0: float) -> float:
+    """The spring's energy minus the drive's work since beta_0 (J): with
+    the kinetic energy, a constant of the motion (the squeezer has no
+    gravity and no dissipation)."""
+    p = ANDREWS
+    length, _, _ = andrews_spring(plant, context)
+    beta = plant.GetJointByName("beta").get_angle(context)
+    return 0.5 * p["c0"] * (length - p["l0"])**2 - p["mom"] * (beta - beta_0)

@@ -11,7 +11,9 @@ from scipy.integrate import solve_ivp
 from scipy.special import ellipk
 
 from lift_drake.chain import ChainConfig, simulate_chain
-from lift_drake.linkages import bricard_sdf, n_four_bar_sdf, pendulum_sdf
+from lift_drake.linkages import (ANDREWS, andrews_forces,
+                                 andrews_squeezer_sdf, andrews_work,
+                                 bricard_sdf, n_four_bar_sdf, pendulum_sdf)
 from lift_drake.models.continuous_plant import ClosedChain
 
 G = 9.81
@@ -96,3 +98,81 @@ def test_a04_bricard_is_overconstrained_and_conserves_energy():
 def test_n_four_bar_needs_a_window():
     with pytest.raises(ValueError, match="n = 0"):
         n_four_bar_sdf(0)
+
+
+# The reference solution of Andrews' squeezer at t = 0.03 s, computed by
+# its authors with RADAU5 at tolerance 1e-14 (F. Mazzia, C. Magherini,
+# "Test Set for Initial Value Problem Solvers", University of Bari,
+# release 2.4, 2008, problem "Andrews' squeezing mechanism"; the same
+# values in Hairer and Wanner's Solving ODEs II, Section VII.7).
+ANDREWS_AT_30_MS = dict(
+    beta=15.81077119629904, theta=-15.75637105984298,
+    gamma=0.04082224013073101, phi=-0.5347301163226948,
+    delta=0.5244099658805304, omega=0.5347301163226948,
+    epsilon=1.048080741042263)
+
+
+def test_a03_andrews_squeezer_balances_its_energy():
+    """30 ms of the squeezer (7 bodies, 3 closures of rank 6 on 7
+    coordinates, the crank driven by a torque against a spring): the
+    kinetic energy plus the spring's minus the drive's work stays
+    constant, and the angles end where the published reference puts
+    them."""
+    chain = ClosedChain(andrews_squeezer_sdf(), gravity=0.0)
+    assert chain.jacobian(chain.default_positions).shape == (9, 7)
+    assert chain.partition.rank == 6
+    # The plant's mass matrix in the seven angles is the published one
+    # (Hairer and Wanner, Section VII.7), to round-off.
+    p, a = ANDREWS, ANDREWS["angles"]
+    m, inertia = p["m"], p["I"]
+    e, zf = p["e"] - p["ea"], p["zf"] - p["fa"]
+    published = {
+        ("beta", "beta"): m[0] * p["ra"]**2 + m[1] * (
+            p["rr"]**2 - 2 * p["da"] * p["rr"] * math.cos(a["theta"])
+            + p["da"]**2) + inertia[0] + inertia[1],
+        ("theta", "beta"): m[1] * (p["da"]**2 - p["da"] * p["rr"]
+                                   * math.cos(a["theta"])) + inertia[1],
+        ("gamma", "gamma"): m[2] * (p["sa"]**2 + p["sb"]**2) + inertia[2],
+        ("delta", "phi"): m[3] * (e**2 + p["zt"] * e * math.sin(a["phi"]))
+        + inertia[3],
+        ("delta", "delta"): m[3] * (p["zt"]**2 + 2 * p["zt"] * e
+                                    * math.sin(a["phi"]) + e**2)
+        + m[4] * (p["ta"]**2 + p["tb"]**2) + inertia[3] + inertia[4],
+        ("epsilon", "omega"): m[5] * (zf**2 - p["u"] * zf
+                                      * math.sin(a["omega"])) + inertia[5],
+        ("epsilon", "epsilon"): m[5] * (zf**2 - 2 * p["u"] * zf
+                                        * math.sin(a["omega"]) + p["u"]**2)
+        + m[6] * (p["ua"]**2 + p["ub"]**2) + inertia[5] + inertia[6]}
+    plant, context = chain._plant_context(float, q=chain.sdf_positions)
+    M = plant.CalcMassMatrix(context)
+    index = {n.removesuffix("_q"): k for k, n in enumerate(
+        plant.GetPositionNames(add_model_instance_prefix=False))}
+    for (i, j), value in published.items():
+        assert M[index[i], index[j]] == pytest.approx(value, rel=1e-12)
+    config = _config(0.03, 1e-8, sample_period=3e-4)
+    config.simulator.max_step_size = 1e-3
+    # Its KKT pivots vary by more than 10 along this regular motion: the
+    # singular-passage watch would take the slow path throughout.
+    config.singular_passages = False
+    run = simulate_chain(andrews_squeezer_sdf(), config,
+                         applied_force=andrews_forces)
+    plant = chain.plant
+    context = plant.CreateDefaultContext()
+    beta_0 = ANDREWS["angles"]["beta"]
+    balance = []
+    for q, v in zip(run.positions, run.velocities):
+        plant.SetPositionsAndVelocities(context, np.concatenate([q, v]))
+        balance.append(plant.CalcKineticEnergy(context)
+                       + andrews_work(plant, context, beta_0))
+    balance = np.array(balance)
+    # The drive does 0.5 J of work; the balance holds to 9e-11 J (measured;
+    # bound: accuracy 1e-8 relative per step over its ~660 steps).
+    work = ANDREWS["mom"] * np.ptp(run.positions[:, 0])
+    assert work > 0.4
+    assert np.abs(balance - balance[0]).max() < 1e-6 * work
+    names = [n.removesuffix("_q") for n in run.position_names]
+    for k, name in enumerate(names):
+        angle = run.positions[-1, k] + ANDREWS["angles"][name]
+        # Accuracy 1e-8 relative over 15.8 rad of crank: measured 1e-9 rad.
+        assert angle == pytest.approx(ANDREWS_AT_30_MS[name], abs=1e-6)
+    assert run.statistics["max_closure_residual"] <= 1e-9

@@ -17,6 +17,8 @@ every step):
   in that angle, integrated at 1e-12), the energy drift, the closures, the
   wall time and the cost of one derivative evaluation; the IFToMM
   high-precision bound on B0 is 1e-3 m;
+- A03, Andrews' squeezer (driven, no gravity) over 0.03 s: its angles
+  against the published reference at 0.03 s;
 - A04, the Bricard loop (overconstrained: 6 closure rows of rank 4 on 5
   coordinates): energy drift and closures over 10 s;
 - the lift's continuous plant on case B1 (10 s), here and with
@@ -120,6 +122,31 @@ def a02(n, duration, accuracy):
             "energy_drift": run.energy_drift, **run.statistics}
 
 
+ANDREWS_AT_30_MS = dict(
+    beta=15.81077119629904, theta=-15.75637105984298,
+    gamma=0.04082224013073101, phi=-0.5347301163226948,
+    delta=0.5244099658805304, omega=0.5347301163226948,
+    epsilon=1.048080741042263)
+"""The squeezer's published reference at 0.03 s (Mazzia and Magherini's
+test set; tests/test_linkages.py)."""
+
+
+def a03(accuracy):
+    config = _config(0.03, accuracy, sample_period=3e-4)
+    config.simulator.max_step_size = 1e-3
+    config.singular_passages = False
+    started = time.perf_counter()
+    run = simulate_chain(linkages.andrews_squeezer_sdf(), config,
+                         applied_force=linkages.andrews_forces)
+    wall = time.perf_counter() - started
+    angles = linkages.ANDREWS["angles"]
+    error = max(abs(run.positions[-1, k] + angles[n.removesuffix("_q")]
+                    - ANDREWS_AT_30_MS[n.removesuffix("_q")])
+                for k, n in enumerate(run.position_names))
+    return {"wall_s": wall, "angle_error_rad": float(error),
+            "energy_drift": float("nan"), **run.statistics}
+
+
 def a04(accuracy):
     chain = ClosedChain(linkages.bricard_sdf(), gravity=G)
     run, wall, error = _timed(linkages.bricard_sdf(), _config(
@@ -187,6 +214,10 @@ def markdown(results) -> str:
             other += (f"; B0 error {r['b0_error_m']:.1e} m, within 1e-3 m "
                       f"until {r['b0_within_high_precision_until_s']:.2f} s")
         row(f"A02 N = {r['n']}, {r['duration_s']:g} s", r, other)
+    a = results["A03"]
+    row("A03 Andrews' squeezer, 0.03 s (driven: energy n/a)", a,
+        f"angles {a['angle_error_rad']:.1e} rad from the published "
+        "reference")
     a = results["A04"]
     row("A04 Bricard, 10 s", a, f"{a['rows']} rows of rank {a['rank']} on "
         f"{a['coordinates']} coordinates")
@@ -226,6 +257,8 @@ def main(argv=None):
     for n in args.windows:
         results["A02"].append(a02(n, args.duration, args.accuracy))
         print("A02", results["A02"][-1])
+    results["A03"] = a03(1e-8)
+    print("A03", results["A03"])
     results["A04"] = a04(1e-10)
     print("A04", results["A04"])
     results["lift_B1"] = lift_b1()

@@ -202,8 +202,10 @@ class ClosedChain:
         self._spring_q0 = np.array([s.default_nominal_angle()
                                     for s in springs])
         self.applied_force = None
-        """A function (v, T) -> generalized forces added to the plant's
-        (e.g. friction the plant cannot model); None: none."""
+        """A function (plant, context, v, T) -> generalized forces added to
+        the plant's, at the state set in ``context`` of ``plant`` (the
+        plant of scalar T): friction the plant cannot model, a spring
+        between two points the SDF cannot carry; None: none."""
         self._contexts = {float: plant.CreateDefaultContext()}
         self._plants = {float: plant}
         self._frames = {}
@@ -341,7 +343,7 @@ class ClosedChain:
             tau[self._spring_v] -= self._spring_k * (q[self._spring_q]
                                                      - self._spring_q0)
         if self.applied_force is not None:
-            tau = tau + self.applied_force(v, T)
+            tau = tau + self.applied_force(plant, context, v, T)
         return tau
 
     def accelerations(self, x, u, T=float):
@@ -740,8 +742,8 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
                                          singular_passages=False)
         if params.friction.coulomb > 0:
             indices = guide_velocity_indices(chain.plant)
-            chain.applied_force = lambda v, T: guide_friction(
-                v, indices, params.friction)
+            chain.applied_force = lambda plant, context, v, T: \
+                guide_friction(v, indices, params.friction)
         builder = DiagramBuilder()
         dynamics = self._dynamics = builder.AddNamedSystem(
             "closed_chain", ClosedChainSystem(chain))
