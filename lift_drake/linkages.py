@@ -4,9 +4,8 @@ The IFToMM library of multibody benchmarks (Gonzalez, Dopico, Lugris,
 Cuadrado, "A benchmarking system for MBS simulation software: problem
 standardization and performance measurement", Multibody System Dynamics
 16 (2006) 179-190; the problems' specifications are published with the
-library)
-poses mechanisms that break the assumptions closed-chain solvers like to
-make. They are written here in the project's own SDF, with the tree joints
+library) poses mechanisms that break the assumptions closed-chain solvers
+like to make. They are written here in the project's own SDF, with the tree joints
 a MultibodyPlant needs and the loops closed by ``drake:ball_constraint``
 (a revolute closure is two balls on its axis), for
 ``lift_drake.chain.simulate_chain`` and ``lift-drake chain``:
@@ -19,7 +18,7 @@ a MultibodyPlant needs and the loops closed by ``drake:ball_constraint``
   mobility jumps from 1 to n + 1 (the closure Jacobian loses n of its 2 n
   independent rows).
 - ``andrews_squeezer_sdf`` (A03): Andrews' squeezing mechanism, seven
-  bodies on a 1 mm scale driven by a torque and a spring, with a point
+  bodies a few centimetres across, driven by a torque and a spring, with a point
   shared by four of them (three closures); ``andrews_forces`` applies the
   drive and the spring.
 - ``bricard_sdf`` (A04): five rods of 1 m and 1 kg on six revolute joints
@@ -28,11 +27,12 @@ a MultibodyPlant needs and the loops closed by ``drake:ball_constraint``
   4 on 5 coordinates).
 
 Conventions: the benchmarks are planar in x-y with gravity along -y;
-Drake's gravity is along -z, so the planar problems lie in the x-z plane
-here (the benchmarks' y is this z). Every rod is a uniform slender bar of
-square section (side ``ROD_SECTION``); its link frame is at its centre
-with x along it. The benchmarks' reference point names are kept: B0 of
-A02 is the top of the first crank.
+Drake's gravity is along -z, so A01 and A02 lie in the x-z plane here (the
+benchmarks' y is this z); A03, without gravity, keeps its x-y plane. Every
+rod is a uniform bar, of square section ``ROD_SECTION`` in A04 and slender
+in A02; its link frame is at its centre with x along it. The benchmarks'
+reference point names are kept: B0 of A02 is the top of the first
+crank.
 """
 
 import math
@@ -231,14 +231,14 @@ ANDREWS = dict(
                 omega=-0.222668390165885884674473185609,
                 epsilon=1.23054744454982119249735015568))
 """Andrews' squeezing mechanism as the IFToMM library and the literature
-give it (G. C. Andrews, "A general re-statement of the laws of dynamics
-based on graph theory", 1977; E. Hairer, G. Wanner, "Solving Ordinary
-Differential Equations II", Springer 1996, Section VII.7; W. Schiehlen,
-"Multibody Systems Handbook", Springer 1990): masses (kg), moments of
-inertia about the centres of mass (kg m^2), the fixed points A, B, C and
-the bodies' dimensions (m), the drive's torque ``mom`` (N m), the spring's
-stiffness ``c0`` (N/m) and free length ``l0`` (m), and the consistent
-initial angles (rad; at rest)."""
+give it (W. Schiehlen (ed.), "Multibody Systems Handbook", Springer 1990;
+E. Hairer, G. Wanner, "Solving Ordinary Differential Equations II",
+Springer 1996, Section VII.7; F. Mazzia, C. Magherini, "Test Set for
+Initial Value Problem Solvers", University of Bari, 2008): masses (kg),
+moments of inertia about the centres of mass (kg m^2), the fixed points A,
+B, C and the bodies' dimensions (m), the drive's torque ``mom`` (N m), the
+spring's stiffness ``c0`` (N/m) and free length ``l0`` (m), and the
+consistent initial angles (rad; at rest)."""
 
 
 def _e(angle):
