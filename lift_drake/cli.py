@@ -184,16 +184,18 @@ def _assignments(values, what: str) -> dict:
     for text in values or ():
         name, sep, value = text.partition("=")
         try:
-            found[name] = float(value)
+            number = float(value)
         except ValueError:
-            sep = ""
-        if not sep or not name or not math.isfinite(found.get(name, 0.0)):
+            number = math.nan
+        if not sep or not name or not math.isfinite(number):
             raise UserError(f"--{what} {text!r} is invalid: must be "
                             "JOINT=VALUE with a finite number")
+        found[name] = number
     return found
 
 
 def _chain_points(values) -> dict:
+    """{label: (body, (x, y, z))} from NAME=BODY:X,Y,Z arguments."""
     points = {}
     for text in values or ():
         label, _, rest = text.partition("=")
@@ -233,8 +235,7 @@ def _cmd_chain(args) -> None:
     config = ChainConfig(
         duration=args.duration, sample_period=args.sample_period,
         gravity=gravity, singular_passages=watch,
-        positions=_assignments(args.position,
-                                                     "position"),
+        positions=_assignments(args.position, "position"),
         velocities=_assignments(args.velocity, "velocity"),
         points=_chain_points(args.point),
         simulator=SimulatorConfig(integration_scheme=args.scheme,

@@ -45,6 +45,10 @@ ROD_SECTION = 0.1
 are slender bars, whose inertia about their axis does not enter)."""
 
 
+def _numbers(values) -> str:
+    return " ".join(f"{v:.17g}" for v in values)
+
+
 def _rod_inertia(mass: float, length: float, section: float) -> tuple:
     axial = mass * section**2 / 6
     transverse = mass * (length**2 + section**2) / 12
@@ -55,9 +59,8 @@ def _link(name: str, centre, rotation: RotationMatrix, mass: float,
           moments) -> str:
     rpy = RollPitchYaw(rotation).vector()
     ixx, iyy, izz = moments
-    pose = " ".join(f"{x:.17g}" for x in (*centre, *rpy))
     return f"""
-    <link name="{name}"><pose>{pose}</pose>
+    <link name="{name}"><pose>{_numbers((*centre, *rpy))}</pose>
       <inertial><mass>{mass:.17g}</mass><inertia><ixx>{ixx:.17g}</ixx>
         <iyy>{iyy:.17g}</iyy><izz>{izz:.17g}</izz><ixy>0</ixy><ixz>0</ixz>
         <iyz>0</iyz></inertia></inertial></link>"""
@@ -77,24 +80,21 @@ def _joint(name: str, kind: str, parent: str, child: str, point,
            axis) -> str:
     """A joint at ``point`` with ``axis``, both in the model's frame (the
     initial configuration's world)."""
-    x = " ".join(f"{v:.17g}" for v in point)
-    a = " ".join(f"{v:.17g}" for v in axis)
     return f"""
     <joint name="{name}" type="{kind}"><parent>{parent}</parent>
-      <child>{child}</child><pose relative_to="__model__">{x} 0 0 0</pose>
-      <axis><xyz expressed_in="__model__">{a}</xyz>
+      <child>{child}</child><pose relative_to="__model__">{_numbers(point)}
+        0 0 0</pose>
+      <axis><xyz expressed_in="__model__">{_numbers(axis)}</xyz>
         <limit><effort>0</effort></limit></axis></joint>"""
 
 
 def _ball(body_A: str, p_AP, body_B: str, p_BQ) -> str:
-    def vector(p):
-        return " ".join(f"{v:.17g}" for v in p)
     return f"""
     <drake:ball_constraint>
       <drake:ball_constraint_body_A>{body_A}</drake:ball_constraint_body_A>
-      <drake:ball_constraint_p_AP>{vector(p_AP)}</drake:ball_constraint_p_AP>
+      <drake:ball_constraint_p_AP>{_numbers(p_AP)}</drake:ball_constraint_p_AP>
       <drake:ball_constraint_body_B>{body_B}</drake:ball_constraint_body_B>
-      <drake:ball_constraint_p_BQ>{vector(p_BQ)}</drake:ball_constraint_p_BQ>
+      <drake:ball_constraint_p_BQ>{_numbers(p_BQ)}</drake:ball_constraint_p_BQ>
     </drake:ball_constraint>"""
 
 

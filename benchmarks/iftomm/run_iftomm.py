@@ -244,6 +244,8 @@ def main(argv=None):
     args.out.mkdir(parents=True, exist_ok=True)
     for name, text in (("A01_pendulum.sdf", linkages.pendulum_sdf()),
                        ("A02_n_four_bar_40.sdf", linkages.n_four_bar_sdf(40)),
+                       ("A03_andrews_squeezer.sdf",
+                        linkages.andrews_squeezer_sdf()),
                        ("A04_bricard.sdf", linkages.bricard_sdf())):
         (args.out / name).write_text(text)
     import platform
