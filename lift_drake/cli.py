@@ -220,22 +220,20 @@ def _cmd_chain(args) -> None:
     from lift_drake.io import read_input_file
     from lift_drake.outputs import name_from_stem
 
-    applied_force, gravity, watch = None, args.gravity, True
+    applied_force, gravity = None, args.gravity
     if args.sdf in EXAMPLES:
         make = getattr(linkages, EXAMPLES[args.sdf])
         text = make(args.windows) if args.sdf == "A02" else make()
         name = args.sdf
         if name == "A03":
-            # Its KKT pivots vary by more than 10 along its regular motion.
-            applied_force, gravity, watch = linkages.andrews_forces, 0.0, False
+            applied_force, gravity = linkages.andrews_forces, 0.0
     else:
         path = Path(args.sdf)
         text = read_input_file(path, "SDF file")
         name = name_from_stem(path.stem)
     config = ChainConfig(
         duration=args.duration, sample_period=args.sample_period,
-        gravity=gravity, singular_passages=watch,
-        positions=_assignments(args.position, "position"),
+        gravity=gravity, positions=_assignments(args.position, "position"),
         velocities=_assignments(args.velocity, "velocity"),
         points=_chain_points(args.point),
         simulator=SimulatorConfig(integration_scheme=args.scheme,

@@ -93,3 +93,18 @@ def lu_solve(factor, b: np.ndarray) -> np.ndarray:
 
     lu, pivots, _ = factor
     return dgetrs(lu, pivots, b)[0]
+
+
+def singular_value_ratio(A: np.ndarray) -> float:
+    """An estimate of sigma_min / sigma_max of ``A`` (rows <= columns): the
+    square root of the reciprocal condition number of A A^T, from its
+    Cholesky factor by LAPACK (dpotrf, dpocon: O(m^3) and O(m^2) for m
+    rows, far less than an SVD); 0 where A A^T is singular."""
+    from scipy.linalg.lapack import dpocon, dpotrf
+
+    G = A @ A.T
+    factor, info = dpotrf(G)
+    if info:
+        return 0.0
+    rcond, info = dpocon(factor, np.abs(G).sum(axis=0).max())
+    return float(np.sqrt(rcond)) if info == 0 else 0.0

@@ -70,11 +70,12 @@ def test_a02_passes_its_singular_positions_on_the_parallelogram_branch(n):
     assert np.ptp(np.unwrap(np.arctan2(b0[:, 2], b0[:, 0]))) > 4 * math.pi
     # Near each passage the closure direction that vanishes is released
     # (its singular value below 1e-4 of the largest) for the ~1e-5 s it
-    # takes: B0 stays within 4e-6 m (n = 1) and 1.4e-6 m (n = 3) of the
-    # closed form at accuracy 1e-10, the energy within 2.2e-6 and 4.4e-7
-    # (J/J); the IFToMM high-precision bound is 1e-3 m.
+    # takes: B0 stays within 7.4e-7 m (n = 1) and 1.5e-6 m (n = 3) of the
+    # closed form at accuracy 1e-10, the energy within 5.0e-7 and 5.7e-7
+    # (J/J); the IFToMM high-precision bound is 1e-3 m, the issue's bound
+    # on the energy 1e-6.
     assert np.hypot(b0[:, 0] - x, b0[:, 2] - z).max() < 1e-4
-    assert run.energy_drift < 1e-5
+    assert run.energy_drift < 1e-6
     assert run.statistics["augmented_lagrangian_evaluations"] > 0
     assert run.statistics["max_closure_residual"] <= 1e-9
     assert run.closure_gap.max() <= 1e-9
@@ -151,11 +152,11 @@ def test_a03_andrews_squeezer_balances_its_energy():
         assert M[index[i], index[j]] == pytest.approx(value, rel=1e-12)
     config = _config(0.03, 1e-8, sample_period=3e-4)
     config.simulator.max_step_size = 1e-3
-    # Its KKT pivots vary by more than 10 along this regular motion: the
-    # singular-passage watch would take the slow path throughout.
-    config.singular_passages = False
     run = simulate_chain(andrews_squeezer_sdf(), config,
                          applied_force=andrews_forces)
+    # Its closures' singular values keep their ratio within 25 % along
+    # this motion: the singular-passage watch stays off.
+    assert run.statistics["augmented_lagrangian_evaluations"] == 0
     plant = chain.plant
     context = plant.CreateDefaultContext()
     beta_0 = ANDREWS["angles"]["beta"]

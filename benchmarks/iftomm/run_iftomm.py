@@ -134,7 +134,6 @@ test set; tests/test_linkages.py)."""
 def a03(accuracy):
     config = _config(0.03, accuracy, sample_period=3e-4)
     config.simulator.max_step_size = 1e-3
-    config.singular_passages = False
     started = time.perf_counter()
     run = simulate_chain(linkages.andrews_squeezer_sdf(), config,
                          applied_force=linkages.andrews_forces)

@@ -53,7 +53,8 @@ from pydrake.systems.framework import (BasicVector_, Diagram, DiagramBuilder,
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.errors import UserError
-from lift_drake.linalg import lu_factor, lu_solve, partition, solve
+from lift_drake.linalg import (lu_factor, lu_solve, partition,
+                               singular_value_ratio, solve)
 from lift_drake.models.plant import (LOAD, LiftPlant, PlantOutputsModel,
                                      guide_friction, guide_velocity_indices)
 from lift_drake.parameters import LiftParameters
@@ -75,11 +76,13 @@ MAX_CONDITION = 1e10
 """Largest condition number (1-norm estimate) of the dependent block
 J_r,d the chosen partition may reach before it is declared degenerate and
 re-chosen."""
-APPROACH = 1e-1
-"""A KKT system whose LU pivot ratio (smallest / largest) falls below this
+APPROACH = 0.1
+"""The closing rows' Jacobian J_r whose ratio of extreme singular values
+(sigma_min / sigma_max, ``linalg.singular_value_ratio``) falls below this
 fraction of the largest ratio seen approaches a singular configuration
 (``ClosedChain.approaching``): the N four-bar's falls in proportion to its
-distance to the flat position, by 1e-1 at about 0.05 rad from it."""
+distance to the flat position; Andrews' squeezer's varies by 25 % along
+its motion, which passes none."""
 RELEASE = 1e-4
 """Near a singular configuration a closure direction whose singular value
 (of J M^-1/2, relative to the largest) falls below this is released: the
@@ -127,8 +130,9 @@ class ClosedChain:
     ``singular_passages``: watch for singular configurations and pass them
     (``derivatives``); off, the KKT system of the partition's rows is
     solved everywhere (the lift's model: its stroke keeps the scissor away
-    from its flat position, and its KKT pivots vary by a factor 14 along
-    the travel, which would look like an approach)."""
+    from its flat position, its closures' singular-value ratio staying
+    within 0.38 of its largest along B1, and the watch costs a Cholesky
+    factorization per evaluation)."""
 
     def __init__(self, sdf_text: str, gravity: float | None = None,
                  default_positions=None, singular_passages: bool = True):
@@ -220,7 +224,7 @@ class ClosedChain:
         self._counts = {"partitions": 0,
                         "augmented_lagrangian_evaluations": 0,
                         "damped_projections": 0}
-        self._pivot_reference = self._sigma_reference = 0.0
+        self._ratio_reference = self._sigma_reference = 0.0
         self._approach = 1.0
         self.singular_passages = singular_passages
         self.repartition(q)
@@ -356,9 +360,9 @@ class ClosedChain:
         actuation u: q' = v and v' from the KKT system on the partition's
         rows (see the module docstring).
 
-        Approaching a singular configuration (the KKT's smallest LU pivot,
-        relative to its largest, below ``APPROACH`` of the largest ratio
-        seen) v' comes instead from all the closure rows by the augmented
+        Approaching a singular configuration (the ratio of J_r's extreme
+        singular values below ``APPROACH`` of the largest ratio seen) v'
+        comes instead from all the closure rows by the augmented
         Lagrangian method (Bayo and Ledesma, "Augmented Lagrangian and
         mass-orthogonal projection methods for constrained multibody
         dynamics", Nonlinear Dynamics 9, 1996), at the acceleration level:
@@ -391,15 +395,13 @@ class ClosedChain:
         K = self._kkt                    # its lower right block stays zero
         K[:n, :n], K[:n, n:], K[n:, :n] = M, J_r.T, J_r
         # LAPACK's dgesv directly: numpy's solve costs 4 us more per call, a
-        # tenth of an evaluation here. Its LU's pivots tell a system that
-        # is degenerating at no cost.
-        lu, _, solution, info = dgesv(K, np.concatenate([tau, -bias_r]))
-        pivots = np.abs(np.diag(lu))
-        ratio = 0.0 if info else pivots.min() / pivots.max()
+        # tenth of an evaluation here.
+        solution = dgesv(K, np.concatenate([tau, -bias_r]))[2]
         if not self.singular_passages:
             return np.concatenate([v, solution[:n]])
-        self._pivot_reference = max(self._pivot_reference, ratio)
-        self._approach = ratio / self._pivot_reference
+        ratio = singular_value_ratio(J_r)
+        self._ratio_reference = max(self._ratio_reference, ratio)
+        self._approach = ratio / self._ratio_reference
         if self._approach >= APPROACH:
             return np.concatenate([v, solution[:n]])
         return np.concatenate([v, self._augmented_lagrangian(M, tau)])
