@@ -37,3 +37,33 @@ def campaign(tmp_path_factory):
     messages = []
     results = run_campaign(out, duration=0.4, progress=messages.append)
     return out, results, messages
+
+
+def _rest_drift(scenario, height: float, excess: float,
+                duration: float = 1.0) -> float:
+    """|q(duration) - q(0)| of the actuated coordinate of the scenario's
+    model alone, from rest at ``height`` under the constant force eq. 39
+    + ``excess`` (positive: less push, it sinks)."""
+    from pydrake.systems.analysis import Simulator
+
+    from lift_drake.design import equilibrium_force_at_height
+    from lift_drake.models import make_model
+
+    model = make_model(scenario.validate())
+    context = model.CreateDefaultContext()
+    model.SetLiftParameters(context, scenario.lift)
+    model.SetRestState(context, height)
+    force = equilibrium_force_at_height(scenario.lift, height) + excess
+    model.GetInputPort("control_force").FixValue(context, [force])
+    start = model.GetOutputPort("actuator_state").Eval(context)[0]
+    Simulator(model, context).AdvanceTo(duration)
+    return abs(model.GetOutputPort("actuator_state").Eval(context)[0]
+               - start)
+
+
+@pytest.fixture
+def rest_drift():
+    """``drift(scenario, height, excess, duration=1.0)``: how far the
+    actuated coordinate moves from rest under eq. 39's force + excess (the
+    friction dead band's check)."""
+    return _rest_drift

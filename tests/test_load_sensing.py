@@ -5,13 +5,11 @@ the estimate inverts eq. (39), its band is the guides' friction dead band
 import math
 
 import pytest
-from pydrake.systems.analysis import Simulator
 
 from lift_drake.design import equilibrium_force_at_height
 from lift_drake.errors import UserError
 from lift_drake.load_sensing import (dead_band, estimate_band,
                                      load_estimate, sensing_window)
-from lift_drake.models import make_model
 from lift_drake.scenario import load_scenario
 
 F_C = 500.0          # N per guide
@@ -34,22 +32,7 @@ def test_the_estimate_inverts_eq_39(name):
                 mass, abs=1e-9 * 2000)
 
 
-def _drift(scenario, height: float, excess: float) -> float:
-    """|q(1 s) - q(0)| of the minimal model alone at rest at ``height``
-    under eq. 39's force + ``excess``."""
-    model = make_model(scenario)
-    context = model.CreateDefaultContext()
-    model.SetLiftParameters(context, scenario.lift)
-    model.SetRestState(context, height)
-    force = equilibrium_force_at_height(scenario.lift, height) + excess
-    model.GetInputPort("control_force").FixValue(context, [force])
-    start = model.GetOutputPort("actuator_state").Eval(context)[0]
-    Simulator(model, context).AdvanceTo(1.0)
-    return abs(model.GetOutputPort("actuator_state").Eval(context)[0]
-               - start)
-
-
-def test_the_band_is_the_dead_band_of_the_dynamics():
+def test_the_band_is_the_dead_band_of_the_dynamics(rest_drift):
     """A cylinder lift (its band is 4 F_C |ds/dtheta| / |dl/dtheta|, not
     the roller's 4 F_C): 0.8 of the band off eq. 39 it creeps at the
     regularized friction's eps atanh(0.8) (the rollers' speed, the
@@ -67,8 +50,8 @@ def test_the_band_is_the_dead_band_of_the_dynamics():
         lift.L * math.sin(theta))
     assert band == pytest.approx(4 * F_C / ratio, rel=1e-12)
     creep = EPSILON * math.atanh(0.8) * ratio
-    inside = _drift(scenario, height, 0.8 * band)
-    outside = _drift(scenario, height, 1.2 * band)
+    inside = rest_drift(scenario, height, 0.8 * band)
+    outside = rest_drift(scenario, height, 1.2 * band)
     assert inside < 1.5 * creep           # the start's transient included
     assert outside > 10 * inside
     force = equilibrium_force_at_height(lift, height) + band

@@ -5,10 +5,8 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.systems.analysis import Simulator
 
-from lift_drake.design import equilibrium_force_at_height
-from lift_drake.models import MODELS, make_model
+from lift_drake.models import MODELS
 from lift_drake.design import equivalent_inertia
 from lift_drake.scenario import load_scenario
 
@@ -17,27 +15,16 @@ EPSILON = 1e-3       # m/s: explicit enough for the SAP plant's 1 ms steps
 HEIGHT = 0.6
 
 
-def _drift(model_name: str, excess: float, duration: float = 1.0) -> float:
-    """|s(duration) - s(0)| of the model alone at rest at HEIGHT under the
-    constant force eq. 39 + ``excess`` (positive: less push, it sinks)."""
+def _with_friction(model_name: str):
+    """B1 on ``model_name`` with the guides' Coulomb friction F_C."""
     scenario = load_scenario("B1").replace(model=model_name)
     scenario.lift.friction.coulomb = F_C
     scenario.lift.friction.regularization = EPSILON
-    model = make_model(scenario.validate())
-    context = model.CreateDefaultContext()
-    model.SetLiftParameters(context, scenario.lift)
-    model.SetRestState(context, HEIGHT)
-    force = equilibrium_force_at_height(scenario.lift, HEIGHT) + excess
-    model.GetInputPort("control_force").FixValue(context, [force])
-    start = model.GetOutputPort("actuator_state").Eval(context)[0]
-    simulator = Simulator(model, context)
-    simulator.AdvanceTo(duration)
-    return abs(model.GetOutputPort("actuator_state").Eval(context)[0]
-               - start)
+    return scenario
 
 
 @pytest.mark.parametrize("model", MODELS.names())
-def test_static_hold_has_a_dead_band_of_4_F_C(model):
+def test_static_hold_has_a_dead_band_of_4_F_C(model, rest_drift):
     """Inside the band (0.8 of 4 F_C off eq. 39) the regularized friction
     lets the lift creep at s' = eps atanh(0.8) = 1.1 mm/s (closed form of
     4 F_C tanh(s'/eps) = 0.8 x 4 F_C); outside (1.2 of it) the 400 N left
@@ -47,8 +34,9 @@ def test_static_hold_has_a_dead_band_of_4_F_C(model):
     theta = lift.theta_of_height(HEIGHT)
     m_eff = equivalent_inertia(lift, theta) / (lift.L * math.sin(theta))**2
     creep = EPSILON * math.atanh(0.8)
-    inside = _drift(model, 0.8 * 4 * F_C)
-    outside = _drift(model, 1.2 * 4 * F_C)
+    scenario = _with_friction(model)
+    inside = rest_drift(scenario, HEIGHT, 0.8 * 4 * F_C)
+    outside = rest_drift(scenario, HEIGHT, 1.2 * 4 * F_C)
     assert inside < 1.5 * creep          # the start's transient included
     assert outside > 0.8 * 0.5 * (0.2 * 4 * F_C / m_eff)
     assert outside > 10 * inside
