@@ -172,12 +172,6 @@ def _cmd_stability(args) -> None:
             print(f"wrote {path}")
 
 
-EXAMPLES = {"A01": "pendulum_sdf", "A02": "n_four_bar_sdf",
-            "A03": "andrews_squeezer_sdf", "A04": "bricard_sdf"}
-"""The IFToMM benchmark problems ``lift-drake chain`` knows by name (A03
-with its drive and spring, without gravity)."""
-
-
 def _assignments(values, what: str) -> dict:
     """{name: float} from NAME=VALUE arguments."""
     found = {}
@@ -221,12 +215,12 @@ def _cmd_chain(args) -> None:
     from lift_drake.outputs import name_from_stem
 
     applied_force, gravity = None, args.gravity
-    if args.sdf in EXAMPLES:
-        make = getattr(linkages, EXAMPLES[args.sdf])
-        text = make(args.windows) if args.sdf == "A02" else make()
-        name = args.sdf
-        if name == "A03":
-            applied_force, gravity = linkages.andrews_forces, 0.0
+    example = linkages.EXAMPLES.get(args.sdf)
+    if example is not None:
+        text, name = example.sdf(args.windows), args.sdf
+        applied_force = example.applied_force
+        if example.gravity is not None:
+            gravity = example.gravity
     else:
         path = Path(args.sdf)
         text = read_input_file(path, "SDF file")

@@ -36,6 +36,8 @@ crank.
 """
 
 import math
+from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 from pydrake.math import RollPitchYaw, RotationMatrix
@@ -170,6 +172,26 @@ def n_four_bar_sdf(n: int = 40, length: float = 1.0, mass: float = 1.0,
   the top of crank_0.""")
 
 
+def n_four_bar_parallelogram_b0(n: int, times, length: float = 1.0,
+                                gravity: float = 9.81, speed: float = 1.0):
+    """(x, z) of A02's B0 at ``times`` on the parallelogram branch of
+    ``n_four_bar_sdf(n, length)`` started as the benchmark starts it
+    (cranks vertical, B0 moving at ``speed`` toward +x): every crank at
+    one angle theta from +x and the couplers translating, so that
+    ((n + 1) / 3 + n) m L^2 theta'' = -((n + 1) / 2 + n) m g L cos(theta)
+    (the mass cancels), integrated by scipy's DOP853 at 1e-12. The motion
+    the benchmark's reference follows through the flat positions."""
+    from scipy.integrate import solve_ivp
+
+    times = np.asarray(times, float)
+    k = gravity / length * ((n + 1) / 2 + n) / ((n + 1) / 3 + n)
+    solution = solve_ivp(lambda t, y: [y[1], -k * math.cos(y[0])],
+                         (0.0, times[-1]), [math.pi / 2, -speed / length],
+                         t_eval=times, rtol=1e-12, atol=1e-12,
+                         method="DOP853")
+    return length * np.cos(solution.y[0]), length * np.sin(solution.y[0])
+
+
 BRICARD_VERTICES = np.array([
     [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, 1.0, 1.0],
     [0.0, 1.0, 1.0], [0.0, 0.0, 1.0]])
@@ -239,6 +261,18 @@ moments of inertia about the centres of mass (kg m^2), the fixed points A,
 B, C and the bodies' dimensions (m), the drive's torque ``mom`` (N m), the
 spring's stiffness ``c0`` (N/m) and free length ``l0`` (m), and the
 consistent initial angles (rad; at rest)."""
+
+
+ANDREWS_REFERENCE = dict(
+    time=0.03, angles=dict(
+        beta=15.81077119629904, theta=-15.75637105984298,
+        gamma=0.04082224013073101, phi=-0.5347301163226948,
+        delta=0.5244099658805304, omega=0.5347301163226948,
+        epsilon=1.048080741042263))
+"""The squeezer's published reference solution at t = 0.03 s (rad),
+computed by its authors with RADAU5 at tolerance 1e-14 (Mazzia and
+Magherini's test set, release 2.4, problem "Andrews' squeezing
+mechanism"; the same values in Hairer and Wanner, Section VII.7)."""
 
 
 def _e(angle):
@@ -355,3 +389,25 @@ def andrews_work(plant, context, beta_0: float) -> float:
     length, _, _ = andrews_spring(plant, context)
     beta = plant.GetJointByName("beta").get_angle(context)
     return 0.5 * p["c0"] * (length - p["l0"])**2 - p["mom"] * (beta - beta_0)
+
+
+@dataclass(frozen=True)
+class Example:
+    """A benchmark problem ``lift-drake chain`` knows by name: its SDF
+    (``sdf(windows)``: A02 takes its N, the others ignore it), its applied
+    forces (``ClosedChain.applied_force``) and the gravity it is posed
+    with (None: the command's)."""
+
+    sdf: Callable[[int], str]
+    applied_force: Callable | None = None
+    gravity: float | None = None
+
+
+EXAMPLES = {
+    "A01": Example(lambda windows: pendulum_sdf()),
+    "A02": Example(n_four_bar_sdf),
+    "A03": Example(lambda windows: andrews_squeezer_sdf(),
+                   applied_force=andrews_forces, gravity=0.0),
+    "A04": Example(lambda windows: bricard_sdf()),
+}
+"""The IFToMM benchmark problems by name."""

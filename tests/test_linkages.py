@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import SimulatorConfig
 from scipy.interpolate import CubicHermiteSpline
-from scipy.integrate import solve_ivp
 from scipy.special import ellipk
 
 from lift_drake.chain import ChainConfig, simulate_chain
-from lift_drake.linkages import (ANDREWS, andrews_forces,
+from lift_drake.linkages import (ANDREWS, ANDREWS_REFERENCE, andrews_forces,
                                  andrews_squeezer_sdf, andrews_work,
-                                 bricard_sdf, n_four_bar_sdf, pendulum_sdf)
+                                 bricard_sdf, n_four_bar_parallelogram_b0,
+                                 n_four_bar_sdf, pendulum_sdf)
 from lift_drake.models.continuous_plant import ClosedChain
 
 G = 9.81
@@ -43,18 +43,6 @@ def test_a01_pendulum_period_is_the_closed_form():
     assert run.statistics["max_closure_residual"] <= 1e-9
 
 
-def n_four_bar_closed_form(n, times):
-    """B0 of the N four-bar on its parallelogram branch: every crank at
-    the angle theta from +x, the couplers translating, so that
-    ((n + 1) / 3 + n) m L^2 theta'' = -((n + 1) / 2 + n) m g L cos(theta);
-    from theta = pi/2 with B0's speed 1 m/s toward +x."""
-    k = G * ((n + 1) / 2 + n) / ((n + 1) / 3 + n)
-    solution = solve_ivp(lambda t, y: [y[1], -k * math.cos(y[0])],
-                         (0, times[-1]), [math.pi / 2, -1.0], t_eval=times,
-                         rtol=1e-12, atol=1e-12, method="DOP853")
-    return np.cos(solution.y[0]), np.sin(solution.y[0])
-
-
 @pytest.mark.parametrize("n", [1, 3])
 def test_a02_passes_its_singular_positions_on_the_parallelogram_branch(n):
     """Over 5 s the flat position is crossed four times; there the
@@ -65,7 +53,7 @@ def test_a02_passes_its_singular_positions_on_the_parallelogram_branch(n):
     run = simulate_chain(n_four_bar_sdf(n), _config(
         5.0, 1e-10, sample_period=0.05, velocities={"pivot_0": 1.0},
         points={"B0": ("crank_0", (0.5, 0, 0))}))
-    x, z = n_four_bar_closed_form(n, run.times)
+    x, z = n_four_bar_parallelogram_b0(n, run.times, gravity=G)
     b0 = run.points["B0"]
     assert np.ptp(np.unwrap(np.arctan2(b0[:, 2], b0[:, 0]))) > 4 * math.pi
     # Near each passage the closure direction that vanishes is released
@@ -99,18 +87,6 @@ def test_a04_bricard_is_overconstrained_and_conserves_energy():
 def test_n_four_bar_needs_a_window():
     with pytest.raises(ValueError, match="n = 0"):
         n_four_bar_sdf(0)
-
-
-# The reference solution of Andrews' squeezer at t = 0.03 s, computed by
-# its authors with RADAU5 at tolerance 1e-14 (F. Mazzia, C. Magherini,
-# "Test Set for Initial Value Problem Solvers", University of Bari,
-# release 2.4, 2008, problem "Andrews' squeezing mechanism"; the same
-# values in Hairer and Wanner's Solving ODEs II, Section VII.7).
-ANDREWS_AT_30_MS = dict(
-    beta=15.81077119629904, theta=-15.75637105984298,
-    gamma=0.04082224013073101, phi=-0.5347301163226948,
-    delta=0.5244099658805304, omega=0.5347301163226948,
-    epsilon=1.048080741042263)
 
 
 def test_a03_andrews_squeezer_balances_its_energy():
@@ -175,5 +151,6 @@ def test_a03_andrews_squeezer_balances_its_energy():
     for k, name in enumerate(names):
         angle = run.positions[-1, k] + ANDREWS["angles"][name]
         # Accuracy 1e-8 relative over 15.8 rad of crank: measured 1e-9 rad.
-        assert angle == pytest.approx(ANDREWS_AT_30_MS[name], abs=1e-6)
+        assert angle == pytest.approx(
+            ANDREWS_REFERENCE["angles"][name], abs=1e-6)
     assert run.statistics["max_closure_residual"] <= 1e-9

@@ -38,7 +38,6 @@ from pathlib import Path
 
 import numpy as np
 from pydrake.systems.analysis import SimulatorConfig
-from scipy.integrate import solve_ivp
 from scipy.interpolate import CubicHermiteSpline
 from scipy.special import ellipk
 
@@ -79,16 +78,6 @@ def a01(accuracy):
             "energy_drift": run.energy_drift, **run.statistics}
 
 
-def parallelogram_b0(n, times):
-    """B0 on the parallelogram branch: ((n+1)/3 + n) theta'' =
-    -((n+1)/2 + n) (g/L) cos(theta), theta(0) = pi/2, theta'(0) = -1."""
-    k = G * ((n + 1) / 2 + n) / ((n + 1) / 3 + n)
-    solution = solve_ivp(lambda t, y: [y[1], -k * math.cos(y[0])],
-                         (0, times[-1]), [math.pi / 2, -1.0], t_eval=times,
-                         rtol=1e-12, atol=1e-12, method="DOP853")
-    return np.cos(solution.y[0]), np.sin(solution.y[0])
-
-
 def evaluation_cost(n, repeats=200):
     """Seconds per derivative evaluation of the N four-bar's chain at its
     initial state (the median of ``repeats``)."""
@@ -112,7 +101,7 @@ def a02(n, duration, accuracy):
               "evaluation_s": evaluation_cost(n)}
     if run is None:
         return {**result, "failed": error}
-    x, z = parallelogram_b0(n, run.times)
+    x, z = linkages.n_four_bar_parallelogram_b0(n, run.times, gravity=G)
     b0 = run.points["B0"]
     deviation = np.hypot(b0[:, 0] - x, b0[:, 2] - z)
     beyond = np.nonzero(deviation > HIGH_PRECISION)[0]
@@ -120,15 +109,6 @@ def a02(n, duration, accuracy):
             "b0_within_high_precision_until_s": float(
                 run.times[beyond[0]] if len(beyond) else run.times[-1]),
             "energy_drift": run.energy_drift, **run.statistics}
-
-
-ANDREWS_AT_30_MS = dict(
-    beta=15.81077119629904, theta=-15.75637105984298,
-    gamma=0.04082224013073101, phi=-0.5347301163226948,
-    delta=0.5244099658805304, omega=0.5347301163226948,
-    epsilon=1.048080741042263)
-"""The squeezer's published reference at 0.03 s (Mazzia and Magherini's
-test set; tests/test_linkages.py)."""
 
 
 def a03(accuracy):
@@ -139,8 +119,9 @@ def a03(accuracy):
                          applied_force=linkages.andrews_forces)
     wall = time.perf_counter() - started
     angles = linkages.ANDREWS["angles"]
+    reference = linkages.ANDREWS_REFERENCE["angles"]
     error = max(abs(run.positions[-1, k] + angles[n.removesuffix("_q")]
-                    - ANDREWS_AT_30_MS[n.removesuffix("_q")])
+                    - reference[n.removesuffix("_q")])
                 for k, n in enumerate(run.position_names))
     return {"wall_s": wall, "angle_error_rad": float(error),
             "energy_drift": float("nan"), **run.statistics}
