@@ -1,4 +1,4 @@
-"""The ``lift-drake`` command line.
+"""The ``lift-drake`` command line::
 
     lift-drake campaign [--out DIR] [--duration T] [--jobs N] [--b-model M]
                         [--no-drives]
@@ -768,7 +768,7 @@ EXIT_STATUSES = {0: "success",
                  "solver failed (one line says when and why)",
                  129: "stopped by SIGHUP", 130: "stopped by SIGINT (Ctrl-C)",
                  131: "stopped by SIGQUIT", 143: "stopped by SIGTERM"}
-"""The command line's exit statuses (README): a signal ends a command with
+"""The command line's exit statuses (docs/guide/commands.md): a signal ends a command with
 128 + its number (``errors.STOP_SIGNALS``)."""
 def _one_line(error: BaseException) -> str:
     return " ".join(str(error).split())

@@ -1,5 +1,5 @@
 """The paper's controller against the tracking controller, with and
-without an actuator's force limit (the README's comparison).
+without an actuator's force limit (the comparison in docs/guide/scenarios.md).
 
 Both controllers get the same motion time T_a and the same PD gains (the
 paper's pole placement, eqs. 72-75): the paper's PD acts on the error from

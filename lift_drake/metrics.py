@@ -200,7 +200,7 @@ def run_metrics(result) -> RunMetrics:
 @dataclass
 class MotionMetrics:
     """What a motion asks of the actuator and gives the payload (the
-    controller comparison of the README)."""
+    controller comparison in docs/guide/scenarios.md)."""
 
     rise_time: float
     """s (the paper's convention, above)."""

@@ -1,6 +1,6 @@
 """Where lift_drake writes, and what it may delete or replace.
 
-The rules (the README's "Exit statuses and errors" states them too):
+The rules (docs/guide/commands.md, "Exit statuses and errors", states them too):
 
 * **Output folders are marked.** Every command writes into an output
   folder (``--out DIR``) that it marks as lift_drake's with a hidden folder

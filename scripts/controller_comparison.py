@@ -1,8 +1,8 @@
 """The paper's controller against the tracking controller on cases A1
 (minimal model) and B1 (SAP plant) and on their lift with three stages
 (A1_3stages on the minimal model, N3_roller on the SAP plant), with and
-without a 2.5e5 N per stage actuator limit: the README's table and
-figure.
+without a 2.5e5 N per stage actuator limit: the table and
+figure of docs/guide/scenarios.md.
 
     python scripts/controller_comparison.py [--duration 10] [--out DIR]
 """

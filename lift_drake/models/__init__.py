@@ -1,7 +1,7 @@
 """The lift's models behind one contract, and their registry.
 
 A model is a Drake System (a Diagram or a LeafSystem) that also derives from
-``LiftModel`` and has these named ports:
+``LiftModel`` and has these named ports::
 
     input  ``control_force``   (1)  the actuator's force F_c (N);
     output ``lift_state``      (6)  [theta, theta', h, h', s, s']

@@ -11,7 +11,8 @@ Expression scalars and Drake's ``Linearize`` applies to it and to any closed
 loop built around it.
 
 Ports of ``MinimalLiftModel`` (a Diagram; the model contract of
-``lift_drake.models``):
+``lift_drake.models``)::
+
     input  ``control_force``   F_c (N), along global +X on roller A;
     output ``lift_state``      [theta, theta', h, h', s, s'], with
                                h = L sin(theta), s = L cos(theta) (Section 4.1);
