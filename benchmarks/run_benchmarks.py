@@ -59,13 +59,19 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 
 # (label, model, changes of the B1 scenario)
+# The default build ({}) is the one a baseline checkout is timed with too:
+# the LeafSystems up to issue 27, on the plant the C++ symbolic laws since
+# (``controller_blocks: auto``).
 CONFIGURATIONS = [
     ("minimal, LeafSystem controller", "minimal", {}),
     ("minimal, primitive controller", "minimal",
      {"controller_blocks": "primitives"}),
-    ("plant 1 ms, LeafSystem controller", "plant", {}),
+    ("plant 1 ms, default controller", "plant", {}),
+    ("plant 1 ms, LeafSystem controller", "plant",
+     {"controller_blocks": "leaf_systems"}),
     ("plant 1 ms, primitive controller", "plant",
      {"controller_blocks": "primitives"}),
+    ("plant 1.8 ms, default controller", "plant", {"time_step": 1.8e-3}),
     ("plant 1.8 ms, primitive controller", "plant",
      {"controller_blocks": "primitives", "time_step": 1.8e-3}),
     ("redundant augmented, LeafSystem controller", "redundant", {}),
@@ -74,6 +80,7 @@ CONFIGURATIONS = [
     ("redundant partitioned, primitive controller, accuracy 1e-7",
      "redundant", {"controller_blocks": "primitives",
                    "redundant_method": "partitioned", "accuracy": 1e-7}),
+    ("continuous plant, default controller", "continuous_plant", {}),
     ("continuous plant, primitive controller", "continuous_plant",
      {"controller_blocks": "primitives"}),
     ("continuous plant, primitive controller, accuracy 1e-7",
@@ -146,7 +153,7 @@ def reference_height():
 def accuracy_figures(h, t, ref_t, ref_h, h_e=1.0) -> dict:
     from lift_drake.metrics import maximum_overshoot
 
-    assert np.array_equal(t, ref_t)
+    assert np.allclose(t, ref_t, rtol=0, atol=1e-9)
     return {"max_abs_dh": float(np.max(np.abs(h - ref_h))),
             "steady_state_error": float(abs(h[-1] - h_e)),
             "overshoot_difference_pct": float(
@@ -188,6 +195,63 @@ def model_speed(repeats: int, ref, progress, baseline=None) -> list:
                     before["built_runs"])}
         rows.append(row)
     return rows
+
+
+MUJOCO_STEPS = (2e-3, 1e-3, 5e-4, 2e-4)
+MUJOCO_IMPEDANCES = ((0.9, 0.95), (0.99, 0.999), (0.9999, 0.9999))
+"""MuJoCo's time steps and closure impedances (solimp d_min, d_max; the
+first is MuJoCo's default) of the peer comparison (mujoco_peer.py)."""
+
+
+def _mujoco_runs(time_step: float, impedance, repeats: int) -> dict:
+    """Worker (a fresh process): warm-up, then ``repeats`` timed MuJoCo
+    runs of case B1 (mujoco_peer.simulate_mujoco)."""
+    sys.path.insert(0, str(HERE))
+    from mujoco_peer import simulate_mujoco
+
+    scenario = b1_scenario("plant", {})
+    runs = [simulate_mujoco(scenario, time_step, impedance)
+            for _ in range(repeats + 1)]
+    return {"walls": [r["wall"] for r in runs[1:]], "h": runs[-1]["h"],
+            "time": runs[-1]["time"]}
+
+
+def mujoco(repeats: int, ref, progress) -> dict:
+    """MuJoCo against the SAP and continuous plants on case B1, in one run
+    (issue 27's targets): each MuJoCo configuration and the two plants'
+    defaults (SAP at 1.8 ms, its largest step with a steady-state error
+    below 1e-5 m; the continuous plant at accuracy 1e-6) in fresh
+    processes, the whole call timed. None when mujoco is not installed."""
+    try:
+        import mujoco as _mujoco
+    except ImportError:
+        progress("  mujoco is not installed (pip install mujoco): skipped")
+        return None
+    rows = []
+    for impedance in MUJOCO_IMPEDANCES:
+        for time_step in MUJOCO_STEPS:
+            progress(f"  MuJoCo {time_step:g} s, impedance {impedance} ...")
+            run = in_fresh_process(_mujoco_runs, time_step, impedance,
+                                   repeats)
+            h = run["h"]
+            finite = bool(np.all(np.isfinite(h)))
+            rows.append({"time_step": time_step, "impedance": impedance,
+                         "median_simulate_s": statistics.median(
+                             run["walls"]),
+                         "finite": finite,
+                         **(accuracy_figures(np.interp(ref[0], run["time"],
+                                                       h), *ref, ref[0])
+                            if finite else {})})
+    peers = {}
+    for label, model, changes in (
+            ("SAP plant 1.8 ms", "plant", {"time_step": 1.8e-3}),
+            ("continuous plant, accuracy 1e-6", "continuous_plant", {})):
+        progress(f"  {label} ...")
+        run = in_fresh_process(_timed_runs, model, changes, repeats)
+        peers[label] = {"median_simulate_s": statistics.median(
+            run["wholes"]), **accuracy_figures(run["h"], run["time"], *ref)}
+    return {"mujoco_version": _mujoco.__version__, "runs": rows,
+            "plants": peers}
 
 
 def work_precision(ref, progress) -> dict:
@@ -746,7 +810,58 @@ def markdown(results: dict) -> str:
                   "the SAP checks included); "
                   f"{'met' if t['verified'] else 'NOT met'}, smallest margin "
                   f"{t['smallest_margin']:+.3f} ({t['binding']})."]
+    if results.get("mujoco"):
+        lines += mujoco_markdown(results["mujoco"])
     return "\n".join(lines) + "\n"
+
+
+def mujoco_markdown(m: dict) -> list:
+    """The peer table and, per impedance, the ratio of the SAP plant's
+    whole simulate() to MuJoCo's at the largest step whose steady-state
+    error is at most the plant's (equal accuracy)."""
+    lines = ["", f"**MuJoCo {m['mujoco_version']} beside the plants**, case "
+             "B1, 10 s, the paper's controller in Python before each "
+             "`mj_step`, output every 1 ms; whole call (model compile, "
+             "stepping, recording), median (`benchmarks/mujoco_peer.py`; "
+             "closures: `connect` equalities with solref = 2 steps and the "
+             "impedance given)", "",
+             "| configuration | whole call (s) | max abs(dh) (m) | "
+             "steady-state error (m) | overshoot diff (%) |",
+             "|---|---|---|---|---|"]
+    for label, r in m["plants"].items():
+        lines.append(f"| {label} | {r['median_simulate_s']:.3f} | "
+                     f"{r['max_abs_dh']:.2e} | {r['steady_state_error']:.2e}"
+                     f" | {r['overshoot_difference_pct']:+.2e} |")
+    for r in m["runs"]:
+        label = (f"MuJoCo {r['time_step'] * 1e3:g} ms, impedance "
+                 f"{r['impedance'][0]:g}-{r['impedance'][1]:g}")
+        if not r["finite"]:
+            lines.append(f"| {label} | {r['median_simulate_s']:.3f} | "
+                         "diverged | | |")
+            continue
+        lines.append(f"| {label} | {r['median_simulate_s']:.3f} | "
+                     f"{r['max_abs_dh']:.2e} | {r['steady_state_error']:.2e}"
+                     f" | {r['overshoot_difference_pct']:+.2e} |")
+    for label, plant in m["plants"].items():
+        ratios = []
+        for impedance in {tuple(r["impedance"]) for r in m["runs"]}:
+            equal = [r for r in m["runs"] if tuple(r["impedance"]) ==
+                     impedance and r["finite"] and r["steady_state_error"]
+                     <= plant["steady_state_error"]]
+            if equal:
+                best = min(equal, key=lambda r: r["median_simulate_s"])
+                ratios.append(
+                    f"{plant['median_simulate_s'] / best['median_simulate_s']:.2f}"
+                    f" x MuJoCo at {best['time_step'] * 1e3:g} ms with "
+                    f"impedance {impedance[0]:g}-{impedance[1]:g}")
+            else:
+                ratios.append(f"MuJoCo with impedance {impedance[0]:g}-"
+                              f"{impedance[1]:g} does not reach its error at "
+                              "these steps")
+        lines += ["", f"{label} (steady-state error "
+                  f"{plant['steady_state_error']:.2e} m): "
+                  + "; ".join(sorted(ratios)) + "."]
+    return lines
 
 
 def work_precision_png(results: dict, filename: Path) -> None:
@@ -776,7 +891,8 @@ def work_precision_png(results: dict, filename: Path) -> None:
 
 
 SECTIONS = ("models", "work_precision", "closed_chain_costs", "campaign",
-            "sweep", "tuning", "sweeps", "stages", "drives", "stability")
+            "sweep", "tuning", "sweeps", "stages", "drives", "stability",
+            "mujoco")
 
 
 def main() -> None:
@@ -807,7 +923,7 @@ def main() -> None:
     if args.only and (out / "results.json").is_file():
         results = json.loads((out / "results.json").read_text())
     results.update({"machine": machine_info(), "repeats": args.repeats})
-    if {"models", "work_precision"} & set(sections):
+    if {"models", "work_precision", "mujoco"} & set(sections):
         progress("reference ...")
         ref = reference_height()
     if args.baseline:
@@ -834,6 +950,9 @@ def main() -> None:
         results["drives"] = drives(progress)
     if "stability" in sections:
         results["stability"] = stability(progress)
+    if "mujoco" in sections:
+        progress("MuJoCo beside the plants on case B1:")
+        results["mujoco"] = mujoco(args.repeats, ref, progress)
     if "stages" in sections:
         progress("N stages:")
         results["stages"] = stages(progress, args.repeats,

@@ -37,8 +37,9 @@ from lift_drake.controllers import LiftController, make_controller
 from lift_drake.drives import make_drive, stop_time
 from lift_drake.errors import UserError
 from lift_drake.models import (ACTUATOR_STATE_NAMES, LIFT_STATE_NAMES,
-                               LiftModel, make_model)
+                               LiftModel, make_model, model_class)
 from lift_drake.scenario import Scenario
+from lift_drake.scalars import stateless_laws
 
 
 @dataclass
@@ -126,10 +127,29 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
     """
     scenario.validate()
     builder = DiagramBuilder()
-    controller = builder.AddSystem(make_controller(scenario))
-    model = builder.AddSystem(make_model(scenario, meshcat))
-    drive = builder.AddNamedSystem("drive", make_drive(
-        scenario, scenario.plant.time_step if model.is_discrete else 0.0))
+    # The symbolic laws (scalars.symbolic_function) are built without their
+    # constant state where the diagram has no continuous state at all: a
+    # discrete model (the SAP plant) with a controller and a drive that
+    # have none (built so first, to see; again with it if they have).
+    discrete = model_class(scenario.model).is_discrete
+    time_step = scenario.plant.time_step if discrete else 0.0
+
+    def controller_and_drive():
+        return make_controller(scenario), make_drive(scenario, time_step)
+
+    with stateless_laws():
+        controller, drive = controller_and_drive()
+    continuous = not discrete or (controller.num_continuous_states()
+                                  + drive.num_continuous_states()) > 0
+    if continuous:
+        controller, drive = controller_and_drive()
+    with stateless_laws(not continuous):
+        model = make_model(scenario, meshcat)
+    assert continuous or model.num_continuous_states() == 0, \
+        f"the discrete model {scenario.model!r} has continuous states"
+    controller = builder.AddSystem(controller)
+    model = builder.AddSystem(model)
+    drive = builder.AddNamedSystem("drive", drive)
     builder.Connect(model.GetOutputPort("actuator_state"),
                     controller.GetInputPort("actuator_state"))
     if drive.uses_actuator_state:
@@ -137,8 +157,9 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
                         drive.GetInputPort("actuator_state"))
     command = controller.GetOutputPort("control_force")
     if math.isfinite(stop_time(scenario)):
-        gate = builder.AddNamedSystem("emergency_stop", EmergencyStop(
-            stop_time(scenario), drive.neutral_command()))
+        with stateless_laws(not continuous):
+            gate = builder.AddNamedSystem("emergency_stop", EmergencyStop(
+                stop_time(scenario), drive.neutral_command()))
         builder.Connect(command, gate.get_input_port())
         command = gate.get_output_port()
     builder.Connect(command, drive.GetInputPort("command"))

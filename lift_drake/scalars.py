@@ -2,6 +2,7 @@
 AutoDiffXd, symbolic Expression), for laws written once and used by
 LeafSystems, symbolic systems and numpy alike."""
 
+import contextlib
 import math
 
 import pydrake.math
@@ -23,19 +24,50 @@ def clamp(x, low, high):
     return min(max(x, low), high)
 
 
+_STATELESS = [False]
+
+
+@contextlib.contextmanager
+def stateless_laws(stateless: bool = True):
+    """Within it, ``symbolic_function`` builds its systems without the
+    constant state: for a diagram that has no continuous state (the SAP
+    plant's), where that state would make the simulator integrate between
+    the plant's steps (B1: 45 us a step, a quarter of it). ``build_diagram``
+    builds the controller this way and again without it when the diagram
+    turns out to have continuous states."""
+    previous = _STATELESS[0]
+    _STATELESS[0] = stateless
+    try:
+        yield
+    finally:
+        _STATELESS[0] = previous
+
+
+def laws_are_stateless() -> bool:
+    """Whether ``symbolic_function`` builds stateless systems here (within
+    ``stateless_laws``): the diagram being built has no continuous state."""
+    return _STATELESS[0]
+
+
 def symbolic_function(input, output, parameter=(), time=None):
     """A stateless ``SymbolicVectorSystem`` y = f(t, u, p) (Drake's C++:
-    no Python per evaluation; float, AutoDiffXd, Expression). It carries
-    one constant state, z' = 0: a stateless SymbolicVectorSystem in a
-    diagram with continuous states fails when the diagram's derivatives
-    are evaluated (its DoCalcTimeDerivatives requires dynamics), and a
-    constant state costs the integrator nothing (its error is zero)."""
-    from pydrake.symbolic import Variable
+    no Python per evaluation; float, AutoDiffXd, Expression), its
+    parameters p numeric parameters of the context. It carries one
+    constant state, z' = 0, except within ``stateless_laws``: a
+    SymbolicVectorSystem without state in a diagram with continuous states
+    fails when the diagram's derivatives are evaluated (its
+    DoCalcTimeDerivatives requires dynamics), and a constant state costs an
+    integrator nothing (its error is zero)."""
     from pydrake.systems.primitives import SymbolicVectorSystem
 
-    return SymbolicVectorSystem(time=time, state=[Variable("unused")],
+    if _STATELESS[0]:
+        return SymbolicVectorSystem(time=time, input=list(input),
+                                    parameter=list(parameter),
+                                    output=list(output))
+    unused = Variable("unused")
+    return SymbolicVectorSystem(time=time, state=[unused],
                                 input=list(input), parameter=list(parameter),
-                                dynamics=[0.0 * Variable("unused")],
+                                dynamics=[0.0 * unused],
                                 output=list(output))
 
 

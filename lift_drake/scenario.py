@@ -124,10 +124,15 @@ class Scenario:
     feedforward_feedback (the paper's F_FF + F_FB, eq. 60) or
     equilibrium_force (switched off at F_e, the static test of Section
     6.4)."""
-    controller_blocks: str = "leaf_systems"
-    """How the controller is built: 'leaf_systems' (the Python LeafSystems
-    SmoothstepFeedforward and PdFeedback) or 'primitives' (the same laws
-    from Drake's C++ TrajectorySource and AffineSystem; faster)."""
+    controller_blocks: str = "auto"
+    """How the paper's controller is built: 'auto' (on the SAP plant its
+    two laws as Drake's C++ SymbolicVectorSystems, their values numeric
+    parameters of the context: no Python per step, the same numbers as
+    the LeafSystems to the last bit; on the continuous models the
+    LeafSystems), 'leaf_systems' (the Python LeafSystems
+    SmoothstepFeedforward and PdFeedback on every model) or 'primitives'
+    (Drake's C++ TrajectorySource and MultilayerPerceptron; equal to
+    round-off, the feedforward's values kept in the system)."""
     redundant_method: str = "augmented"
     """For the redundant model, how q'' is solved: 'augmented' (eq. 164 as
     it stands) or 'partitioned' (the same equations in the GCP partition,

@@ -85,15 +85,22 @@ def test_parallel_runs_equal_serial_runs():
         np.testing.assert_array_equal(a.forces, b.forces)
 
 
-def test_primitive_controller_blocks_give_the_same_run():
+def test_cpp_controller_blocks_give_the_same_run():
     b1 = load_scenario("B1").replace(duration=2.0)
     for model in ("minimal", "plant"):
-        leaf = simulate(b1.replace(model=model))
+        leaf = simulate(b1.replace(model=model,
+                                   controller_blocks="leaf_systems"))
         primitive = simulate(b1.replace(model=model,
                                         controller_blocks="primitives"))
+        default = simulate(b1.replace(model=model))
         # The forces agree to round-off (~1e-8 relative); the motion with
         # them to well below the models' own errors.
         assert np.abs(leaf["h"] - primitive["h"]).max() < 1e-8
+        # The default ('auto': on the plant the laws as C++ symbolic
+        # systems, on the minimal model the LeafSystems) evaluates the
+        # LeafSystems' own arithmetic: the same run, bit for bit (Tables
+        # 8-9 unchanged).
+        np.testing.assert_array_equal(default.lift_state, leaf.lift_state)
 
 
 def test_stable_step_cap():

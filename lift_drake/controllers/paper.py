@@ -11,13 +11,21 @@ Both are scalar-type templates (float, AutoDiffXd, Expression), so a closed
 loop that contains them can be linearized with ``Linearize`` or analysed
 symbolically. ``PaperController`` is the Diagram of both and their sum F_c
 (eq. 60), wired the way the paper's Simscape model wires its controller
-blocks (Figure 12). It can also build the same two laws from Drake's C++
-systems (``implementation='primitives'``: a ``TrajectorySource`` of the
-cubic and a one-layer linear ``MultilayerPerceptron``), which removes the
-Python call per evaluation. The LeafSystems' parameters and the
-perceptron's weights are numeric parameters of the context; the
-TrajectorySource keeps its trajectory in the system, which
-``SetParameters`` replaces.
+blocks (Figure 12). It builds the two laws one of three ways
+(``IMPLEMENTATIONS``, the scenario's ``controller_blocks``):
+
+* ``auto`` (the default): in a diagram without continuous state (the SAP
+  plant's), ``feedforward_law`` and ``feedback_law`` written with symbolic
+  variables and evaluated by Drake's C++ ``SymbolicVectorSystem``: no
+  Python call per step, the values numeric parameters of the context, and
+  the same floating-point operations as the LeafSystems (case B1's run on
+  the SAP plant is the same to the last bit, in 1.6 s instead of 2.1 s);
+  in a continuous diagram the two LeafSystems;
+* ``leaf_systems``: the two LeafSystems above, in every diagram;
+* ``primitives``: a ``TrajectorySource`` of the cubic and a one-layer
+  linear ``MultilayerPerceptron``, equal to round-off; the
+  TrajectorySource keeps its trajectory in the system, which
+  ``SetParameters`` replaces.
 """
 
 import math
@@ -27,7 +35,7 @@ from typing import Callable
 import numpy as np
 
 from pydrake.autodiffutils import AutoDiffXd
-from pydrake.symbolic import Expression, if_then_else
+from pydrake.symbolic import Expression, Variable, if_then_else
 from pydrake.systems.framework import (BasicVector_, Diagram, DiagramBuilder,
                                        LeafSystem_)
 from pydrake.systems.primitives import (Adder, MultilayerPerceptron,
@@ -255,11 +263,69 @@ def PrimitiveFeedback(proportional_gain, derivative_gain, target_position):
     return Block(system, set_values, get_values, batch)
 
 
-IMPLEMENTATIONS = {"leaf_systems": (LeafFeedforward, LeafFeedback),
+def _symbolic_block(system, time=None, inputs=None, law=None):
+    """A block of one of Drake's C++ SymbolicVectorSystems: its parameter
+    vector in the context (numeric parameter 0)."""
+
+    def own(context):
+        return system.GetMyMutableContextFromRoot(context) \
+            .get_mutable_numeric_parameter(0)
+
+    return Block(system,
+                 lambda context, values: own(context).SetFromVector(values),
+                 lambda context: own(context).CopyToVector(),
+                 lambda context, times, inputs: law(
+                     times, inputs, *own(context).CopyToVector()))
+
+
+def SymbolicFeedforward(initial_force, final_force, actuation_time):
+    """Eq. (61) as a C++ SymbolicVectorSystem of time (no Python per
+    evaluation), [F_0, F_e, T_a] numeric parameters of the context."""
+    from lift_drake.scalars import symbolic_function
+
+    _check_feedforward(initial_force, final_force, actuation_time)
+    t = Variable("t")
+    p = [Variable(n) for n in ("F_0", "F_e", "T_a")]
+    system = symbolic_function([], [feedforward_law(t, *p)], p, time=t)
+    return _symbolic_block(system, law=lambda times, inputs, *values:
+                           feedforward_law(times, *values))
+
+
+def SymbolicFeedback(proportional_gain, derivative_gain, target_position):
+    """Eq. (63) as a C++ SymbolicVectorSystem of [s, s'], [k_c, sigma_c,
+    s_e] numeric parameters of the context."""
+    from lift_drake.scalars import symbolic_function
+
+    _check_feedback(proportional_gain, derivative_gain, target_position)
+    u = [Variable("s"), Variable("s_dot")]
+    p = [Variable(n) for n in ("k_c", "sigma_c", "s_e")]
+    system = symbolic_function(u, [feedback_law(*u, *p)], p)
+    return _symbolic_block(system, law=lambda times, inputs, *values:
+                           feedback_law(inputs[:, 0], inputs[:, 1], *values))
+
+
+IMPLEMENTATIONS = {"auto": None,
+                   "leaf_systems": (LeafFeedforward, LeafFeedback),
                    "primitives": (PrimitiveFeedforward, PrimitiveFeedback)}
-"""How PaperController builds its blocks: the Python LeafSystems above,
-or the same laws as Drake C++ systems (faster: no Python call per
-evaluation). Both give the same forces (to round-off) and ports."""
+"""How PaperController builds its blocks: 'auto' (the default) the laws
+above as Drake's C++ SymbolicVectorSystems where the diagram has no
+continuous state (``scalars.stateless_laws``: the SAP plant's; no Python
+call per step, the same floating-point operations as the LeafSystems) and
+the LeafSystems elsewhere (a stateless SymbolicVectorSystem cannot be in a
+continuous diagram, and one with a constant state would add a zero pole
+to every linearization); or always the Python LeafSystems; or Drake's C++
+TrajectorySource and MultilayerPerceptron. All give the same forces (the
+last to round-off) and ports."""
+
+
+def _blocks(implementation: str):
+    if implementation == "auto":
+        from lift_drake.scalars import laws_are_stateless
+
+        return ((SymbolicFeedforward, SymbolicFeedback)
+                if laws_are_stateless()
+                else IMPLEMENTATIONS["leaf_systems"])
+    return IMPLEMENTATIONS[implementation]
 
 
 class PaperController(Diagram, LiftController):
@@ -280,10 +346,10 @@ class PaperController(Diagram, LiftController):
                        "control_force")
 
     def __init__(self, lift: LiftParameters,
-                 implementation: str = "leaf_systems"):
+                 implementation: str = "auto"):
         Diagram.__init__(self)
         check_choice("controller_blocks", implementation, IMPLEMENTATIONS)
-        feedforward_block, feedback_block = IMPLEMENTATIONS[implementation]
+        feedforward_block, feedback_block = _blocks(implementation)
         ff_values, fb_values = self.parameter_values(lift)
         builder = DiagramBuilder()
         self.blocks = (feedforward_block(*ff_values),

@@ -31,7 +31,9 @@ from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces, \
     PrismaticJoint
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, \
     LeafSystem
-from pydrake.systems.primitives import AffineSystem, MatrixGain
+from pydrake.symbolic import (Expression, Variable, cos as sym_cos,
+                              sin as sym_sin)
+from pydrake.systems.primitives import AffineSystem, MatrixGain, Multiplexer
 from pydrake.visualization import ApplyVisualizationConfig, \
     VisualizationConfig
 
@@ -40,6 +42,7 @@ from lift_drake.mechanism import lift_mechanism
 from lift_drake.models import LiftModel
 from lift_drake.parameters import LiftParameters, check_height
 from lift_drake.rotations import rotation_from_euler
+from lift_drake.scalars import laws_are_stateless, symbolic_function
 from lift_drake.sdf_model import (DECK, GROUND, LOAD, MOUNT_JOINTS,
                                   PLATFORM, actuated_joints,
                                   ball_constraints, lift_sdf_text,
@@ -411,6 +414,8 @@ class LiftPlant:
         [l(theta), l'] of the cylinder from pivot O (``CylinderState``)."""
         n = self.plant.num_multibody_states()
         if self._cylinder:
+            if laws_are_stateless():
+                return symbolic_cylinder_state(self)
             return CylinderState(self)
         i_q, i_v = self.state_index(ROLLER_JOINT)
         D = np.zeros((2, n))
@@ -513,7 +518,16 @@ def export_plant_outputs(builder, lift: LiftPlant, state_port,
     for system in (outputs, actuator):
         builder.Connect(state_port, system.get_input_port(0))
     builder.ExportOutput(actuator.get_output_port(), "actuator_state")
-    if lift.params.actuator.type == "cylinder":
+    if lift.params.actuator.type == "cylinder" and laws_are_stateless():
+        drive = builder.AddNamedSystem("cylinder_drive",
+                                       symbolic_cylinder_drive(lift))
+        inputs = builder.AddNamedSystem("cylinder_drive_inputs", Multiplexer(
+            [1, lift.plant.num_multibody_states()]))
+        builder.Connect(inputs.get_output_port(), drive.get_input_port())
+        builder.Connect(state_port, inputs.get_input_port(1))
+        builder.Connect(drive.get_output_port(), actuation_port)
+        actuation_port = inputs.get_input_port(0)
+    elif lift.params.actuator.type == "cylinder":
         drive = builder.AddNamedSystem("cylinder_drive",
                                        CylinderDrive(lift))
         builder.Connect(state_port, drive.GetInputPort("plant_state"))
@@ -654,6 +668,43 @@ class CylinderDrive(LeafSystem):
         output.SetFromVector(torques)
 
 
+def _cylinder_kinematics(params, theta):
+    """(l, dl/dtheta) of the cylinder at the symbolic angle ``theta``
+    (``Actuation.kinematics``, written once for every scalar type)."""
+    return params.actuator.kinematics(params, theta, cos=sym_cos,
+                                      sin=sym_sin)
+
+
+def symbolic_cylinder_state(lift: "LiftPlant"):
+    """``CylinderState``'s law as a stateless C++ SymbolicVectorSystem of
+    x = [q; v] (for a diagram without continuous state, the SAP plant's:
+    no Python per step)."""
+    x = [Variable(f"x{k}") for k in range(lift.plant.num_multibody_states())]
+    i_q, i_v = lift.state_index(THETA_JOINT)
+    length, rate = _cylinder_kinematics(lift.params,
+                                        lift.params.theta_0 + x[i_q])
+    return symbolic_function(x, [length, rate * x[i_v]])
+
+
+def symbolic_cylinder_drive(lift: "LiftPlant"):
+    """``CylinderDrive``'s law as a stateless C++ SymbolicVectorSystem of
+    [F; q; v]: the torque F/2 dl/dtheta on each actuated pivot, in the
+    actuation vector's order."""
+    plant, params = lift.plant, lift.params
+    force = Variable("F")
+    x = [Variable(f"x{k}") for k in range(plant.num_multibody_states())]
+    joints = [plant.GetJointByName(name)
+              for name in actuated_joints("cylinder")]
+    order = [plant.get_joint_actuator(index).joint().index()
+             for index in plant.GetJointActuatorIndices()]
+    torques = [None] * len(joints)
+    for joint in joints:
+        rate = _cylinder_kinematics(
+            params, params.theta_0 + x[joint.position_start()])[1]
+        torques[order.index(joint.index())] = 0.5 * force * rate
+    return symbolic_function([force, *x], torques)
+
+
 def guide_friction(v, indices, friction):
     """The Coulomb friction of the guides as generalized forces on the
     plant's velocities v (any scalar type): -F_C tanh(v_j / eps) on each
@@ -663,6 +714,21 @@ def guide_friction(v, indices, friction):
     tau[indices] = -friction.coulomb * np.tanh(
         speeds / friction.regularization)
     return tau
+
+
+def symbolic_guide_friction(plant, friction):
+    """``GuideFriction``'s law (``guide_friction``) as a stateless C++
+    SymbolicVectorSystem of x = [q; v], for a diagram without continuous
+    state (the SAP plant's): no Python per step."""
+    x = np.array([Variable(f"x{k}")
+                  for k in range(plant.num_multibody_states())])
+    v = x[plant.num_positions():]
+    # numpy's object-array arithmetic on Drake's symbolic types leaves a
+    # floating-point flag behind that it reports as invalid: nothing is
+    # computed here but the expressions.
+    with np.errstate(invalid="ignore"):
+        tau = guide_friction(v, guide_velocity_indices(plant), friction)
+    return symbolic_function(x, [Expression(0.0) + f for f in tau])
 
 
 class GuideFriction(LeafSystem):
@@ -790,7 +856,10 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
                              plant.get_actuation_input_port())
         if params.friction.coulomb > 0:
             friction = builder.AddNamedSystem(
-                "guide_friction", GuideFriction(plant, params.friction))
+                "guide_friction",
+                symbolic_guide_friction(plant, params.friction)
+                if laws_are_stateless() else
+                GuideFriction(plant, params.friction))
             builder.Connect(plant.get_state_output_port(),
                             friction.get_input_port())
             builder.Connect(friction.get_output_port(),

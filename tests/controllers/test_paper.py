@@ -3,7 +3,7 @@ import pytest
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.symbolic import Variable
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Linearize
+from pydrake.systems.primitives import Linearize, SymbolicVectorSystem
 
 from lift_drake.controllers.paper import (EquilibriumForceController,
                                           PaperController, PdFeedback,
@@ -14,6 +14,7 @@ from lift_drake.design import (design_summary, feedback_gains, final_force,
 from lift_drake.errors import UserError
 from lift_drake.models.minimal import MinimalLiftModel
 from lift_drake.parameters import LiftParameterError
+from lift_drake.scalars import stateless_laws
 
 F0, FE, TA = -1.0934e5, -1.8726e4, 2.5
 
@@ -130,13 +131,34 @@ def test_controller_switched_off(paper):
         paper.physical.final_height
 
 
-@pytest.mark.parametrize("implementation", ["leaf_systems", "primitives"])
+def _controller(paper, implementation):
+    """'stateless': the default ('auto') as a diagram without continuous
+    state builds it (the SAP plant's)."""
+    if implementation == "stateless":
+        with stateless_laws():
+            return PaperController(paper, "auto")
+    return PaperController(paper, implementation)
+
+
+def test_auto_blocks_are_cpp_only_where_the_diagram_is_discrete(paper):
+    with stateless_laws():
+        discrete = PaperController(paper)
+    continuous = PaperController(paper)
+    for block in (discrete.feedforward, discrete.feedback):
+        assert isinstance(block, SymbolicVectorSystem)
+        assert block.num_continuous_states() == 0
+    assert isinstance(continuous.feedforward, SmoothstepFeedforward_[float])
+    assert isinstance(continuous.feedback, PdFeedback_[float])
+
+
+@pytest.mark.parametrize("implementation",
+                         ["stateless", "leaf_systems", "primitives"])
 def test_parameters_live_in_the_context(paper, implementation):
     """SetParameters writes F_0, F_e, T_a, k_c, sigma_c, s_e; two contexts
     of one controller hold different gains (the PD law's parameters are
     numeric parameters of the context in both builds; the LeafSystem
     feedforward's too)."""
-    controller = PaperController(paper, implementation)
+    controller = _controller(paper, implementation)
     first, second = (controller.CreateDefaultContext() for _ in range(2))
     controller.SetParameters(first, paper)
     heavy = paper.__class__()
@@ -150,7 +172,7 @@ def test_parameters_live_in_the_context(paper, implementation):
         ff, fb = controller.GetParameters(context)
         # The primitive feedforward is a TrajectorySource, whose trajectory
         # Drake keeps in the system: every context sees the last one set.
-        ff_lift = lift if implementation == "leaf_systems" else heavy
+        ff_lift = heavy if implementation == "primitives" else lift
         np.testing.assert_allclose(ff[:2], [initial_force(ff_lift),
                                             final_force(ff_lift)],
                                    rtol=1e-15)
@@ -168,9 +190,10 @@ def test_parameters_live_in_the_context(paper, implementation):
                                       - 1.0e5 * 0.1, rel=1e-12)
 
 
-def test_primitive_blocks_match_leaf_systems(paper):
-    leaf, prim = (PaperController(paper, implementation) for implementation
-                  in ("leaf_systems", "primitives"))
+@pytest.mark.parametrize("implementation", ["stateless", "primitives"])
+def test_cpp_blocks_match_leaf_systems(paper, implementation):
+    leaf, prim = (_controller(paper, name) for name
+                  in ("leaf_systems", implementation))
     c1, c2 = leaf.CreateDefaultContext(), prim.CreateDefaultContext()
     for controller, context in ((leaf, c1), (prim, c2)):
         controller.SetParameters(context, paper)
@@ -183,10 +206,16 @@ def test_primitive_blocks_match_leaf_systems(paper):
             for name in ("feedforward_force", "feedback_force",
                          "control_force"):
                 # The cubic Hermite segment is the smoothstep and the
-                # perceptron the PD law: round-off only.
-                assert prim.GetOutputPort(name).Eval(c2)[0] == \
-                    pytest.approx(leaf.GetOutputPort(name).Eval(c1)[0],
-                                  rel=1e-12, abs=1e-6)
+                # perceptron the PD law: round-off only. The symbolic
+                # blocks evaluate the very expressions of the laws the
+                # LeafSystems call: the same operations, the same bits.
+                expected = leaf.GetOutputPort(name).Eval(c1)[0]
+                value = prim.GetOutputPort(name).Eval(c2)[0]
+                if implementation == "stateless":
+                    assert value == expected
+                else:
+                    assert value == pytest.approx(expected, rel=1e-12,
+                                                  abs=1e-6)
 
 
 def test_unknown_implementation(paper):

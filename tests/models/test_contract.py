@@ -91,7 +91,7 @@ def test_b1_agrees_with_the_minimal_model(name, b1_minimal):
     assert run.columns[:7] == ["t", *LIFT_STATE_NAMES]
 
 
-@pytest.mark.parametrize("blocks", ["leaf_systems", "primitives"])
+@pytest.mark.parametrize("blocks", ["auto", "leaf_systems", "primitives"])
 @pytest.mark.parametrize("name", NAMES)
 def test_one_diagram_many_contexts(name, blocks):
     """Three gain pairs and two load masses on one built diagram, by the

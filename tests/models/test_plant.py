@@ -288,3 +288,51 @@ def test_tree_kinematics_match_drake(lift):
                                        atol=1e-13)
             np.testing.assert_allclose(v[k, index], V.translational(),
                                        atol=1e-13)
+
+
+def test_symbolic_laws_equal_the_leaf_systems():
+    """On the SAP plant (a diagram without continuous state) the cylinder's
+    state and drive and the guides' friction are C++ SymbolicVectorSystems
+    of the same laws as the LeafSystems used elsewhere: at arbitrary plant
+    states they give the same outputs to round-off (1e-12 relative: the
+    same operations, Drake's libm against numpy's)."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from lift_drake.models.plant import (CylinderDrive, CylinderState,
+                                         GuideFriction,
+                                         symbolic_cylinder_drive,
+                                         symbolic_cylinder_state,
+                                         symbolic_guide_friction)
+    from lift_drake.scalars import stateless_laws
+    from lift_drake.scenario import load_scenario
+
+    params = load_scenario("N3_cylinder").lift
+    params.friction.coulomb = 150.0
+    lift = AddLiftPlant(DiagramBuilder(), params)
+    n = lift.plant.num_multibody_states()
+    rng = np.random.default_rng(3)
+    with stateless_laws():
+        pairs = [(CylinderState(lift), symbolic_cylinder_state(lift), 0),
+                 (CylinderDrive(lift), symbolic_cylinder_drive(lift), 1),
+                 (GuideFriction(lift.plant, params.friction),
+                  symbolic_guide_friction(lift.plant, params.friction), 0)]
+    for leaf, symbolic, force_inputs in pairs:
+        assert symbolic.num_continuous_states() == 0
+        leaf_context = leaf.CreateDefaultContext()
+        symbolic_context = symbolic.CreateDefaultContext()
+        for _ in range(5):
+            x = rng.normal(scale=0.3, size=n)
+            force = rng.normal(scale=1e5, size=force_inputs)
+            if force_inputs:
+                leaf.GetInputPort("control_force").FixValue(leaf_context,
+                                                            force)
+                leaf.GetInputPort("plant_state").FixValue(leaf_context, x)
+            else:
+                leaf.get_input_port().FixValue(leaf_context, x)
+            symbolic.get_input_port().FixValue(symbolic_context,
+                                               np.concatenate([force, x]))
+            expected = leaf.get_output_port().Eval(leaf_context)
+            value = symbolic.get_output_port().Eval(symbolic_context)
+            assert np.any(expected != 0)
+            np.testing.assert_allclose(value, expected, rtol=1e-12,
+                                       atol=1e-12 * np.abs(expected).max())
