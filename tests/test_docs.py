@@ -25,7 +25,8 @@ def test_the_notebooks_are_stored_without_outputs():
 
 def test_the_api_reference_covers_every_module():
     api = (DOCS / "api.md").read_text()
-    documented = set(re.findall(r"```\{automodule\} (\S+)", api))
+    documented = set(re.findall(r"^\.\. automodule:: (\S+)$", api,
+                                re.MULTILINE))
     modules = {".".join(p.relative_to(ROOT).with_suffix("").parts)
                .removesuffix(".__init__")
                for p in (ROOT / "lift_drake").rglob("*.py")}
