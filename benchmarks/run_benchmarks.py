@@ -201,6 +201,9 @@ MUJOCO_STEPS = (2e-3, 1e-3, 5e-4, 2e-4)
 MUJOCO_IMPEDANCES = ((0.9, 0.95), (0.99, 0.999), (0.9999, 0.9999))
 """MuJoCo's time steps and closure impedances (solimp d_min, d_max; the
 first is MuJoCo's default) of the peer comparison (mujoco_peer.py)."""
+MUJOCO_EQUAL_ERROR = 1e-5
+"""m: the steady-state error at which issue 27 compares the SAP plant
+with MuJoCo (the SAP plant's largest step that keeps it: 1.8 ms)."""
 
 
 def _mujoco_runs(time_step: float, impedance, repeats: int) -> dict:
@@ -220,7 +223,8 @@ def mujoco(repeats: int, ref, progress) -> dict:
     """MuJoCo against the SAP and continuous plants on case B1, in one run
     (issue 27's targets): each MuJoCo configuration and the two plants'
     defaults (SAP at 1.8 ms, its largest step with a steady-state error
-    below 1e-5 m; the continuous plant at accuracy 1e-6) in fresh
+    below 1e-5 m; the continuous plant at accuracy 1e-7, the loosest that
+    keeps h within 1e-6 m of the reference) in fresh
     processes, the whole call timed. None when mujoco is not installed."""
     try:
         import mujoco as _mujoco
@@ -240,12 +244,13 @@ def mujoco(repeats: int, ref, progress) -> dict:
                              run["walls"]),
                          "finite": finite,
                          **(accuracy_figures(np.interp(ref[0], run["time"],
-                                                       h), *ref, ref[0])
+                                                       h), ref[0], *ref)
                             if finite else {})})
     peers = {}
     for label, model, changes in (
             ("SAP plant 1.8 ms", "plant", {"time_step": 1.8e-3}),
-            ("continuous plant, accuracy 1e-6", "continuous_plant", {})):
+            ("continuous plant, accuracy 1e-7", "continuous_plant",
+             {"accuracy": 1e-7})):
         progress(f"  {label} ...")
         run = in_fresh_process(_timed_runs, model, changes, repeats)
         peers[label] = {"median_simulate_s": statistics.median(
@@ -649,10 +654,17 @@ def stability(progress) -> dict:
 
 def markdown(results: dict) -> str:
     m = results["machine"]
-    lines = [f"Machine: {m['cpu']}, {m['cores']} cores, Python {m['python']},"
-             f" Drake {m['drake']}, {m['date']}."
+    measured = results.get("measured", {})
+    lines = [f"Machine of the last run: {m['cpu']}, {m['cores']} cores, "
+             f"Python {m['python']}, Drake {m['drake']}, {m['date']}."
              + (f" Baseline (before): commit {results['baseline']['commit']}."
                 if "baseline" in results else ""), "",
+             "Each section's run: " + "; ".join(
+                 f"{name} {measured[name]['date']} ({measured[name]['cpu']})"
+                 if name in measured else f"{name} an earlier run (its "
+                 "machine not recorded)" for name in SECTIONS
+                 if name in results)
+             + ".", "",
              "**Case B1, 10 s, output every 1 ms** (median of "
              f"{results['repeats']} runs after a warm-up; reference: minimal "
              "model at accuracy 1e-12)", "",
@@ -816,9 +828,10 @@ def markdown(results: dict) -> str:
 
 
 def mujoco_markdown(m: dict) -> list:
-    """The peer table and, per impedance, the ratio of the SAP plant's
-    whole simulate() to MuJoCo's at the largest step whose steady-state
-    error is at most the plant's (equal accuracy)."""
+    """The peer table and issue 27's two ratios, per MuJoCo impedance: the
+    SAP plant's whole call against MuJoCo's fastest configuration with a
+    steady-state error of at most MUJOCO_EQUAL_ERROR (equal accuracy), and
+    the continuous plant's against MuJoCo at 0.2 ms."""
     lines = ["", f"**MuJoCo {m['mujoco_version']} beside the plants**, case "
              "B1, 10 s, the paper's controller in Python before each "
              "`mj_step`, output every 1 ms; whole call (model compile, "
@@ -842,25 +855,34 @@ def mujoco_markdown(m: dict) -> list:
         lines.append(f"| {label} | {r['median_simulate_s']:.3f} | "
                      f"{r['max_abs_dh']:.2e} | {r['steady_state_error']:.2e}"
                      f" | {r['overshoot_difference_pct']:+.2e} |")
-    for label, plant in m["plants"].items():
-        ratios = []
-        for impedance in {tuple(r["impedance"]) for r in m["runs"]}:
-            equal = [r for r in m["runs"] if tuple(r["impedance"]) ==
-                     impedance and r["finite"] and r["steady_state_error"]
-                     <= plant["steady_state_error"]]
-            if equal:
-                best = min(equal, key=lambda r: r["median_simulate_s"])
-                ratios.append(
-                    f"{plant['median_simulate_s'] / best['median_simulate_s']:.2f}"
-                    f" x MuJoCo at {best['time_step'] * 1e3:g} ms with "
-                    f"impedance {impedance[0]:g}-{impedance[1]:g}")
-            else:
-                ratios.append(f"MuJoCo with impedance {impedance[0]:g}-"
-                              f"{impedance[1]:g} does not reach its error at "
-                              "these steps")
-        lines += ["", f"{label} (steady-state error "
-                  f"{plant['steady_state_error']:.2e} m): "
-                  + "; ".join(sorted(ratios)) + "."]
+    sap, continuous = m["plants"].values()
+    sap_ratios, continuous_ratios = [], []
+    for impedance in MUJOCO_IMPEDANCES:
+        runs = [r for r in m["runs"] if tuple(r["impedance"]) == impedance]
+        name = f"impedance {impedance[0]:g}-{impedance[1]:g}"
+        equal = [r for r in runs if r["finite"] and r["steady_state_error"]
+                 <= MUJOCO_EQUAL_ERROR]
+        if equal:
+            best = min(equal, key=lambda r: r["median_simulate_s"])
+            sap_ratios.append(
+                f"{sap['median_simulate_s'] / best['median_simulate_s']:.2f}"
+                f" x MuJoCo with {name} (at {best['time_step'] * 1e3:g} ms,"
+                f" {best['steady_state_error']:.2e} m)")
+        else:
+            sap_ratios.append(f"MuJoCo with {name} does not reach "
+                              f"{MUJOCO_EQUAL_ERROR:g} m at these steps")
+        at_02 = [r for r in runs if r["time_step"] == 2e-4]
+        if at_02:
+            continuous_ratios.append(
+                f"{continuous['median_simulate_s'] / at_02[0]['median_simulate_s']:.2f}"
+                f" x MuJoCo at 0.2 ms with {name}")
+    labels = list(m["plants"])
+    lines += ["", f"{labels[0]} (steady-state error "
+              f"{sap['steady_state_error']:.2e} m), against MuJoCo's fastest "
+              f"run with a steady-state error <= {MUJOCO_EQUAL_ERROR:g} m: "
+              + "; ".join(sap_ratios) + ".",
+              "", f"{labels[1]} (max abs(dh) {continuous['max_abs_dh']:.2e}"
+              " m): " + "; ".join(continuous_ratios) + "."]
     return lines
 
 
@@ -958,6 +980,12 @@ def main() -> None:
         results["stages"] = stages(progress, args.repeats,
                                    args.stage_configurations,
                                    results.get("stages"))
+    # Which machine and day each section comes from: --only keeps the
+    # other sections of an earlier run, perhaps on another machine.
+    measured = results.setdefault("measured", {})
+    for name in sections:
+        measured[name] = {"date": results["machine"]["date"],
+                          "cpu": results["machine"]["cpu"]}
     write_text_atomic(out / "results.json", json.dumps(results, indent=2)
                       + "\n")
     write_text_atomic(out / "results.md", markdown(results))

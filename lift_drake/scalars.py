@@ -32,9 +32,9 @@ def stateless_laws(stateless: bool = True):
     """Within it, ``symbolic_function`` builds its systems without the
     constant state: for a diagram that has no continuous state (the SAP
     plant's), where that state would make the simulator integrate between
-    the plant's steps (B1: 45 us a step, a quarter of it). ``build_diagram``
-    builds the controller this way and again without it when the diagram
-    turns out to have continuous states."""
+    the plant's steps (B1: 44 us a step more, 30 %). ``build_diagram``
+    builds the controller and the drive this way first, and again with the
+    state when the diagram turns out to have continuous states."""
     previous = _STATELESS[0]
     _STATELESS[0] = stateless
     try:
@@ -50,7 +50,7 @@ def laws_are_stateless() -> bool:
 
 
 def symbolic_function(input, output, parameter=(), time=None):
-    """A stateless ``SymbolicVectorSystem`` y = f(t, u, p) (Drake's C++:
+    """A ``SymbolicVectorSystem`` y = f(t, u, p) (Drake's C++:
     no Python per evaluation; float, AutoDiffXd, Expression), its
     parameters p numeric parameters of the context. It carries one
     constant state, z' = 0, except within ``stateless_laws``: a

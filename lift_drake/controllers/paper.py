@@ -49,6 +49,7 @@ from lift_drake.design import feedback_gains, final_force, initial_force
 from lift_drake.errors import check_choice
 from lift_drake.parameters import LiftParameters, check_nonnegative, \
     check_positive
+from lift_drake.scalars import laws_are_stateless, symbolic_function
 
 
 def smoothstep(tau):
@@ -263,9 +264,10 @@ def PrimitiveFeedback(proportional_gain, derivative_gain, target_position):
     return Block(system, set_values, get_values, batch)
 
 
-def _symbolic_block(system, time=None, inputs=None, law=None):
+def _symbolic_block(system, law) -> Block:
     """A block of one of Drake's C++ SymbolicVectorSystems: its parameter
-    vector in the context (numeric parameter 0)."""
+    vector in the context (numeric parameter 0); ``law(times, inputs,
+    *values)`` its output on many samples."""
 
     def own(context):
         return system.GetMyMutableContextFromRoot(context) \
@@ -281,26 +283,22 @@ def _symbolic_block(system, time=None, inputs=None, law=None):
 def SymbolicFeedforward(initial_force, final_force, actuation_time):
     """Eq. (61) as a C++ SymbolicVectorSystem of time (no Python per
     evaluation), [F_0, F_e, T_a] numeric parameters of the context."""
-    from lift_drake.scalars import symbolic_function
-
     _check_feedforward(initial_force, final_force, actuation_time)
     t = Variable("t")
     p = [Variable(n) for n in ("F_0", "F_e", "T_a")]
     system = symbolic_function([], [feedforward_law(t, *p)], p, time=t)
-    return _symbolic_block(system, law=lambda times, inputs, *values:
+    return _symbolic_block(system, lambda times, inputs, *values:
                            feedforward_law(times, *values))
 
 
 def SymbolicFeedback(proportional_gain, derivative_gain, target_position):
     """Eq. (63) as a C++ SymbolicVectorSystem of [s, s'], [k_c, sigma_c,
     s_e] numeric parameters of the context."""
-    from lift_drake.scalars import symbolic_function
-
     _check_feedback(proportional_gain, derivative_gain, target_position)
     u = [Variable("s"), Variable("s_dot")]
     p = [Variable(n) for n in ("k_c", "sigma_c", "s_e")]
     system = symbolic_function(u, [feedback_law(*u, *p)], p)
-    return _symbolic_block(system, law=lambda times, inputs, *values:
+    return _symbolic_block(system, lambda times, inputs, *values:
                            feedback_law(inputs[:, 0], inputs[:, 1], *values))
 
 
@@ -320,8 +318,6 @@ last to round-off) and ports."""
 
 def _blocks(implementation: str):
     if implementation == "auto":
-        from lift_drake.scalars import laws_are_stateless
-
         return ((SymbolicFeedforward, SymbolicFeedback)
                 if laws_are_stateless()
                 else IMPLEMENTATIONS["leaf_systems"])
