@@ -518,18 +518,10 @@ def export_plant_outputs(builder, lift: LiftPlant, state_port,
     for system in (outputs, actuator):
         builder.Connect(state_port, system.get_input_port(0))
     builder.ExportOutput(actuator.get_output_port(), "actuator_state")
-    if lift.params.actuator.type == "cylinder" and laws_are_stateless():
-        drive = builder.AddNamedSystem("cylinder_drive",
-                                       symbolic_cylinder_drive(lift))
-        inputs = builder.AddNamedSystem("cylinder_drive_inputs", Multiplexer(
-            [1, lift.plant.num_multibody_states()]))
-        builder.Connect(inputs.get_output_port(), drive.get_input_port())
-        builder.Connect(state_port, inputs.get_input_port(1))
-        builder.Connect(drive.get_output_port(), actuation_port)
-        actuation_port = inputs.get_input_port(0)
-    elif lift.params.actuator.type == "cylinder":
-        drive = builder.AddNamedSystem("cylinder_drive",
-                                       CylinderDrive(lift))
+    if lift.params.actuator.type == "cylinder":
+        drive = builder.AddNamedSystem(
+            "cylinder_drive", symbolic_cylinder_drive(lift)
+            if laws_are_stateless() else CylinderDrive(lift))
         builder.Connect(state_port, drive.GetInputPort("plant_state"))
         builder.Connect(drive.GetOutputPort("actuation"), actuation_port)
         actuation_port = drive.GetInputPort("control_force")
@@ -675,24 +667,30 @@ def _cylinder_kinematics(params, theta):
                                       sin=sym_sin)
 
 
+def _state_variables(plant) -> np.ndarray:
+    """Symbolic variables of the plant's state x = [q; v]."""
+    return np.array([Variable(f"x{k}")
+                     for k in range(plant.num_multibody_states())])
+
+
 def symbolic_cylinder_state(lift: "LiftPlant"):
     """``CylinderState``'s law as a stateless C++ SymbolicVectorSystem of
     x = [q; v] (for a diagram without continuous state, the SAP plant's:
     no Python per step)."""
-    x = [Variable(f"x{k}") for k in range(lift.plant.num_multibody_states())]
+    x = _state_variables(lift.plant)
     i_q, i_v = lift.state_index(THETA_JOINT)
     length, rate = _cylinder_kinematics(lift.params,
                                         lift.params.theta_0 + x[i_q])
     return symbolic_function(x, [length, rate * x[i_v]])
 
 
-def symbolic_cylinder_drive(lift: "LiftPlant"):
+def symbolic_cylinder_drive(lift: "LiftPlant") -> Diagram:
     """``CylinderDrive``'s law as a stateless C++ SymbolicVectorSystem of
-    [F; q; v]: the torque F/2 dl/dtheta on each actuated pivot, in the
-    actuation vector's order."""
+    [F; q; v] (the torque F/2 dl/dtheta on each actuated pivot, in the
+    actuation vector's order), in a Diagram with CylinderDrive's ports."""
     plant, params = lift.plant, lift.params
     force = Variable("F")
-    x = [Variable(f"x{k}") for k in range(plant.num_multibody_states())]
+    x = _state_variables(plant)
     joints = [plant.GetJointByName(name)
               for name in actuated_joints("cylinder")]
     order = [plant.get_joint_actuator(index).joint().index()
@@ -702,7 +700,15 @@ def symbolic_cylinder_drive(lift: "LiftPlant"):
         rate = _cylinder_kinematics(
             params, params.theta_0 + x[joint.position_start()])[1]
         torques[order.index(joint.index())] = 0.5 * force * rate
-    return symbolic_function([force, *x], torques)
+    builder = DiagramBuilder()
+    law = builder.AddNamedSystem(
+        "law", symbolic_function([force, *x], torques))
+    inputs = builder.AddNamedSystem("inputs", Multiplexer([1, len(x)]))
+    builder.Connect(inputs.get_output_port(), law.get_input_port())
+    builder.ExportInput(inputs.get_input_port(0), "control_force")
+    builder.ExportInput(inputs.get_input_port(1), "plant_state")
+    builder.ExportOutput(law.get_output_port(), "actuation")
+    return builder.Build()
 
 
 def guide_friction(v, indices, friction):
@@ -720,8 +726,7 @@ def symbolic_guide_friction(plant, friction):
     """``GuideFriction``'s law (``guide_friction``) as a stateless C++
     SymbolicVectorSystem of x = [q; v], for a diagram without continuous
     state (the SAP plant's): no Python per step."""
-    x = np.array([Variable(f"x{k}")
-                  for k in range(plant.num_multibody_states())])
+    x = _state_variables(plant)
     v = x[plant.num_positions():]
     # numpy's object-array arithmetic on Drake's symbolic types leaves a
     # floating-point flag behind that it reports as invalid: nothing is

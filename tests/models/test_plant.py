@@ -323,14 +323,14 @@ def test_symbolic_laws_equal_the_leaf_systems():
         for _ in range(5):
             x = rng.normal(scale=0.3, size=n)
             force = rng.normal(scale=1e5, size=force_inputs)
-            if force_inputs:
-                leaf.GetInputPort("control_force").FixValue(leaf_context,
-                                                            force)
-                leaf.GetInputPort("plant_state").FixValue(leaf_context, x)
-            else:
-                leaf.get_input_port().FixValue(leaf_context, x)
-            symbolic.get_input_port().FixValue(symbolic_context,
-                                               np.concatenate([force, x]))
+            for system, context in ((leaf, leaf_context),
+                                    (symbolic, symbolic_context)):
+                if force_inputs:
+                    system.GetInputPort("control_force").FixValue(context,
+                                                                  force)
+                    system.GetInputPort("plant_state").FixValue(context, x)
+                else:
+                    system.get_input_port().FixValue(context, x)
             expected = leaf.get_output_port().Eval(leaf_context)
             value = symbolic.get_output_port().Eval(symbolic_context)
             assert np.any(expected != 0)
