@@ -87,11 +87,12 @@ def _check_feedback(proportional_gain, derivative_gain, target_position):
 
 
 def _parameters(context):
-    """The block's parameter vector: a view for float (no copy on the hot
-    path), a copy for the object arrays of AutoDiffXd and Expression."""
+    """The block's parameter vector: Python floats for float (a view's
+    numpy scalars make every operation of the law slower), a copy for the
+    object arrays of AutoDiffXd and Expression."""
     vector = context.get_numeric_parameter(0)
     try:
-        return vector.value()
+        return vector.value().tolist()
     except RuntimeError:      # dtype=object arrays cannot be referenced
         return vector.CopyToVector()
 
@@ -156,7 +157,7 @@ def PdFeedback_(T):
             self.defaults = [float(proportional_gain),
                              float(derivative_gain), float(target_position)]
             self.DeclareNumericParameter(BasicVector_[T](self.defaults))
-            self.DeclareVectorInputPort("actuator_state", 2)
+            self._state = self.DeclareVectorInputPort("actuator_state", 2)
             self.DeclareVectorOutputPort("feedback_force", 1, self._calc,
                                          prerequisites_of_calc={
                                              self.all_input_ports_ticket(),
@@ -166,7 +167,7 @@ def PdFeedback_(T):
             Impl._construct(self, *other.defaults, converter=converter)
 
         def _calc(self, context, output):
-            s, s_dot = self.get_input_port().Eval(context)
+            s, s_dot = self._state.Eval(context)
             k_c, sigma_c, s_e = _parameters(context)
             output.SetAtIndex(0, feedback_law(s, s_dot, k_c, sigma_c, s_e))
 
