@@ -10,6 +10,9 @@
 * the drive scenarios (``DRIVE_CASES``: the lift on a hydraulic circuit
   and on an electric ball screw) on every model, each an extra section of
   the report;
+* the static stability of case B1 on its chassis (``lift_drake.stability``
+  with the scenario's illustrative chassis, wind and load cases), a
+  section of the report;
 
 and writes into ``output_dir``::
 
@@ -20,6 +23,8 @@ and writes into ``output_dir``::
     diagram_<model>.dot/.png   the closed-loop diagrams (our Figure 12)
     drives/<case>.png      each drive scenario's height and drive signal on
                            every model (its table is in tables.md)
+    stability/B1.txt, B1.png   case B1's static stability: margins, wheel
+                           reactions and allowed load over its heights
     b1_meshcat.html        case B1 replayed in 3D (Meshcat's own page)
     report.html            all of it on one self-contained page
 """
@@ -55,6 +60,8 @@ DRIVE_CASES = ("B1_hydraulic", "N3_hydraulic", "N3_electric")
 """Scenarios with a hydraulic or an electric drive, each run on every
 model (labels '<case>_<model>') and compared with the minimal model's
 run."""
+STABILITY_CASE = "B1"
+"""The scenario whose static stability on its chassis the report shows."""
 FIGURES = {  # number: (cases, kind)
     4: ("A", "bar"), 5: ("A", "platform"), 6: ("A", "roller"),
     7: ("A", "forces"), 8: ("B", "bar"), 9: ("B", "platform"),
@@ -244,6 +251,20 @@ def _write_diagram_pictures(output_dir: Path, progress) -> None:
 RECORDING = "b1_meshcat.html"
 
 
+def _write_stability(output_dir: Path, progress) -> None:
+    """Case B1's static stability (``lift-drake stability B1``'s analysis)
+    as a text and a figure, for the report."""
+    from lift_drake.stability import (analyze_stability, stability_figure,
+                                      summary_text)
+
+    progress("static stability of case B1 on its chassis ...")
+    result = analyze_stability(load_scenario(STABILITY_CASE))
+    write_text_atomic(output_dir / "stability" / f"{STABILITY_CASE}.txt",
+                      summary_text(result) + "\n")
+    figures.save_figure(stability_figure(result), output_dir / "stability"
+                        / f"{STABILITY_CASE}.png")
+
+
 def _write_recording(output_dir: Path, result, progress) -> str | None:
     """The B1 run replayed on the plant's geometry as a self-contained
     meshcat page; None (and a note) if meshcat cannot start here."""
@@ -367,6 +388,7 @@ def _run_campaign(output_dir: Path, duration, models, jobs, b_model,
         runs = [results.runs[f"{case}_{m}"] for m in models]
         figures.save_figure(figures.drive_figure(runs, case),
                             output_dir / "drives" / f"{case}.png")
+    _write_stability(output_dir, progress)
     progress("writing diagrams ...")
     _write_diagram_pictures(output_dir, progress)
 

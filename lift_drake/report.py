@@ -3,7 +3,9 @@
 ``write_report(results, folder)`` writes ``report.html`` beside the
 campaign's other outputs: Tables 8-10 and the agreement tests (from
 ``campaign.tables_markdown``), a section per drive scenario (its table
-and ``drives/<case>.png``), every figure and block diagram embedded as
+and ``drives/<case>.png``), the static stability of the campaign's
+stability case (``stability/<case>.txt`` and ``.png``), every figure and
+block diagram embedded as
 PNG data, the machine and the versions, and a link to the B1 meshcat
 recording (``b1_meshcat.html``, a page of its own: Meshcat's recording
 carries its own viewer, several MB, so it is not inlined). The page needs
@@ -136,6 +138,21 @@ def write_report(folder: Path, tables_markdown: str, machine: dict,
                                                 f"Drive scenario {path.stem}:")),
                   _image(path, f"{path.stem} on every model: height, force "
                          "on the lift and the drive's signal")]
+    for path in sorted((folder / "stability").glob("*.png")):
+        text = path.with_suffix(".txt").read_text()
+        parts += [f"<h2>Static stability of case {html.escape(path.stem)} "
+                  "on its chassis</h2>",
+                  '<p class="note">Wheel reactions and tipping margins over '
+                  "its heights, load placements and wind directions "
+                  "(<code>lift-drake stability</code>); the chassis, wind, "
+                  "manual force and overload factor are illustrative unless "
+                  "the scenario sets the values of the standard that "
+                  "applies (EN 280-1 / ISO 16368, ANSI A92.20, CSA "
+                  "B354.6).</p>",
+                  f"<pre>{html.escape(text)}</pre>",
+                  _image(path, f"Case {path.stem}: the support polygon with "
+                         "the weights' resultant from h_0 to h_e, and the "
+                         "allowed load over the height")]
     parts.append("<h2>Block diagrams (Figure 12)</h2>")
     diagrams = sorted(folder.glob("diagram_*.png"))
     if diagrams:

@@ -46,10 +46,18 @@ def test_report_is_self_contained(campaign):
     page = parse((out / "report.html").read_text())
     # Tables 8, 9, 10, the agreement and one per drive scenario.
     assert page.tables == 4 + len(DRIVE_CASES)
-    figures = len(list((out / "figures").glob("*.png"))) + len(
-        list((out / "drives").glob("*.png")))
+    figures = sum(len(list((out / folder).glob("*.png")))
+                  for folder in ("figures", "drives", "stability"))
     diagrams = len(list(out.glob("diagram_*.png")))
-    assert figures == 9 + len(DRIVE_CASES)
+    # Figures 4-11 and 13, one per drive scenario, B1's stability.
+    assert figures == 9 + len(DRIVE_CASES) + 1
+    # B1's stability section: its summary as `lift-drake stability` prints
+    # it (the worst margin and where) above its figure.
+    text = (out / "report.html").read_text()
+    assert "Static stability of case B1 on its chassis" in text
+    assert (out / "stability" / "B1.txt").read_text().splitlines()[0] \
+        in text.replace("&#x27;", "'")
+    assert "worst margin" in text
     assert len(page.images) == figures + diagrams
     for image in page.images:
         # Every picture is inline PNG data: no other file is needed.
