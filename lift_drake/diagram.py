@@ -137,13 +137,14 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
     def controller_and_drive():
         return make_controller(scenario), make_drive(scenario, time_step)
 
-    with stateless_laws():
+    with stateless_laws(time_step if discrete else None):
         controller, drive = controller_and_drive()
     continuous = not discrete or (controller.num_continuous_states()
                                   + drive.num_continuous_states()) > 0
     if continuous:
         controller, drive = controller_and_drive()
-    with stateless_laws(not continuous):
+    laws = None if continuous else time_step
+    with stateless_laws(laws):
         model = make_model(scenario, meshcat)
     assert continuous or model.num_continuous_states() == 0, \
         f"the discrete model {scenario.model!r} has continuous states"
@@ -157,7 +158,7 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
                         drive.GetInputPort("actuator_state"))
     command = controller.GetOutputPort("control_force")
     if math.isfinite(stop_time(scenario)):
-        with stateless_laws(not continuous):
+        with stateless_laws(laws):
             gate = builder.AddNamedSystem("emergency_stop", EmergencyStop(
                 stop_time(scenario), drive.neutral_command()))
         builder.Connect(command, gate.get_input_port())

@@ -24,29 +24,38 @@ def clamp(x, low, high):
     return min(max(x, low), high)
 
 
-_STATELESS = [False]
+_PERIOD = [None]
 
 
 @contextlib.contextmanager
-def stateless_laws(stateless: bool = True):
-    """Within it, ``symbolic_function`` builds its systems without the
-    constant state: for a diagram that has no continuous state (the SAP
-    plant's), where that state would make the simulator integrate between
-    the plant's steps (B1: 44 us a step more, 30 %). ``build_diagram``
-    builds the controller and the drive this way first, and again with the
-    state when the diagram turns out to have continuous states."""
-    previous = _STATELESS[0]
-    _STATELESS[0] = stateless
+def stateless_laws(time_step: float | None):
+    """Within it (``time_step`` > 0: a diagram stepped at that period, with
+    no continuous state, the SAP plant's), ``symbolic_function`` builds its
+    systems without the constant state, which would make the simulator
+    integrate between the plant's steps (B1: 44 us a step more, 30 %), and
+    the systems with a state of their own (the tracking controller's
+    integrator) step it at ``time_step`` (``discrete_period``); None: as
+    in a continuous diagram. ``build_diagram`` builds the controller and
+    the drive this way first, and again without when they turn out to
+    have continuous states."""
+    previous = _PERIOD[0]
+    _PERIOD[0] = time_step
     try:
         yield
     finally:
-        _STATELESS[0] = previous
+        _PERIOD[0] = previous
 
 
 def laws_are_stateless() -> bool:
     """Whether ``symbolic_function`` builds stateless systems here (within
     ``stateless_laws``): the diagram being built has no continuous state."""
-    return _STATELESS[0]
+    return _PERIOD[0] is not None
+
+
+def discrete_period() -> float:
+    """The period at which a system built here steps its state (within
+    ``stateless_laws``), 0 for continuous time."""
+    return _PERIOD[0] or 0.0
 
 
 def symbolic_function(input, output, parameter=(), time=None):
@@ -60,7 +69,7 @@ def symbolic_function(input, output, parameter=(), time=None):
     integrator nothing (its error is zero)."""
     from pydrake.systems.primitives import SymbolicVectorSystem
 
-    if _STATELESS[0]:
+    if laws_are_stateless():
         return SymbolicVectorSystem(time=time, input=list(input),
                                     parameter=list(parameter),
                                     output=list(output))

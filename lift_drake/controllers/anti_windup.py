@@ -8,7 +8,10 @@ saturates, the integrator unwinds,
 
 so that F_i' = -k_i e + (F_limited - F_cmd) / T_t, F_limited the command
 as the drive can follow it (its ``limited_command`` output). T_t = inf
-turns it off.
+turns it off. Built within ``scalars.stateless_laws(h)`` (a diagram
+stepped at h, the SAP plant's) it is a discrete state stepped with the
+plant, xi_{n+1} = xi_n + h xi'_n (exact for inputs held over the step, as
+the plant's are): no integrator runs between the plant's steps.
 """
 
 import math
@@ -17,7 +20,7 @@ from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.parameters import LiftParameterError
-from lift_drake.scalars import value_of
+from lift_drake.scalars import discrete_period, value_of
 
 
 @TemplateSystem.define("AntiWindupIntegrator_")
@@ -29,7 +32,8 @@ def AntiWindupIntegrator_(T):
         F_i = -k_i xi (N). Numeric parameters [k_i, T_t]."""
 
         def _construct(self, integral_gain: float,
-                       tracking_time: float = math.inf, converter=None):
+                       tracking_time: float = math.inf,
+                       time_step: float | None = None, converter=None):
             LeafSystem_[T].__init__(self, converter)
             if not integral_gain >= 0:
                 raise LiftParameterError(
@@ -40,10 +44,17 @@ def AntiWindupIntegrator_(T):
                     f"back_calculation_time = {tracking_time!r} is invalid: "
                     "must be > 0 (inf for no anti-windup)")
             self.defaults = (float(integral_gain), float(tracking_time))
+            self.time_step = (discrete_period() if time_step is None
+                              else time_step)
             self.DeclareVectorInputPort("error", 1)
             self.DeclareVectorInputPort("command", 1)
             self.DeclareVectorInputPort("limited_command", 1)
-            self.DeclareContinuousState(1)
+            if self.time_step > 0:
+                self.DeclareDiscreteState(1)
+                self.DeclarePeriodicDiscreteUpdateEvent(
+                    self.time_step, 0.0, self._step)
+            else:
+                self.DeclareContinuousState(1)
             self.DeclareNumericParameter(BasicVector_[T](list(
                 self.defaults)))
             self.DeclareVectorOutputPort(
@@ -51,13 +62,20 @@ def AntiWindupIntegrator_(T):
                 {self.all_state_ticket(), self.all_parameters_ticket()})
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, *other.defaults, converter=converter)
+            Impl._construct(self, *other.defaults, other.time_step,
+                            converter=converter)
+
+        def _state(self, context):
+            if self.time_step > 0:
+                return context.get_discrete_state_vector()[0]
+            return context.get_continuous_state_vector()[0]
 
         def _output(self, context, out):
             k_i = context.get_numeric_parameter(0).CopyToVector()[0]
-            out.SetAtIndex(0, -k_i * context.get_continuous_state_vector()[0])
+            out.SetAtIndex(0, -k_i * self._state(context))
 
-        def DoCalcTimeDerivatives(self, context, derivatives):
+        def _rate(self, context):
+            """xi' = e - (F_limited - F_cmd) / (k_i T_t)."""
             k_i, T_t = context.get_numeric_parameter(0).CopyToVector()
             error = self.GetInputPort("error").Eval(context)[0]
             excess = (self.GetInputPort("limited_command").Eval(context)[0]
@@ -65,7 +83,16 @@ def AntiWindupIntegrator_(T):
             unwind = 0.0 * excess
             if value_of(k_i) > 0 and math.isfinite(value_of(T_t)):
                 unwind = excess / (k_i * T_t)
-            derivatives.get_mutable_vector().SetAtIndex(0, error - unwind)
+            return error - unwind
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            if self.time_step == 0:          # else: discrete, no states
+                derivatives.get_mutable_vector().SetAtIndex(
+                    0, self._rate(context))
+
+        def _step(self, context, discrete_state):
+            discrete_state.get_mutable_vector().SetAtIndex(
+                0, self._state(context) + self.time_step * self._rate(context))
 
     return Impl
 

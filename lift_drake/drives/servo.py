@@ -12,11 +12,19 @@ Input ``command``; outputs ``control_force`` (the lag's state) and
 anti-windup compares the command with); numeric parameters [F_max,
 Fdot_max, tau]. The scenario chooses it with ``drive: {type: servo,
 servo: {max_force: ...}}`` (wave 2's ``actuator:``).
+
+Beside a discrete model (``time_step`` > 0, the SAP plant) the force is a
+discrete state stepped with the plant, its law solved over the step for
+the command held there: F_{n+1} = F_n + (1 - exp(-h / tau)) (F_cmd - F_n)
+(the lag's exact step), its change clamped to h Fdot_max (the rate
+limit's); unconditionally stable, so no integrator runs between the
+plant's steps.
 """
 
 import math
 from dataclasses import dataclass
 
+from pydrake.math import exp as drake_exp
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
@@ -59,11 +67,18 @@ def ServoModel_(T):
         command_kind = "force"
         uses_actuator_state = False
 
-        def _construct(self, config: ServoConfig, converter=None):
+        def _construct(self, config: ServoConfig, time_step: float = 0.0,
+                       converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.config = config.validate()
+            self.time_step = time_step
             self.DeclareVectorInputPort("command", 1)
-            self.DeclareContinuousState(1)
+            if time_step > 0:
+                self.DeclareDiscreteState(1)
+                self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0,
+                                                        self._step)
+            else:
+                self.DeclareContinuousState(1)
             self.DeclareNumericParameter(BasicVector_[T](
                 [config.max_force, config.max_force_rate,
                  config.time_constant]))
@@ -80,7 +95,7 @@ def ServoModel_(T):
 
         @classmethod
         def from_scenario(cls, scenario, time_step: float = 0.0):
-            return ServoModel(scenario.drive.servo)
+            return ServoModel(scenario.drive.servo, time_step)
 
         @classmethod
         def fastest_rate(cls, scenario) -> float:
@@ -118,11 +133,20 @@ def ServoModel_(T):
             ``force`` (clamped to |F| <= F_max)."""
             own = self.GetMyMutableContextFromRoot(context)
             F_max = own.get_numeric_parameter(0).CopyToVector()[0]
-            own.SetContinuousState([clamp(force, -F_max, F_max) / F_max])
+            state = [clamp(force, -F_max, F_max) / F_max]
+            if self.time_step > 0:
+                own.SetDiscreteState(state)
+            else:
+                own.SetContinuousState(state)
+
+        def _state(self, context):
+            if self.time_step > 0:
+                return context.get_discrete_state_vector()[0]
+            return context.get_continuous_state_vector()[0]
 
         def _applied(self, context, out):
             F_max = context.get_numeric_parameter(0).CopyToVector()[0]
-            out.SetAtIndex(0, F_max * context.get_continuous_state_vector()[0])
+            out.SetAtIndex(0, F_max * self._state(context))
 
         def _limited(self, context, out):
             F_max = context.get_numeric_parameter(0).CopyToVector()[0]
@@ -130,16 +154,31 @@ def ServoModel_(T):
                                     -F_max, F_max))
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.config, converter=converter)
+            Impl._construct(self, other.config, other.time_step,
+                            converter=converter)
 
         def DoCalcTimeDerivatives(self, context, derivatives):
+            if self.time_step > 0:           # discrete: no states
+                return
             F_max, rate_max, tau = \
                 context.get_numeric_parameter(0).CopyToVector()
             command = self.get_input_port().Eval(context)[0]
-            force = F_max * context.get_continuous_state_vector()[0]
+            force = F_max * self._state(context)
             rate = clamp((clamp(command, -F_max, F_max) - force) / tau,
                          -rate_max, rate_max)
             derivatives.get_mutable_vector().SetAtIndex(0, rate / F_max)
+
+        def _step(self, context, discrete_state):
+            F_max, rate_max, tau = \
+                context.get_numeric_parameter(0).CopyToVector()
+            h = self.time_step
+            command = clamp(self.get_input_port().Eval(context)[0],
+                            -F_max, F_max)
+            force = F_max * self._state(context)
+            change = clamp((1.0 - drake_exp(-h / tau)) * (command - force),
+                           -h * rate_max, h * rate_max)
+            discrete_state.get_mutable_vector().SetAtIndex(
+                0, (force + change) / F_max)
 
     return Impl
 

@@ -135,13 +135,13 @@ def _controller(paper, implementation):
     """'stateless': the default ('auto') as a diagram without continuous
     state builds it (the SAP plant's)."""
     if implementation == "stateless":
-        with stateless_laws():
+        with stateless_laws(1e-3):
             return PaperController(paper, "auto")
     return PaperController(paper, implementation)
 
 
 def test_auto_blocks_are_cpp_only_where_the_diagram_is_discrete(paper):
-    with stateless_laws():
+    with stateless_laws(1e-3):
         discrete = PaperController(paper)
     continuous = PaperController(paper)
     for block in (discrete.feedforward, discrete.feedback):

@@ -164,6 +164,69 @@ def test_anti_windup_integrator():
     assert integrator.get_output_port().Eval(context)[0] == -0.5
 
 
+def test_discrete_servo_and_integrator_step_their_laws():
+    """Beside a discrete plant (step h) the servo's force and the
+    integrator's state are discrete states: one update is the lag's exact
+    solution for the command held over the step, F_0 + (1 - exp(-h/tau))
+    (F_cmd - F_0), clamped by the rate limit to h Fdot_max, and the
+    integrator's xi + h xi' (exact for the held inputs). Round-off only."""
+    h = 1e-3
+    actuator = ServoModel(ServoConfig(max_force=100.0, max_force_rate=5e3,
+                                      time_constant=0.01), h)
+    assert actuator.num_continuous_states() == 0
+    from pydrake.systems.analysis import Simulator
+
+    def one_step(system, context):
+        """The state after the periodic update at t = 0 (the first)."""
+        simulator = Simulator(system, context)
+        simulator.AdvanceTo(0.5 * h)
+        return context.get_discrete_state_vector().CopyToVector()[0]
+
+    for command, force, expected in (
+            (50.0, 0.0, 50.0 * (1 - math.exp(-0.1))),     # the lag
+            (500.0, 90.0, 90.0 + 10.0 * (1 - math.exp(-0.1))),  # F_max
+            (-500.0, 0.0, -5.0)):             # rate-limited: 9.5 > h 5e3
+        context = actuator.CreateDefaultContext()
+        actuator.get_input_port().FixValue(context, [command])
+        context.SetDiscreteState([force / 100.0])
+        assert 100.0 * one_step(actuator, context) == pytest.approx(
+            expected, rel=1e-12)
+    from lift_drake.scalars import stateless_laws
+
+    with stateless_laws(h):
+        integrator = AntiWindupIntegrator(2.0, 0.5)
+    assert integrator.num_continuous_states() == 0
+    context = integrator.CreateDefaultContext()
+    integrator.GetInputPort("error").FixValue(context, [0.1])
+    integrator.GetInputPort("command").FixValue(context, [10.0])
+    integrator.GetInputPort("limited_command").FixValue(context, [4.0])
+    context.SetDiscreteState([0.25])
+    assert integrator.get_output_port().Eval(context)[0] == -0.5
+    assert one_step(integrator, context) == pytest.approx(0.25 + h * 6.1,
+                                                          rel=1e-12)
+
+
+def test_tracking_on_the_sap_plant_is_a_discrete_diagram():
+    """The tracking controller with its servo beside the SAP plant: no
+    continuous state, so no integrator runs between the plant's steps and
+    the laws are C++ symbolic systems. The run agrees with the minimal
+    model's under the continuous controller within the SAP plant's own
+    agreement tolerance (its first-order steps at 1 ms; the discrete
+    integrator and servo add a delay of half a step)."""
+    from lift_drake.diagram import build_diagram
+    from lift_drake.models import model_class
+
+    scenario = load_scenario("A1").replace(
+        model="plant", controller="tracking", duration=3.0)
+    scenario.tracking.integral_gain = 1e6
+    built = build_diagram(scenario)
+    assert built.diagram.num_continuous_states() == 0
+    plant = simulate(scenario, lift_diagram=built)
+    minimal = simulate(scenario.replace(model="minimal"))
+    assert np.abs(plant["h"] - minimal["h"]).max() < \
+        model_class("plant").agreement_tolerance
+
+
 @pytest.mark.parametrize("name", CONTROLLERS.names())
 def test_every_controller_has_the_contract_ports(name):
     """Each controller on A1, with the first registered drive that takes

@@ -311,7 +311,7 @@ def test_symbolic_laws_equal_the_leaf_systems():
     lift = AddLiftPlant(DiagramBuilder(), params)
     n = lift.plant.num_multibody_states()
     rng = np.random.default_rng(3)
-    with stateless_laws():
+    with stateless_laws(1e-3):
         pairs = [(CylinderState(lift), symbolic_cylinder_state(lift), 0),
                  (CylinderDrive(lift), symbolic_cylinder_drive(lift), 1),
                  (GuideFriction(lift.plant, params.friction),
