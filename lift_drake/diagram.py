@@ -127,17 +127,18 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
     """
     scenario.validate()
     builder = DiagramBuilder()
-    # The symbolic laws (scalars.symbolic_function) are built without their
-    # constant state where the diagram has no continuous state at all: a
-    # discrete model (the SAP plant) with a controller and a drive that
-    # have none (built so first, to see; again with it if they have).
+    # Beside a discrete model (the SAP plant) the controller and the drive
+    # are built for a diagram stepped at its period (scalars.stateless_laws:
+    # symbolic laws without state, integrators stepped with the plant),
+    # and again for continuous time if they still have continuous states;
+    # the model's own laws follow.
     discrete = model_class(scenario.model).is_discrete
     time_step = scenario.plant.time_step if discrete else 0.0
 
     def controller_and_drive():
         return make_controller(scenario), make_drive(scenario, time_step)
 
-    with stateless_laws(time_step if discrete else None):
+    with stateless_laws(time_step or None):
         controller, drive = controller_and_drive()
     continuous = not discrete or (controller.num_continuous_states()
                                   + drive.num_continuous_states()) > 0

@@ -58,6 +58,38 @@ def discrete_period() -> float:
     return _PERIOD[0] or 0.0
 
 
+class SteppedOrContinuousState:
+    """For a LeafSystem whose state is continuous, or (``time_step`` > 0)
+    a discrete state stepped beside a discrete model (the SAP plant): the
+    state declared, read and written one way for both."""
+
+    def declare_state(self, size: int, time_step: float, update,
+                      offset: float = 0.0):
+        """Declares the state (``update(context, discrete_state)`` every
+        ``time_step`` from ``offset`` if discrete); returns its ticket."""
+        self.time_step = time_step
+        if time_step > 0:
+            self.DeclareDiscreteState(size)
+            self.DeclarePeriodicDiscreteUpdateEvent(time_step, offset,
+                                                    update)
+            return self.xd_ticket()
+        self.DeclareContinuousState(size)
+        return self.xc_ticket()
+
+    def state_vector(self, context):
+        """The state in ``context`` (the system's own)."""
+        if self.time_step > 0:
+            return context.get_discrete_state_vector()
+        return context.get_continuous_state_vector()
+
+    def set_state(self, context, values) -> None:
+        """Writes the state into ``context`` (the system's own)."""
+        if self.time_step > 0:
+            context.SetDiscreteState(values)
+        else:
+            context.SetContinuousState(values)
+
+
 def symbolic_function(input, output, parameter=(), time=None):
     """A ``SymbolicVectorSystem`` y = f(t, u, p) (Drake's C++:
     no Python per evaluation; float, AutoDiffXd, Expression), its

@@ -20,13 +20,14 @@ from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.parameters import LiftParameterError
-from lift_drake.scalars import discrete_period, value_of
+from lift_drake.scalars import (SteppedOrContinuousState, discrete_period,
+                                value_of)
 
 
 @TemplateSystem.define("AntiWindupIntegrator_")
 def AntiWindupIntegrator_(T):
 
-    class Impl(LeafSystem_[T]):
+    class Impl(LeafSystem_[T], SteppedOrContinuousState):
         """Inputs ``error`` (s - s_ref, m), ``command`` and
         ``limited_command`` (N); state xi (m s); output ``integral_force``
         F_i = -k_i xi (N). Numeric parameters [k_i, T_t]."""
@@ -44,17 +45,11 @@ def AntiWindupIntegrator_(T):
                     f"back_calculation_time = {tracking_time!r} is invalid: "
                     "must be > 0 (inf for no anti-windup)")
             self.defaults = (float(integral_gain), float(tracking_time))
-            self.time_step = (discrete_period() if time_step is None
-                              else time_step)
             self.DeclareVectorInputPort("error", 1)
             self.DeclareVectorInputPort("command", 1)
             self.DeclareVectorInputPort("limited_command", 1)
-            if self.time_step > 0:
-                self.DeclareDiscreteState(1)
-                self.DeclarePeriodicDiscreteUpdateEvent(
-                    self.time_step, 0.0, self._step)
-            else:
-                self.DeclareContinuousState(1)
+            self.declare_state(1, discrete_period() if time_step is None
+                               else time_step, self._step)
             self.DeclareNumericParameter(BasicVector_[T](list(
                 self.defaults)))
             self.DeclareVectorOutputPort(
@@ -66,9 +61,7 @@ def AntiWindupIntegrator_(T):
                             converter=converter)
 
         def _state(self, context):
-            if self.time_step > 0:
-                return context.get_discrete_state_vector()[0]
-            return context.get_continuous_state_vector()[0]
+            return self.state_vector(context)[0]
 
         def _output(self, context, out):
             k_i = context.get_numeric_parameter(0).CopyToVector()[0]

@@ -87,8 +87,8 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from lift_drake.drives import LiftDrive, fault_times
 from lift_drake.errors import UserError, check_choice
 from lift_drake.parameters import check_nonnegative, check_positive
-from lift_drake.scalars import (clamp, select, smax, smin, spow, tanh,
-                                value_of)
+from lift_drake.scalars import (SteppedOrContinuousState, clamp, select,
+                                smax, smin, spow, tanh, value_of)
 
 P_REF = 1e7
 """Pa: the unit of the pressure states (the integrator's error control
@@ -743,7 +743,7 @@ def _values(vector) -> list:
 @TemplateSystem.define("HydraulicDrive_")
 def HydraulicDrive_(T):
 
-    class Impl(LeafSystem_[T], LiftDrive):
+    class Impl(LeafSystem_[T], LiftDrive, SteppedOrContinuousState):
         """The hydraulic drive of the module docstring, for any scalar
         type: its laws (``hydraulic_law``) in continuous time, or stepped
         with a discrete model of ``time_step`` (``substeps`` of Heun's
@@ -765,27 +765,20 @@ def HydraulicDrive_(T):
                        time_step: float = 0.0, substeps: int = 1,
                        converter=None):
             LeafSystem_[T].__init__(self, converter)
-            self.structure, self.time_step = dict(structure), time_step
+            self.structure = dict(structure)
             self.substeps = substeps
             self.defaults = np.asarray(parameters, float)
             self.DeclareNumericParameter(BasicVector_[T](
                 list(self.defaults)))
             self.DeclareVectorInputPort("command", 1)
             self.DeclareVectorInputPort("actuator_state", 2)
-            n = len(STATE_NAMES)
-            if time_step > 0:
-                # Half a step after the plant's updates: each update of
-                # the drive takes the plant's latest motion, and the plant
-                # the drive's latest force (leapfrog, stable for the oil
-                # spring's omega dt < 2; updated together, the explicit
-                # coupling grows its oscillation by (omega dt)^2 a step).
-                self._state = self.DeclareDiscreteState(n)
-                self.DeclarePeriodicDiscreteUpdateEvent(
-                    time_step, 0.5 * time_step, self._step)
-                state_ticket = self.xd_ticket()
-            else:
-                self.DeclareContinuousState(n)
-                state_ticket = self.xc_ticket()
+            # Stepped half a step after the plant's updates: each update
+            # of the drive takes the plant's latest motion, and the plant
+            # the drive's latest force (leapfrog, stable for the oil
+            # spring's omega dt < 2; updated together, the explicit
+            # coupling grows its oscillation by (omega dt)^2 a step).
+            state_ticket = self.declare_state(len(STATE_NAMES), time_step,
+                                              self._step, 0.5 * time_step)
             self.DeclareVectorOutputPort(
                 "control_force", 1, self._force,
                 {state_ticket, self.all_parameters_ticket(),
@@ -803,11 +796,7 @@ def HydraulicDrive_(T):
                             converter=converter)
 
         def _states(self, context):
-            if self.time_step > 0:
-                return _values(
-                    context.get_discrete_state_vector().CopyToVector())
-            return _values(
-                context.get_continuous_state_vector().CopyToVector())
+            return _values(self.state_vector(context).CopyToVector())
 
         def _parameters(self, context) -> dict:
             return dict(zip(PARAMETERS, _values(
@@ -887,11 +876,7 @@ def HydraulicDrive_(T):
             state[STATE_NAMES.index("supply_pressure")] = p_s / P_REF
             state[STATE_NAMES.index("line_pressure")] = p_a / P_REF
             state[STATE_NAMES.index("chamber_a_pressure")] = p_a / P_REF
-            own = self.GetMyMutableContextFromRoot(context)
-            if self.time_step > 0:
-                own.SetDiscreteState(state)
-            else:
-                own.SetContinuousState(state)
+            self.set_state(self.GetMyMutableContextFromRoot(context), state)
 
         @classmethod
         def fastest_rate(cls, scenario) -> float:

@@ -30,7 +30,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.drives import LiftDrive
 from lift_drake.parameters import LiftParameterError, check_positive
-from lift_drake.scalars import clamp
+from lift_drake.scalars import SteppedOrContinuousState, clamp
 
 
 @dataclass
@@ -61,7 +61,7 @@ CONFIG = ServoConfig
 @TemplateSystem.define("ServoModel_")
 def ServoModel_(T):
 
-    class Impl(LeafSystem_[T], LiftDrive):
+    class Impl(LeafSystem_[T], LiftDrive, SteppedOrContinuousState):
 
         label = "servo"
         command_kind = "force"
@@ -71,14 +71,8 @@ def ServoModel_(T):
                        converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.config = config.validate()
-            self.time_step = time_step
             self.DeclareVectorInputPort("command", 1)
-            if time_step > 0:
-                self.DeclareDiscreteState(1)
-                self.DeclarePeriodicDiscreteUpdateEvent(time_step, 0.0,
-                                                        self._step)
-            else:
-                self.DeclareContinuousState(1)
+            self.declare_state(1, time_step, self._step)
             self.DeclareNumericParameter(BasicVector_[T](
                 [config.max_force, config.max_force_rate,
                  config.time_constant]))
@@ -133,16 +127,10 @@ def ServoModel_(T):
             ``force`` (clamped to |F| <= F_max)."""
             own = self.GetMyMutableContextFromRoot(context)
             F_max = own.get_numeric_parameter(0).CopyToVector()[0]
-            state = [clamp(force, -F_max, F_max) / F_max]
-            if self.time_step > 0:
-                own.SetDiscreteState(state)
-            else:
-                own.SetContinuousState(state)
+            self.set_state(own, [clamp(force, -F_max, F_max) / F_max])
 
         def _state(self, context):
-            if self.time_step > 0:
-                return context.get_discrete_state_vector()[0]
-            return context.get_continuous_state_vector()[0]
+            return self.state_vector(context)[0]
 
         def _applied(self, context, out):
             F_max = context.get_numeric_parameter(0).CopyToVector()[0]
