@@ -28,7 +28,8 @@
    controller on the ideal force drive, with the integrator's steps and
    evaluations, an implicit integrator beside the explicit one, and the
    height's difference to a tight minimal-model run with the drive.
-8. Static stability: ``lift-drake stability``'s analysis of 1,000 cases.
+8. Stability: ``lift-drake stability``'s analysis of 1,000 cases; a 10 s
+   run of B1's lift on its wheels against the same run welded.
 
 ``--only SECTION ...`` runs some sections (models, work_precision,
 closed_chain_costs, campaign, sweep, tuning, sweeps, stages, drives,
@@ -648,8 +649,35 @@ def stability(progress) -> dict:
         start = time.perf_counter()
         result = analyze_stability(scenario)
         walls.append(time.perf_counter() - start)
+    dynamic = {}
+    for wheels in (False, True, False, True, False, True):
+        label = "on wheels" if wheels else "welded"
+        progress(f"  B1's lift raised by the tracking controller, 10 s, "
+                 f"{label} ...")
+        run = in_fresh_process(_dynamic_stability_run, wheels)
+        dynamic.setdefault(label, []).append(run)
+    welded = min(r["total_s"] for r in dynamic["welded"])
+    wheeled = min(r["total_s"] for r in dynamic["on wheels"])
     return {"cases": len(result.cases), "wall_s": min(walls),
-            "walls": walls, "target_s": 10.0}
+            "walls": walls, "target_s": 10.0,
+            "dynamic": {"welded_s": welded, "on_wheels_s": wheeled,
+                        "ratio": wheeled / welded, "target_ratio": 3.0,
+                        "runs": dynamic}}
+
+
+def _dynamic_stability_run(wheels: bool) -> dict:
+    """B1's lift raised 0.3 -> 1.0 m by the tracking controller on the SAP
+    plant (1 ms), 10 s, on the default chassis on 5 deg of lateral slope
+    in the design wind (``wheels``) or welded: the whole ``simulate()``."""
+    from lift_drake.scenario import load_scenario
+    from lift_drake.simulation import simulate
+
+    scenario = load_scenario("B1_on_wheels")
+    scenario.stability.on_wheels = wheels
+    scenario.duration = 10.0
+    result = simulate(scenario.validate())
+    return {"total_s": result.total_time, "simulate_s": result.wall_time,
+            "final_height": float(result["h"][-1])}
 
 
 def markdown(results: dict) -> str:
@@ -813,6 +841,16 @@ def markdown(results: dict) -> str:
                   f"analysis, {t['cases']:,} cases: {t['wall_s']:.2f} s "
                   f"(best of 3: {', '.join(f'{w:.2f}' for w in t['walls'])};"
                   f" target {t['target_s']:g} s)."]
+        if "dynamic" in t:
+            d = t["dynamic"]
+            lines += ["", f"**Dynamic stability**: B1's lift raised 0.3 -> "
+                      "1.0 m by the tracking controller on the SAP plant "
+                      "(1 ms), 10 s, whole `simulate()` (build, run, "
+                      "recording), best of 3 interleaved fresh processes: "
+                      f"welded {d['welded_s']:.2f} s, on its wheels (5 deg "
+                      f"slope, design wind) {d['on_wheels_s']:.2f} s: "
+                      f"{d['ratio']:.2f} x (target {d['target_ratio']:g} "
+                      "x)."]
     if "tuning" in results:
         t = results["tuning"]
         lines += ["", f"**Tuning** `lift-drake tune {t['spec']}`: "

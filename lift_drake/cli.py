@@ -308,6 +308,16 @@ def metrics_text(metrics) -> str:
             f"{fault.height_lost:.4g} m, descent speed peak "
             f"{fault.peak_descent_speed:.4g} m/s, at the end "
             f"{fault.final_descent_speed:.4g} m/s")
+    chassis = metrics.chassis
+    if chassis is not None:
+        lift_off = ("no wheel lifted" if chassis.first_lift_off is None
+                    else f"a wheel lifted at t = {chassis.first_lift_off:g} s")
+        lines.append(
+            f"  on wheels: smallest reaction {chassis.smallest_reaction:.4g} "
+            f"N ({chassis.smallest_reaction_wheel} at t = "
+            f"{chassis.smallest_reaction_time:g} s), {lift_off}, largest "
+            f"tilt {chassis.largest_tilt:.3g} deg, smallest tip margin "
+            f"{chassis.smallest_tip_margin:.3g} m")
     return "\n".join(lines)
 
 
@@ -406,6 +416,8 @@ def _run(args, scenario, out) -> None:
     print(f"{scenario.name} on the {model_class(scenario.model).label}, "
           f"{scenario.duration:g} s simulated:")
     print(metrics_text(metrics))
+    for event in result.events:
+        print(f"  interlock: {event}")
     for note in result.warnings():
         _warn(note)
     print(f"wrote {csv}")
@@ -764,8 +776,9 @@ EXIT_STATUSES = {0: "success",
                  2: "bad input or environment: a value, a file, a setting or "
                  "an output path (one line says which)",
                  3: "the run failed as a run: it diverged, left the lift's "
-                 "range, opened its closures, hit --max-wall or Drake's "
-                 "solver failed (one line says when and why)",
+                 "range, opened its closures, tipped over on its wheels, "
+                 "hit --max-wall or Drake's solver failed (one line says "
+                 "when and why)",
                  129: "stopped by SIGHUP", 130: "stopped by SIGINT (Ctrl-C)",
                  131: "stopped by SIGQUIT", 143: "stopped by SIGTERM"}
 """The command line's exit statuses (docs/guide/commands.md): a signal ends a command with

@@ -38,6 +38,14 @@ class OutOfTime(RunError):
     its check as not done, never as failing the specification)."""
 
 
+class Tipped(RunError):
+    """A run on wheels that tipped over: the machine's centre of gravity
+    passed over a tipping line (``lift_drake.chassis``). Its status is
+    ``tipped``; the command line exits with 3, as for any failed run."""
+
+    status = "tipped"
+
+
 STOP_SIGNALS = ("SIGTERM", "SIGHUP", "SIGQUIT", "SIGUSR1", "SIGUSR2",
                 "SIGALRM", "SIGVTALRM", "SIGPROF", "SIGXCPU", "SIGXFSZ")
 """The signals whose default action ends a process and that a command

@@ -129,6 +129,9 @@ class RunMetrics:
     it goes below h_e (the module docstring)."""
     faults: list = field(default_factory=list)
     """One ``FaultMetrics`` per fault of the scenario (``faults``)."""
+    chassis: "ChassisMetrics | None" = None
+    """A run on wheels (``stability.on_wheels``): how near it came to
+    tipping (``chassis_metrics``); None: the base welded."""
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -173,6 +176,42 @@ def fault_metrics(result) -> list:
     return found
 
 
+@dataclass
+class ChassisMetrics:
+    """How near a run on wheels came to tipping (``chassis_metrics``)."""
+
+    smallest_reaction: float
+    """N: the smallest wheel reaction of the run (0: a wheel lifted)."""
+    smallest_reaction_wheel: str
+    smallest_reaction_time: float
+    """s."""
+    first_lift_off: float | None
+    """s: when a wheel first left the ground (None: never)."""
+    largest_tilt: float
+    """deg: the chassis's largest tilt from the vertical."""
+    smallest_tip_margin: float
+    """m: the centre of gravity's least distance inside the tipping
+    lines."""
+
+
+def chassis_metrics(result) -> ChassisMetrics | None:
+    """The ``ChassisMetrics`` of a run that recorded the chassis
+    (``lift_drake.chassis``), else None."""
+    reactions = result.signal("wheel_reactions")
+    if reactions is None:
+        return None
+    k, wheel = np.unravel_index(np.argmin(reactions), reactions.shape)
+    off = np.flatnonzero((reactions <= 0).any(axis=1))
+    return ChassisMetrics(
+        smallest_reaction=float(reactions[k, wheel]),
+        smallest_reaction_wheel=result.signal_columns["wheel_reactions"][
+            wheel],
+        smallest_reaction_time=float(result.time[k]),
+        first_lift_off=float(result.time[off[0]]) if off.size else None,
+        largest_tilt=float(np.degrees(result.signal("chassis_tilt").max())),
+        smallest_tip_margin=float(result.signal("tip_margin").min()))
+
+
 def run_metrics(result) -> RunMetrics:
     """The metrics of a ``RunResult`` for the platform height h, target
     h_e = lift.physical.final_height, from the run's start height (a
@@ -193,6 +232,7 @@ def run_metrics(result) -> RunMetrics:
         computational_time=result.wall_time,
         peak_control_force=float(np.max(np.abs(result.lift_force))),
         faults=fault_metrics(result),
+        chassis=chassis_metrics(result),
         max_constraint_violation=(None if violation is None
                                   else float(np.max(violation))))
 

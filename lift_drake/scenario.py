@@ -33,6 +33,7 @@ from lift_drake.parameters import LiftParameterError, LiftParameters, \
     check_height, check_nonnegative, check_positive
 from lift_drake.outputs import check_name
 from lift_drake.paths import SCENARIO_DIR
+from lift_drake.interlocks import check_interlocks
 from lift_drake.stability import StabilityConfig
 
 
@@ -182,7 +183,8 @@ class Scenario:
     stability: StabilityConfig = field(default_factory=StabilityConfig)
     """The chassis and the load cases of ``lift-drake stability``
     (``lift_drake.stability``; illustrative defaults, the standard's
-    values the user's). The dynamic models keep the base welded."""
+    values the user's). With ``on_wheels`` the SAP plant's runs stand
+    the lift on that chassis (``lift_drake.chassis``)."""
     record_loads: bool = False
     """Record the joints' forces (``lift_drake.loads``) with the run:
     the models that give them (the redundant model) add their
@@ -206,6 +208,12 @@ class Scenario:
                 self.load_mechanism()
             model.check_scenario(self)
             self.stability.validate()
+            check_interlocks(self)
+            if self.stability.on_wheels and not model.on_wheels:
+                raise UserError(
+                    f"stability.on_wheels = true is invalid for model "
+                    f"{self.model!r}, whose base is welded to the world: use "
+                    + ", ".join(MODELS.names(where=lambda m: m.on_wheels)))
             if self.lift.actuator.type not in model.actuator_types:
                 raise UserError(
                     f"lift.actuator.type = {self.lift.actuator.type!r} is "
@@ -352,12 +360,19 @@ class Scenario:
                       "lift.control", "lift.physical.initial_height",
                       "lift.physical.final_height", "drive.servo",
                       "drive.hydraulic", "drive.electric", "valve_tracking",
-                      "speed_tracking", "stability")
+                      "speed_tracking", "stability.wind",
+                      "stability.manual_force", "stability.rail_height",
+                      "stability.overload_factor", "stability.placements",
+                      "stability.directions", "stability.heights",
+                      "stability.required_margin",
+                      "stability.sensing_trip_factor",
+                      "stability.load_cutout", "stability.tilt_cutout")
     """What a built diagram takes from another scenario through its
     context (``LiftDiagram.create_context``): the run's settings, the load
     mass, the controller's parameters, the start and target heights, the
-    drives' numeric settings (and the static stability's settings, which
-    no diagram uses). The other fields shape the diagram itself,
+    drives' numeric settings (and the static stability's load cases,
+    which no diagram uses). The other fields shape the diagram itself
+    (the chassis and the slopes, when the lift stands on its wheels),
     and so do the drives' ``structural_paths`` (a cylinder's acting, a
     supply's type, ...)."""
 

@@ -27,7 +27,8 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from lift_drake.diagram import LiftDiagram, build_diagram
 from lift_drake.drives import DRIVES
-from lift_drake.errors import OutOfTime, RunError, UserError
+from lift_drake.errors import OutOfTime, RunError, Tipped, UserError
+from lift_drake.interlocks import SENSOR_PERIOD, Interlocks
 from lift_drake.io import write_text_atomic
 from lift_drake.models import MODELS
 from lift_drake.scenario import Scenario
@@ -76,6 +77,9 @@ class RunResult:
     the outputs at the samples)."""
     build_time: float = 0.0
     """Wall-clock seconds building the diagram (0 when one was reused)."""
+    events: list = field(default_factory=list)
+    """What the run's safety functions did, one line each with its time
+    (``lift_drake.interlocks``)."""
     statistics: dict = field(default_factory=dict)
     """The model's ``run_statistics`` (e.g. the continuous plant's closure
     residual of the integrator's states) and, for the continuous models,
@@ -389,8 +393,9 @@ PROGRESS_AFTER = 2.0
 WATCH_AFTER = 1.0
 """Estimated wall seconds above which a continuous run is watched while
 it runs (shorter ones are checked from their samples afterwards)."""
-CHUNK = 0.1
-"""Simulated seconds a discrete plant advances between two checks."""
+CHUNK = SENSOR_PERIOD
+"""Simulated seconds a discrete plant advances between two checks (and
+readings of the tilt sensor, ``lift_drake.interlocks``)."""
 
 
 def _first_problem(scenario: Scenario, time, signals):
@@ -417,6 +422,12 @@ def _first_problem(scenario: Scenario, time, signals):
              f"is at or above its full height N L = {lift.top_height:g} m",
              "the lift was driven past its range (gains or forces too "
              "large?)")]
+        margin = signals.get("tip_margin")
+        if margin is not None:
+            checks.append((margin[:, 0] < 0, TIPPED, "its centre of gravity "
+                           "passed over a tipping line (an edge of the "
+                           "wheels' support polygon): gravity now overturns "
+                           "it"))
         gaps = signals.get("constraint_violation")
         if gaps is not None:
             tolerance = scenario.closure_tolerance
@@ -434,15 +445,26 @@ def _first_problem(scenario: Scenario, time, signals):
     k, what, cause = first
     values = ", ".join(f"{c} = {v:.6g}" for c, v in zip(
         ("theta", "h"), state[k, [0, 2]]))
-    return _Problem(f"t = {time[k]:.4f} s: {what} ({values}): {cause}", k)
+    if what == TIPPED:
+        values += (f", chassis tilt "
+                   f"{math.degrees(signals['chassis_tilt'][k, 0]):.3g} deg")
+    return _Problem(f"t = {time[k]:.4f} s: {what} ({values}): {cause}", k,
+                    tipped=what == TIPPED)
+
+
+TIPPED = "the machine tipped over"
+"""The problem of a run on wheels whose ``tip_margin`` passed zero
+(``lift_drake.chassis``): the status ``tipped``."""
 
 
 class _Problem(str):
-    """A problem's one-line message, and the first bad sample's index."""
+    """A problem's one-line message, the first bad sample's index, and
+    whether the machine tipped."""
 
-    def __new__(cls, message: str, index: int):
+    def __new__(cls, message: str, index: int, tipped: bool = False):
         problem = super().__new__(cls, message)
         problem.index = index
+        problem.tipped = tipped
         return problem
 
 
@@ -547,6 +569,7 @@ def simulate(scenario: Scenario, meshcat=None,
             integrator.set_maximum_step_size(
                 min(scenario.simulator.max_step_size, stable_step(scenario)))
         watch = _Watch(lift_diagram, scenario, max_wall, progress)
+        interlocks = Interlocks(lift_diagram, scenario)
         # A monitor costs a Python call (6 us) per step: the continuous
         # models get one when someone watches (progress, a wall budget) or
         # the run may be long, not in a sweep's short cases; the discrete
@@ -559,6 +582,8 @@ def simulate(scenario: Scenario, meshcat=None,
         start = time.perf_counter()
         try:
             simulator.Initialize()
+            if interlocks.active:
+                interlocks.at_start(context)
             if continuous:
                 integrator.StartDenseIntegration()
                 simulator.AdvanceTo(scenario.duration)
@@ -568,6 +593,7 @@ def simulate(scenario: Scenario, meshcat=None,
                         watch.check(context) is None:
                     simulator.AdvanceTo(min(scenario.duration,
                                             context.get_time() + chunk))
+                    interlocks.check(context)
         except (RuntimeError, SystemExit) as e:
             # Drake's solvers report a failed step as RuntimeError, and a
             # failed C++ condition as SystemExit: both end this run.
@@ -600,7 +626,7 @@ def simulate(scenario: Scenario, meshcat=None,
         scenario=scenario, time=times, signals=signals,
         signal_columns={s.name: s.columns for s in lift_diagram.signals},
         wall_time=wall_time, record_time=record_time, build_time=build_time,
-        statistics=statistics)
+        events=interlocks.events, statistics=statistics)
     problem = (None if result is None else
                _first_problem(scenario, result.time, result.signals))
     if problem is not None:
@@ -612,14 +638,15 @@ def simulate(scenario: Scenario, meshcat=None,
     problem = problem or watch.problem or failure
     if problem is not None:
         error = OutOfTime if (watch.out_of_time and problem is
-                              watch.problem) else RunError
+                              watch.problem) else \
+            Tipped if getattr(problem, "tipped", False) else RunError
         raise error(f"scenario {scenario.name!r}, model "
                     f"{scenario.model!r}: {problem}", partial=result)
     return result
 
 
 _RESULT_FIELDS = ("time", "signals", "signal_columns", "wall_time",
-                  "record_time", "build_time", "statistics")
+                  "record_time", "build_time", "events", "statistics")
 _DIAGRAMS: list = []
 """The diagrams this process has built for simulate_many, reused for every
 scenario that differs from theirs only in Scenario.CONTEXT_FIELDS."""

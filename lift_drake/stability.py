@@ -47,8 +47,10 @@ allowed platform load at a height is the largest rated load whose margin
 is ``required_margin`` on every tipping line, at every placement and
 direction (moments are linear in the load: a closed form per line).
 
-The dynamic models keep today's base welded to the world: the chassis
-is used by this static analysis only.
+With ``on_wheels`` the SAP plant stands the lift on this chassis for its
+dynamic runs (``lift_drake.chassis``), carrying the wind and the manual
+force toward ``wind_direction`` (``horizontal_loads``); the cutouts of
+``load_cutout`` and ``tilt_cutout`` act in runs (``lift_drake.interlocks``).
 """
 
 import csv
@@ -56,6 +58,7 @@ import functools
 import io
 import json
 import math
+import typing
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -100,6 +103,23 @@ class ChassisConfig:
     or more (outriggers' pads are wheels too)."""
     tyre_stiffness: float = 5e5
     """N/m: each tyre's vertical stiffness."""
+    moments_of_inertia: list[float] = field(
+        default_factory=lambda: [169.0, 281.0, 400.0])
+    """[I_xx, I_yy, I_zz] (kg m^2) about the centre of mass, axes of the
+    contact frame: the default is a uniform 1.6 x 1.2 x 0.5 m box of the
+    default mass. Used by the dynamic runs on wheels (``on_wheels``)."""
+    wheel_radius: float = 0.15
+    """m: each wheel is a braked sphere of this radius in the dynamic
+    runs (its lowest point on the contact point)."""
+    tyre_damping: float = 1e4
+    """N s/m: each tyre's vertical damping in the dynamic runs (SAP's
+    Kelvin-Voigt contact: its relaxation time is damping / stiffness;
+    1e4 is a damping ratio of about 0.27 for a quarter of the default
+    machine on 5e5 N/m)."""
+    friction: float = 0.8
+    """The tyres' Coulomb friction coefficient on the ground (dry concrete
+    or asphalt: 0.8-0.9, Wong, Theory of Ground Vehicles, 4th ed. 2008,
+    Table 1.3; illustrative)."""
 
     def validate(self, prefix: str = "stability.chassis") -> None:
         check_nonnegative(f"{prefix}.mass", self.mass)
@@ -107,6 +127,21 @@ class ChassisConfig:
         check_nonnegative(f"{prefix}.deck_height", self.deck_height)
         _check_points(f"{prefix}.wheels", self.wheels, 2)
         check_positive(f"{prefix}.tyre_stiffness", self.tyre_stiffness)
+        _check_points(f"{prefix}.moments_of_inertia",
+                      [self.moments_of_inertia], 3)
+        I = sorted(self.moments_of_inertia)
+        if I[0] < 0 or I[0] + I[1] < I[2] * (1 - 1e-12):
+            raise UserError(
+                f"{prefix}.moments_of_inertia = {self.moments_of_inertia!r}"
+                " is invalid: principal moments must be >= 0 and each at "
+                "most the sum of the other two (kg m^2)")
+        check_positive(f"{prefix}.wheel_radius", self.wheel_radius)
+        check_nonnegative(f"{prefix}.tyre_damping", self.tyre_damping)
+        check_positive(f"{prefix}.friction", self.friction)
+        if self.wheel_radius > self.deck_height:
+            raise UserError(
+                f"{prefix}.wheel_radius = {self.wheel_radius!r} is invalid:"
+                f" must be at most deck_height = {self.deck_height!r} m")
         hull = convex_hull(np.asarray(self.wheels, float))
         if len(hull) < 3:
             raise UserError(f"{prefix}.wheels = {self.wheels!r} is invalid:"
@@ -178,9 +213,26 @@ class StabilityConfig:
     required_margin: float = 1.0
     """The stabilizing over the overturning moment the allowed load keeps
     on every tipping line."""
+    wind_direction: float = 0.0
+    """deg from +x: the direction of the wind and the manual force in a
+    dynamic run on wheels (``on_wheels``); the static analysis takes
+    ``directions`` directions."""
+    load_cutout: typing.Optional[float] = None
+    """kg: the load-sensing system's threshold in runs: at rest at the
+    start, an estimate above it blocks all motion (EN 280, A92.20;
+    ``lift_drake.interlocks``). None: no load sensing in runs."""
+    tilt_cutout: typing.Optional[float] = None
+    """deg: the tilt sensor's limit in runs on wheels: above it raising
+    is cut out and the platform held (A92.20; ``lift_drake.interlocks``).
+    None: no tilt sensor."""
     sensing_trip_factor: float = 1.2
     """Overload sensing must trip after the rated load and before this
     times it (EN 280, ANSI A92.20: 120 %; ``lift_drake.load_sensing``)."""
+    on_wheels: bool = False
+    """The SAP plant's dynamic runs stand the lift on this chassis: a free
+    body on its wheels' compliant contacts with the sloped ground, wind
+    and the manual force applied (``lift_drake.chassis``). False: the
+    base welded to the world, as in the paper."""
 
     def validate(self, prefix: str = "stability") -> "StabilityConfig":
         self.chassis.validate(f"{prefix}.chassis")
@@ -190,6 +242,15 @@ class StabilityConfig:
             if not (isinstance(value, (int, float)) and abs(value) < 45):
                 raise UserError(f"{prefix}.{name} = {value!r} is invalid: "
                                 "must be a number of degrees in (-45, 45)")
+        if not isinstance(self.on_wheels, bool):
+            raise UserError(f"{prefix}.on_wheels = {self.on_wheels!r} is "
+                            "invalid: must be true or false")
+        if isinstance(self.wind_direction, bool) or not isinstance(
+                self.wind_direction, (int, float)) or not math.isfinite(
+                self.wind_direction):
+            raise UserError(f"{prefix}.wind_direction = "
+                            f"{self.wind_direction!r} is invalid: must be a "
+                            "finite number of degrees")
         check_nonnegative(f"{prefix}.manual_force", self.manual_force)
         check_nonnegative(f"{prefix}.rail_height", self.rail_height)
         check_positive(f"{prefix}.overload_factor", self.overload_factor)
@@ -281,27 +342,45 @@ def machine_loads(scenario, height: float) -> Loads:
     centre = np.asarray(platform.position, float) + deck
     payload = np.array([centre + [dx, dy, 0.0]
                         for dx, dy in config.placements])
-    q = config.wind.pressure * config.wind.force_coefficient
-    span = lift.L * math.cos(lift.theta_of_height(height))
-    width = lift.geometry.platform_width
-    stack_centre = np.array([span / 2, width / 2, height / 2]) + deck
-    wind = []
-    for k in range(config.directions):
-        phi = 2 * math.pi * k / config.directions
-        world = np.array([math.cos(phi), math.sin(phi), 0.0])
-        along = R.T @ world
-        stack_area = config.wind.stack_solidity * height * (
-            span * abs(math.sin(phi)) + width * abs(math.cos(phi)))
-        wind.append([
-            (centre + [0, 0, config.rail_height / 2],
-             q * config.wind.platform_area * along),
-            (stack_centre, q * stack_area * along),
-            (centre + [0, 0, config.rail_height],
-             config.manual_force * along)])
+    wind = [[(point + deck, R.T @ force) for point, force in
+             horizontal_loads(config, lift, height,
+                              2 * math.pi * k / config.directions,
+                              centre - deck)]
+            for k in range(config.directions)]
     return Loads(dead=dead, payload_point=payload,
                  unit_weight=gravity,
                  payload_mass=config.overload_factor
                  * lift.inertia.load_mass, wind=wind)
+
+
+def horizontal_loads(config: StabilityConfig, lift, height: float,
+                     phi: float, platform_centre=None) -> list:
+    """The wind and the manual force toward the world's horizontal
+    direction ``phi`` (rad from +x) at ``height``: (point, force) of the
+    wind on the platform (at half the rail height above its centre), on
+    the stack (at its envelope's centre) and of the manual force (at rail
+    height), points in the stack's base frame, forces in the world (the
+    module docstring). ``platform_centre``: the platform's centroid at
+    ``height`` (base frame), computed when not given."""
+    from lift_drake.mechanism import lift_mechanism
+
+    if platform_centre is None:
+        platform_centre = next(
+            b for b in lift_mechanism(lift, height).bodies
+            if b.name == "platform").position
+    centre = np.asarray(platform_centre, float)
+    q = config.wind.pressure * config.wind.force_coefficient
+    span = lift.L * math.cos(lift.theta_of_height(height))
+    width = lift.geometry.platform_width
+    along = np.array([math.cos(phi), math.sin(phi), 0.0])
+    stack_area = config.wind.stack_solidity * height * (
+        span * abs(math.sin(phi)) + width * abs(math.cos(phi)))
+    return [(centre + [0, 0, config.rail_height / 2],
+             q * config.wind.platform_area * along),
+            (np.array([span / 2, width / 2, height / 2]), q * stack_area
+             * along),
+            (centre + [0, 0, config.rail_height],
+             config.manual_force * along)]
 
 
 def wheel_reactions(wheels: np.ndarray, stiffness: float, forces) -> \

@@ -59,7 +59,7 @@ minimal-model cases on 2 cores; the case table of the parent process
 holds about 1 kB per case."""
 METRICS = ("rise_time", "maximum_overshoot", "settling_time",
            "steady_state_error", "peak_force", "peak_tilt",
-           "max_constraint_violation", "wall_time")
+           "max_constraint_violation", "min_tip_margin", "wall_time")
 METRIC_LABELS = {"rise_time": "rise time (s)",
                  "maximum_overshoot": "maximum overshoot (%)",
                  "settling_time": "settling time (s)",
@@ -67,6 +67,7 @@ METRIC_LABELS = {"rise_time": "rise time (s)",
                  "peak_force": "peak force on the lift (N)",
                  "peak_tilt": "peak platform tilt (rad)",
                  "max_constraint_violation": "max constraint violation (m)",
+                 "min_tip_margin": "smallest tip margin on wheels (m)",
                  "wall_time": "wall time of the case (s)"}
 """How figures name each of METRICS, with its unit."""
 
@@ -417,6 +418,8 @@ def run_case(job: tuple) -> dict:
                max_constraint_violation=(
                    math.nan if m.max_constraint_violation is None
                    else m.max_constraint_violation),
+               min_tip_margin=(math.nan if m.chassis is None
+                               else m.chassis.smallest_tip_margin),
                wall_time=time.perf_counter() - start, status="ok",
                error="")
     stride = max(1, math.ceil(len(result.time) / SERIES_POINTS))
@@ -926,7 +929,7 @@ def _write_report(spec: SweepSpec, rows: list[dict], out: Path,
     save_figure(histogram_figure(ok), staging.file("histograms.png"))
     varied = varied_fields(spec)
     if spec.mode == "grid" and len(varied) == 2:
-        save_figure(heatmap_figure(varied, ok, spec.heatmap),
+        save_figure(heatmap_figure(varied, rows, spec.heatmap),
                     staging.file("heatmap.png"))
 
 
@@ -975,19 +978,30 @@ def histogram_figure(rows):
 
 
 def heatmap_figure(paths: list[str], rows, metric: str):
-    """``metric`` over the grid of the two fields ``paths``."""
+    """``metric`` over the grid of the two fields ``paths``; a failed
+    case's cell is marked with what stopped it (``tipped`` or
+    ``failed``)."""
     import matplotlib.pyplot as plt
 
     x_path, y_path = paths
     xs = sorted({float(r[x_path]) for r in rows})
     ys = sorted({float(r[y_path]) for r in rows})
     grid = np.full((len(ys), len(xs)), np.nan)
+    failed = []
     for r in rows:
-        grid[ys.index(float(r[y_path])), xs.index(float(r[x_path]))] = \
-            float(r[metric])
+        i, j = ys.index(float(r[y_path])), xs.index(float(r[x_path]))
+        if r["status"] == "ok":
+            grid[i, j] = float(r[metric])
+        else:
+            failed.append((i, j, "tipped" if "tipped over" in r["error"]
+                           else "failed"))
     figure, axis = plt.subplots(figsize=(6, 4.5))
     image = axis.imshow(grid, origin="lower", aspect="auto",
                         extent=(0, len(xs), 0, len(ys)))
+    for i, j, what in failed:
+        axis.text(j + 0.5, i + 0.5, what, ha="center", va="center",
+                  fontsize=8, color="0.3")
+    ok = sum(r["status"] == "ok" for r in rows)
     axis.set_xticks(np.arange(len(xs)) + 0.5, [f"{x:.3g}" for x in xs],
                     rotation=45, fontsize=7)
     axis.set_yticks(np.arange(len(ys)) + 0.5, [f"{y:.3g}" for y in ys],
@@ -996,7 +1010,8 @@ def heatmap_figure(paths: list[str], rows, metric: str):
     axis.set_ylabel(y_path)
     label = METRIC_LABELS.get(metric, metric)
     figure.colorbar(image, label=label)
-    axis.set_title(f"{label[0].upper()}{label[1:]} over {len(rows)} cases",
+    axis.set_title(f"{label[0].upper()}{label[1:]} over {ok} cases"
+                   + (f" ({len(failed)} failed)" if failed else ""),
                    fontsize=10)
     figure.tight_layout()
     return figure

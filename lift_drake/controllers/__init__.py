@@ -76,6 +76,19 @@ class LiftController:
         the lift (a valve controller's, from its drive)."""
         raise NotImplementedError
 
+    follows_plan = False
+    """True: the controller follows a platform plan (a
+    ``plans.PlanReference`` as ``_plan``), which ``hold_motion`` can hold
+    still."""
+
+    def hold_motion(self, context, time: float) -> None:
+        """Holds the platform still from ``time`` on, where the
+        controller's plan had it then: a safety function's cutout
+        (``lift_drake.interlocks``); for ``follows_plan`` controllers."""
+        from lift_drake.controllers.plans import hold_plan
+
+        hold_plan(self._plan, context, time)
+
     batched_outputs: tuple = ()
     """The outputs that ``batch_outputs`` computes: those that are
     functions of time and ``actuator_state`` alone (none of a controller

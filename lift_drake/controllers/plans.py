@@ -111,16 +111,19 @@ def s_curve_plan(h_0: float, h_e: float,
 
 
 def plan_reference(params: LiftParameters, platform: PiecewisePolynomial,
-                   t: float, load_mass=None) -> tuple:
+                   t: float, load_mass=None, hold: float = math.inf
+                   ) -> tuple:
     """(s_ref, s_ref', F_ff) at time ``t`` (clamped to the plan): the
     plan through the kinematics and the minimal model's inverse dynamics,
-    exactly (no sampling): what ``PlanReference_`` outputs.
+    exactly (no sampling): what ``PlanReference_`` outputs. From ``hold``
+    on the platform is held at rest where the plan had it then (a safety
+    cutout: ``lift_drake.interlocks``).
 
     With theta = asin(h / (N L)): theta' = h' / (N L cos theta) and
     theta'' = (h'' + N L sin(theta) theta'^2) / (N L cos theta); then
     F_c = (f_b(theta, theta') - I_e(theta) theta'') / (L sin theta)."""
-    held = not platform.start_time() <= t < platform.end_time()
-    t = min(max(t, platform.start_time()), platform.end_time())
+    held = not platform.start_time() <= t < min(platform.end_time(), hold)
+    t = min(max(t, platform.start_time()), platform.end_time(), hold)
     h = platform.value(t)[0, 0]
     # Before and after the plan the platform is held at rest: the end
     # values of h' and h'' (the smoothstep's h'' is not 0 there) do not
@@ -161,7 +164,9 @@ def PlanReference_(T):
         """Outputs ``reference_state`` [s_ref, s_ref'] and
         ``feedforward_force`` F_ff of a platform plan, computed at each
         evaluation from the plan's h, h', h'' (``plan_reference``); the
-        load mass the feedforward assumes is a numeric parameter. The plan
+        load mass the feedforward assumes and the time from which the plan
+        is held (``HOLD``, infinite unless a cutout acts) are numeric
+        parameters. The plan
         depends on time only: under AutoDiffXd or Expression its outputs
         are constants (no derivative with respect to state or inputs)."""
 
@@ -171,6 +176,7 @@ def PlanReference_(T):
             self.params, self.platform = params, platform
             self.DeclareNumericParameter(BasicVector_[T](
                 [params.inertia.load_mass]))
+            self.DeclareNumericParameter(BasicVector_[T]([math.inf]))
             # One evaluation of the plan serves both outputs: they read
             # the cached ``plan`` port [s_ref, s_ref', F_ff].
             self._plan = self.DeclareVectorOutputPort(
@@ -188,11 +194,13 @@ def PlanReference_(T):
         def _values(self, context, output):
             t = context.get_time()
             load = context.get_numeric_parameter(0).GetAtIndex(0)
+            hold = context.get_numeric_parameter(HOLD).GetAtIndex(0)
             value = (lambda x: x) if T is float else (
                 lambda x: x.value() if hasattr(x, "value") else
                 x.Evaluate())
             output.SetFromVector(plan_reference(
-                self.params, self.platform, value(t), value(load)))
+                self.params, self.platform, value(t), value(load),
+                value(hold)))
 
         def _reference(self, context, output):
             output.SetFromVector(self._plan.Eval(context)[:2])
@@ -204,3 +212,16 @@ def PlanReference_(T):
 
 
 PlanReference = PlanReference_[None]
+
+HOLD = 1
+"""The index of ``PlanReference_``'s numeric parameter holding the time
+from which the plan holds still."""
+
+
+def hold_plan(plan, context, time: float) -> None:
+    """Holds ``plan`` (a ``PlanReference``) still from ``time`` on in
+    ``context`` (a root context), where it had the platform then; an
+    earlier hold stays."""
+    own = plan.GetMyMutableContextFromRoot(context)
+    parameter = own.get_mutable_numeric_parameter(HOLD)
+    parameter.SetAtIndex(0, min(parameter.GetAtIndex(0), time))

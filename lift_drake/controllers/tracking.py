@@ -92,6 +92,8 @@ class TrackingController(Diagram, LiftController):
     ``feedforward_force``, ``feedback_force``, ``integral_force``,
     ``reference_position``."""
 
+    follows_plan = True
+
     logged_outputs = ("feedforward_force", "feedback_force",
                       "integral_force", "reference_position")
     feedback_inputs = ("limited_command",)
@@ -183,6 +185,8 @@ class DrivePlanController(LiftController):
     (``self._law``) whose numeric parameters the drive gives
     (``law_parameters``), and no force feedback of their own on the
     actuated coordinate (the drive closes the loop)."""
+
+    follows_plan = True
 
     @staticmethod
     def law_parameters(scenario) -> np.ndarray:

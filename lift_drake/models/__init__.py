@@ -52,6 +52,9 @@ class LiftModel:
     load_signals: tuple = ()
     """The names of those outputs (the keys of ``load_outputs``)."""
     """Output port name -> column names of further recorded outputs."""
+    on_wheels = False
+    """True: the model stands the lift on its chassis's wheels when the
+    scenario asks (``stability.on_wheels``, ``lift_drake.chassis``)."""
     is_discrete = False
     """True: the model steps itself (a discrete plant) and is recorded by
     loggers; False: it is integrated with error control and recorded from

@@ -114,11 +114,26 @@ def _rodrigues(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * K + (1 - c) * (K @ K)
 
 
+def _quaternion_matrices(quaternion: np.ndarray) -> np.ndarray:
+    """Rotations (N, 3, 3) of quaternions (N, 4) [w, x, y, z], normalized
+    first (as Drake's QuaternionFloatingJoint reads its q)."""
+    w, x, y, z = (quaternion / np.linalg.norm(
+        quaternion, axis=1, keepdims=True)).T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z),
+                  2 * (x * z + w * y)], axis=-1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z),
+                  2 * (y * z - w * x)], axis=-1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x),
+                  1 - 2 * (x * x + y * y)], axis=-1)], axis=1)
+
+
 class TreeKinematics:
     """World poses and velocities of every body of a finalized
-    MultibodyPlant whose joints are revolute, prismatic or welds, for many
-    states at once (numpy): what the plant's output ports compute one state
-    at a time, without a Python call per state."""
+    MultibodyPlant whose joints are revolute, prismatic, welds or
+    quaternion floating joints (a chassis on its wheels), for many states
+    at once (numpy): what the plant's output ports compute one state at a
+    time, without a Python call per state."""
 
     def __init__(self, plant: MultibodyPlant):
         self.plant = plant
@@ -127,11 +142,12 @@ class TreeKinematics:
         for index in plant.GetJointIndices():
             joint = plant.get_joint(index)
             kind = joint.type_name()
-            if kind not in ("revolute", "prismatic", "weld"):
+            if kind not in ("revolute", "prismatic", "weld",
+                            "quaternion_floating"):
                 raise UserError(
                     f"joint {joint.name()!r} is of type {kind!r}: the "
-                    "batched kinematics handle revolute, prismatic and weld "
-                    "joints only")
+                    "batched kinematics handle revolute, prismatic, weld "
+                    "and quaternion floating joints only")
             joints[int(joint.child_body().index())] = joint
         self._steps = []
         done = {int(plant.world_body().index())}
@@ -159,8 +175,8 @@ class TreeKinematics:
                 X_MC.rotation().matrix(), X_MC.translation(), axis,
                 None if X_FM is None else X_FM.rotation().matrix(),
                 None if X_FM is None else X_FM.translation(),
-                joint.position_start() if axis is not None else -1,
-                joint.velocity_start() if axis is not None else -1))
+                joint.position_start() if kind != "weld" else -1,
+                joint.velocity_start() if kind != "weld" else -1))
             done.add(body_index)
 
         for body_index in sorted(joints):
@@ -189,6 +205,9 @@ class TreeKinematics:
             elif kind == "prismatic":
                 R_WM = R_WF
                 p_WM = p_WF + (R_WF @ axis) * q[:, iq, None]
+            elif kind == "quaternion_floating":
+                R_WM = R_WF @ _quaternion_matrices(q[:, iq:iq + 4])
+                p_WM = p_WF + (R_WF @ q[:, iq + 4:iq + 7, None])[..., 0]
             else:
                 R_WM = R_WF @ R_FM_weld
                 p_WM = p_WF + R_WF @ p_FM_weld
@@ -202,6 +221,12 @@ class TreeKinematics:
                 v_C += np.cross(w_rel, p[:, child] - p_WM)
             elif kind == "prismatic":
                 v_C += (R_WF @ axis) * v[:, iv, None]
+            elif kind == "quaternion_floating":
+                # v = [w_FM; v_FM], both expressed in F.
+                w_rel = (R_WF @ v[:, iv:iv + 3, None])[..., 0]
+                w_C += w_rel
+                v_C += (R_WF @ v[:, iv + 3:iv + 6, None])[..., 0] \
+                    + np.cross(w_rel, p[:, child] - p_WM)
             w[:, child], vel[:, child] = w_C, v_C
         return R, p, w, vel
 
@@ -214,6 +239,9 @@ class LiftPlant:
     plant: MultibodyPlant
     scene_graph: object
     params: LiftParameters
+    stability: object = None
+    """The ``StabilityConfig`` whose chassis the lift stands on
+    (``lift_drake.chassis``), or None: the base welded to the world."""
 
     def __post_init__(self):
         # Handles looked up once: the measurements run at every sample.
@@ -247,6 +275,15 @@ class LiftPlant:
         self._tree_joints = [(plant.GetJointByName(name), table6, side)
                              for name, table6, side, _ in
                              tree_joints(self.params.stages)]
+        self.chassis = None
+        """``chassis.ChassisOutputs`` of a lift on wheels, or None."""
+        if self.stability is not None:
+            from lift_drake.chassis import ChassisOutputs
+
+            self._ground = plant.GetBodyByName(GROUND)
+            self.chassis = ChassisOutputs(plant, self.stability,
+                                          self._ground)
+            self._load_index = int(plant.GetBodyByName(LOAD).index())
 
     def joint(self, name: str):
         return self.plant.GetJointByName(name)
@@ -293,17 +330,54 @@ class LiftPlant:
                 axis = (joint.frame_on_parent().GetFixedPoseInBodyFrame()
                         .rotation().matrix() @ joint.translation_axis())
                 q[joint.position_start()] = axis @ (rel - rel0)
+        if self.chassis is not None:
+            start = self._ground.floating_positions_start()
+            q[start:start + 7] = self.undeflected_pose()
         return q
+
+    def horizontal_loads(self, height: float) -> list:
+        """The wind and the manual force on the lift on wheels at
+        ``height`` (``stability.horizontal_loads`` toward
+        ``wind_direction``)."""
+        from lift_drake.stability import horizontal_loads
+
+        config = self.stability
+        return horizontal_loads(config, self.params, height,
+                                math.radians(config.wind_direction))
+
+    def undeflected_pose(self) -> np.ndarray:
+        """The chassis's floating q [quaternion w x y z; position] with
+        its wheels touching the sloped ground, tyres undeflected."""
+        from pydrake.math import RotationMatrix
+
+        from lift_drake.stability import ground_rotation
+
+        R = ground_rotation(self.stability)
+        deck = [0.0, 0.0, self.stability.chassis.deck_height]
+        return np.concatenate([RotationMatrix(R).ToQuaternion().wxyz(),
+                               R @ deck])
 
     def set_height(self, plant_context, height: float) -> None:
         """Puts the plant at rest at platform ``height``, all constraints
         satisfied (h must lie in (0, N L)), a compliant load mount at its
         static tilt (``settle_mount``)."""
-        self.plant.SetPositions(plant_context,
-                                self.consistent_positions(height))
-        self.plant.SetVelocities(plant_context,
-                                 np.zeros(self.plant.num_velocities()))
-        self.settle_mount(self.plant, plant_context)
+        plant = self.plant
+        plant.SetPositions(plant_context, self.consistent_positions(height))
+        plant.SetVelocities(plant_context, np.zeros(plant.num_velocities()))
+        self.settle_mount(plant, plant_context)
+        if self.chassis is not None:
+            from lift_drake.chassis import rest_pose
+
+            X_WG = plant.EvalBodyPoseInWorld(plant_context, self._ground)
+            cog = X_WG.inverse() @ plant.CalcCenterOfMassPositionInWorld(
+                plant_context)
+            weight = plant.CalcTotalMass(plant_context) * self.params.g
+            q = plant.GetPositions(plant_context)
+            start = self._ground.floating_positions_start()
+            q[start:start + 7] = rest_pose(self.stability, weight, cog,
+                                           self.horizontal_loads(height))
+            plant.SetPositions(plant_context, q)
+            self.settle_mount(plant, plant_context)
 
     def settle_mount(self, plant, plant_context) -> None:
         """``settle_mount`` of this lift's mount, if it has one, in the
@@ -319,6 +393,10 @@ class LiftPlant:
         left bar's pivot O, s from the actuated roller's slider, h and h'
         from the platform centroid's world pose and velocity."""
         plant, params = self.plant, self.params
+        if self.chassis is not None:
+            # Relative to the chassis: the batched kinematics.
+            return self.outputs_from_states(plant.GetPositionsAndVelocities(
+                plant_context)[None])["lift_state"][0]
         q = plant.GetPositions(plant_context)
         v = plant.GetVelocities(plant_context)
         pivot, slider = self._pivot, self._slider
@@ -335,9 +413,14 @@ class LiftPlant:
     def platform_tilt(self, plant_context) -> np.ndarray:
         """(roll, pitch) of the platform relative to level (rad): with ideal
         joints it stays level, up to the constraints' compliance; on a
-        compliant load mount its deck tilts."""
-        return _roll_pitch(self.plant.EvalBodyPoseInWorld(
-            plant_context, self._deck).rotation().matrix())
+        compliant load mount its deck tilts. On a chassis: relative to the
+        chassis."""
+        R = self.plant.EvalBodyPoseInWorld(
+            plant_context, self._deck).rotation().matrix()
+        if self.chassis is not None:
+            R = self.plant.EvalBodyPoseInWorld(
+                plant_context, self._ground).rotation().matrix().T @ R
+        return _roll_pitch(R)
 
     def constraint_violations(self, plant_context) -> np.ndarray:
         """|p_WP - p_WQ| (m) for each ball constraint (E, B, E', B', D')."""
@@ -371,7 +454,11 @@ class LiftPlant:
         ``constraint_violation`` (N, 1) their largest and ``platform_tilt``
         (N, 1), the largest of |roll| and |pitch|; vectorized."""
         states = np.atleast_2d(states)
-        R, p, _, vel = self.kinematics.calc(states)
+        R, p, w, vel = self.kinematics.calc(states)
+        chassis = {}
+        if self.chassis is not None:
+            chassis = self.chassis.calc(R, p, w, vel)
+            R, p, vel = _relative_to(int(self._ground.index()), R, p, w, vel)
         params, n_q = self.params, self.plant.num_positions()
         k = int(self._platform.index())
         i_theta, i_s = self._pivot.position_start(), \
@@ -397,15 +484,37 @@ class LiftPlant:
         return {"lift_state": lift_state, "actuator_state": actuator,
                 "closure_gaps": gaps,
                 "constraint_violation": gaps.max(axis=1)[:, None],
-                "platform_tilt": tilt[:, None]}
+                "platform_tilt": tilt[:, None], **chassis}
+
+    def output_sizes(self) -> dict:
+        """name -> width of the outputs of ``PlantOutputs``: the lift's and,
+        on a chassis, ``chassis.OUTPUTS`` and one wheel reaction per
+        wheel."""
+        sizes = dict(PlantOutputs.NAMES)
+        if self.chassis is not None:
+            from lift_drake.chassis import OUTPUTS
+
+            sizes.update(OUTPUTS, wheel_reactions=len(self.chassis.names))
+        return sizes
+
+    def set_load_mass(self, plant_context, mass: float) -> None:
+        """The load's mass in ``plant_context`` (and in the chassis's
+        centre of gravity)."""
+        self.plant.GetBodyByName(LOAD).SetMass(plant_context, mass)
+        if self.chassis is not None:
+            self.chassis.set_mass(self._load_index, mass)
 
     def position_names(self) -> tuple:
-        """``q_<joint>`` for each coordinate of the plant's q, in order."""
+        """``q_<joint>`` for each coordinate of the plant's q, in order
+        (``q_<joint>_<coordinate>`` for a joint of several: the chassis's
+        ``q_ground_qw`` ... ``q_ground_z``)."""
         names = [""] * self.plant.num_positions()
         for index in self.plant.GetJointIndices():
             joint = self.plant.get_joint(index)
             for k in range(joint.num_positions()):
-                names[joint.position_start() + k] = f"q_{joint.name()}"
+                names[joint.position_start() + k] = (
+                    f"q_{joint.name()}" if joint.num_positions() == 1 else
+                    f"q_{joint.name()}_{joint.position_suffix(k)}")
         return tuple(names)
 
     def actuator_state_system(self):
@@ -430,9 +539,21 @@ class LiftPlant:
         output that replays a run on the plant's geometry exactly."""
         n_q = self.plant.num_positions()
         select = builder.AddNamedSystem("select_positions", MatrixGain(
-            np.eye(n_q, 2 * n_q)))
+            np.eye(n_q, self.plant.num_multibody_states())))
         builder.Connect(state_port, select.get_input_port())
         return select.get_output_port()
+
+
+def _relative_to(k: int, R, p, w, v):
+    """(R, p, v) of every body relative to body ``k`` (its frame: poses,
+    and the velocities of the body points relative to it, in it) from the
+    world's (``TreeKinematics.calc``)."""
+    R_K, p_K, w_K, v_K = R[:, k], p[:, k], w[:, k], v[:, k]
+    offset = p - p_K[:, None]
+    relative = v - v_K[:, None] - np.cross(w_K[:, None], offset)
+    return (np.einsum("nji,nbjk->nbik", R_K, R),
+            np.einsum("nji,nbj->nbi", R_K, offset),
+            np.einsum("nji,nbj->nbi", R_K, relative))
 
 
 def _body_poses(mechanism) -> dict:
@@ -493,10 +614,17 @@ class PlantOutputsModel(LiftModel):
     def _export_outputs(self, builder, lift: LiftPlant, state_port,
                         actuation_port) -> None:
         """Exports the ports (``export_plant_outputs``) and records the
-        plant's coordinates as an extra output."""
+        plant's coordinates as an extra output (and, on a chassis, its
+        outputs: ``lift_drake.chassis``)."""
         self.lift = lift
         self.extra_outputs = {**type(self).extra_outputs,
                               "plant_positions": lift.position_names()}
+        if lift.chassis is not None:
+            self.extra_outputs.update(
+                chassis_tilt=("chassis_tilt",), tip_margin=("tip_margin",),
+                wheel_reactions=lift.chassis.names)
+            self.batched_outputs = type(self).batched_outputs + (
+                "chassis_tilt", "tip_margin", "wheel_reactions")
         export_plant_outputs(builder, lift, state_port, actuation_port)
 
     def batch_outputs(self, states: np.ndarray) -> dict:
@@ -526,7 +654,7 @@ def export_plant_outputs(builder, lift: LiftPlant, state_port,
         builder.Connect(drive.GetOutputPort("actuation"), actuation_port)
         actuation_port = drive.GetInputPort("control_force")
     builder.ExportInput(actuation_port, "control_force")
-    for name in PlantOutputs.NAMES:
+    for name in lift.output_sizes():
         builder.ExportOutput(outputs.GetOutputPort(name), name)
     builder.ExportOutput(lift.add_position_output(builder, state_port),
                          "plant_positions")
@@ -541,10 +669,12 @@ def plant_batch_outputs(lift: LiftPlant, states: np.ndarray) -> dict:
 
 
 def AddLiftPlant(builder, params: LiftParameters,
-                 plant_config: MultibodyPlantConfig | None = None
-                 ) -> LiftPlant:
+                 plant_config: MultibodyPlantConfig | None = None,
+                 stability=None) -> LiftPlant:
     """Adds the lift's MultibodyPlant (and a SceneGraph) to ``builder``,
-    parsed from the SDF that ``lift_sdf_text(params)`` writes, finalized.
+    parsed from the SDF that ``lift_sdf_text(params)`` writes, finalized;
+    given a ``StabilityConfig`` as ``stability``, standing on its chassis's
+    wheels on its sloped ground (``lift_drake.chassis``).
 
     ``plant_config`` defaults to ``default_plant_config()`` (SAP, 1 ms);
     anything else than a discrete SAP plant raises PlantConfigError.
@@ -553,14 +683,23 @@ def AddLiftPlant(builder, params: LiftParameters,
     config = plant_config or default_plant_config()
     check_plant_config(config)
     plant, scene_graph = AddMultibodyPlant(config, builder)
-    Parser(plant).AddModelsFromString(lift_sdf_text(params), "sdf")
+    Parser(plant).AddModelsFromString(lift_sdf_text(
+        params, None if stability is None else stability.chassis), "sdf")
+    if stability is not None:
+        from lift_drake.chassis import add_ground
+
+        add_ground(plant, stability)
     # Table 3's g (Drake's default is 9.81).
     plant.mutable_gravity_field().set_gravity_vector([0, 0, -params.g])
     plant.Finalize()
-    lift = LiftPlant(plant, scene_graph, params)
+    lift = LiftPlant(plant, scene_graph, params, stability)
     default_q = lift.consistent_positions(params.physical.initial_height)
     for joint, _, _ in lift._tree_joints:
         joint.set_default_positions([default_q[joint.position_start()]])
+    if stability is not None:
+        start = lift._ground.floating_positions_start()
+        plant.GetJointByName(GROUND).set_default_positions(
+            default_q[start:start + 7])
     return lift
 
 
@@ -576,7 +715,7 @@ class PlantOutputs(LeafSystem):
         self._lift = lift
         self.DeclareVectorInputPort("plant_state",
                                     lift.plant.num_multibody_states())
-        for name, size in self.NAMES.items():
+        for name, size in lift.output_sizes().items():
             self.DeclareVectorOutputPort(
                 name, size, self._calc(name),
                 {self.all_input_ports_ticket()})
@@ -848,14 +987,16 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
     load_signals = ("joint_forces",)
     max_stages = None
     actuator_types = ("roller", "cylinder")
+    on_wheels = True
 
     def __init__(self, params: LiftParameters,
                  plant_config: MultibodyPlantConfig | None = None,
                  meshcat=None,
-                 visualization: VisualizationConfig | None = None):
+                 visualization: VisualizationConfig | None = None,
+                 stability=None):
         Diagram.__init__(self)
         builder = DiagramBuilder()
-        lift = AddLiftPlant(builder, params, plant_config)
+        lift = AddLiftPlant(builder, params, plant_config, stability)
         plant = lift.plant
         self._export_outputs(builder, lift, plant.get_state_output_port(),
                              plant.get_actuation_input_port())
@@ -869,6 +1010,16 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
                             friction.get_input_port())
             builder.Connect(friction.get_output_port(),
                             plant.get_applied_generalized_force_input_port())
+        self._horizontal = None
+        if stability is not None and (stability.wind.speed > 0
+                                      or stability.manual_force > 0):
+            from lift_drake.chassis import HorizontalLoads
+
+            self._horizontal = builder.AddNamedSystem(
+                "wind_and_manual_force",
+                HorizontalLoads(lift))
+            builder.Connect(self._horizontal.get_output_port(),
+                            plant.get_applied_spatial_force_input_port())
         reactions = builder.AddNamedSystem("joint_forces",
                                            TreeJointForces(plant, params))
         # The tree joints' reactions; the ball closures' forces are not
@@ -929,16 +1080,22 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
     @classmethod
     def from_scenario(cls, scenario, meshcat=None) -> "PlantLiftModel":
         return cls(scenario.lift, scenario.plant, meshcat,
-                   scenario.visualization)
+                   scenario.visualization,
+                   scenario.stability if scenario.stability.on_wheels
+                   else None)
 
     def SetRestState(self, context, height: float) -> None:
         self.lift.set_height(
             self.lift.plant.GetMyMutableContextFromRoot(context), height)
+        if self._horizontal is not None:
+            self._horizontal.set_height(
+                self._horizontal.GetMyMutableContextFromRoot(context),
+                height)
 
     def SetLiftParameters(self, context, lift: LiftParameters) -> None:
         plant = self.lift.plant
         own = plant.GetMyMutableContextFromRoot(context)
-        plant.GetBodyByName(LOAD).SetMass(own, lift.inertia.load_mass)
+        self.lift.set_load_mass(own, lift.inertia.load_mass)
         # The mount's damping ratio holds at the context's load mass.
         for joint, c in zip(self.lift.mount,
                             mount_damping(lift, lift.inertia.load_mass)):
@@ -958,7 +1115,12 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
         J^T lambda with J a = 0 at zero velocity, tau the gravity, the
         actuation and the joint damping (zero at rest). J is rank
         deficient (one stage: 15 rows, rank 8): a least-squares solve for
-        lambda."""
+        lambda. The welded base only: on wheels the rest also balances
+        the tyres' contact forces, which this check does not model."""
+        if self.lift.chassis is not None:
+            raise UserError("RestAccelerations is for the welded base: on "
+                            "wheels (stability.on_wheels) the tyres' contact "
+                            "forces hold the chassis")
         plant = self.lift.plant
         own = plant.GetMyMutableContextFromRoot(context)
         plant.SetVelocities(own, np.zeros(plant.num_velocities()))
