@@ -234,3 +234,50 @@ def test_a_run_that_tips_exits_3_naming_it(tmp_path):
               if "tipped over" in line]
     assert "t = " in line and "chassis tilt" in line
     assert (tmp_path / "out" / "B1_plant.partial.csv").is_file()
+
+
+def test_the_wheel_reactions_are_the_contact_forces_in_a_transient():
+    """B1_hydraulic on wheels (10 deg lateral slope, the design wind and
+    manual force downhill), an emergency stop at full speed at 1.5 s: the
+    valve closes, the platform stops and holds, and the wheels' load
+    swings by more than 10 % of the weight. Along the ground's normal
+    Newton's law of the whole machine holds at every sample: the recorded
+    reactions (the tyre law at the state) sum to M a_n - M g_n - F_wind,n,
+    a_n from the second difference of the centre of gravity's logged
+    positions, which is SAP's own step (q_{n+1} = q_n + dt v_{n+1}, the
+    forces taken at the step's end): to 1e-4 of the weight (measured
+    1.5e-5: the quaternion's normalization and round-off)."""
+    from lift_drake.diagram import build_diagram
+    from lift_drake.drives import Fault
+
+    scenario = load_scenario("B1_hydraulic")
+    scenario.stability.on_wheels = True
+    scenario.stability.slope_lateral = 10.0
+    scenario.stability.wind_direction = 270.0
+    scenario.duration = 2.0
+    scenario.faults = [Fault(type="emergency_stop", time=1.5)]
+    scenario.validate()
+    diagram = build_diagram(scenario)
+    result = simulate(scenario, lift_diagram=diagram)
+    h = result["h"]
+    # Held: within 1 mm, the oil column and the tyres ringing (0.12 mm).
+    assert np.ptp(h[result.time >= 1.7]) < 1e-3
+    assert h[-1] > 0.4
+    lift = diagram.model.lift
+    chassis = lift.chassis
+    q = result.signal("plant_positions")
+    states = np.hstack([q, np.zeros((len(q), lift.plant.num_velocities()))])
+    R, p, _, _ = lift.kinematics.calc(states)
+    mass = chassis.masses.sum()
+    cog = np.einsum("b,nbi->ni", chassis.masses,
+                    p + np.einsum("nbij,bj->nbi", R, chassis.coms)) / mass
+    step = scenario.plant.time_step
+    assert result.time[1] - result.time[0] == pytest.approx(step)
+    inertia = mass * ((cog[2:] - 2 * cog[1:-1] + cog[:-2]) / step**2
+                      @ chassis.normal)
+    wind = sum(f for _, f in lift.horizontal_loads(scenario.start_height))
+    weight = mass * scenario.lift.g
+    external = (result.signal("wheel_reactions")[2:].sum(axis=1)
+                - weight * chassis.normal[2] + wind @ chassis.normal)
+    assert np.abs(inertia).max() > 0.1 * weight
+    assert np.abs(inertia - external).max() < 1e-4 * weight
