@@ -103,6 +103,50 @@ class SensingWindow:
                        "reduce the friction")
 
 
+@dataclass
+class MotionEstimates:
+    """What the estimate reads while the platform follows a plan
+    (``motion_estimates``)."""
+
+    time: np.ndarray
+    height: np.ndarray
+    error: np.ndarray
+    """kg: m_hat - m along the plan (0 at rest)."""
+
+    @property
+    def largest(self) -> int:
+        """The index of the largest |error|."""
+        return int(np.argmax(np.abs(self.error)))
+
+    def text(self) -> str:
+        k = self.largest
+        return (f"while the plan moves it (the inertia): the estimate is off "
+                f"by up to {self.error[k]:+.4g} kg (t = {self.time[k]:.3g} "
+                f"s, h = {self.height[k]:.3g} m); the standards let a "
+                "movement finish, so the cutout weighs at rest")
+
+
+def motion_estimates(lift, plan, points: int = 201) -> MotionEstimates:
+    """The load estimate from the actuator's force while the platform
+    follows ``plan`` (a PiecewisePolynomial h(t)), without friction: the
+    force the minimal model needs along it (eqs. 47-59,
+    ``plans.plan_reference``) in ``load_estimate``, at ``points`` times
+    from the plan's start to its end. Its error is the inertia's and the
+    viscous friction's share of the force, read as payload."""
+    from lift_drake.controllers.plans import plan_reference
+
+    times = np.linspace(plan.start_time(), plan.end_time(), points)
+    mass = lift.inertia.load_mass
+    heights, errors = [], []
+    for t in times:
+        height = float(plan.value(t)[0, 0])
+        force = plan_reference(lift, plan, float(t))[2]
+        heights.append(height)
+        errors.append(load_estimate(lift, height, force) - mass)
+    return MotionEstimates(time=times, height=np.array(heights),
+                           error=np.array(errors))
+
+
 def sensing_window(lift, rated: float, trip_factor: float = 1.2,
                    points: int = 41) -> SensingWindow:
     """The window of a threshold on m_hat over the heights from h_0 to

@@ -477,6 +477,28 @@ class StabilityResult:
         return sensing_window(self.scenario.lift, rated,
                               self.scenario.stability.sensing_trip_factor)
 
+    @functools.cached_property
+    def sensing_in_motion(self):
+        """``load_sensing.motion_estimates`` along the scenario's plan:
+        its controller's (``tracking``) or, for the paper's controller,
+        eq. 8's smoothstep over T_a; None without a rated load."""
+        from lift_drake.controllers.plans import smoothstep_plan
+        from lift_drake.controllers.tracking import platform_plan
+        from lift_drake.load_sensing import motion_estimates
+
+        scenario = self.scenario
+        lift = scenario.lift
+        if lift.inertia.load_mass <= 0:
+            return None
+        if scenario.controller in ("tracking", "valve_tracking",
+                                   "speed_tracking"):
+            plan = platform_plan(lift, scenario.tracking)
+        else:
+            plan = smoothstep_plan(lift.physical.initial_height,
+                                   lift.physical.final_height,
+                                   lift.control.actuation_time)
+        return motion_estimates(lift, plan)
+
 
 def analyze_stability(scenario) -> StabilityResult:
     """The static stability of ``scenario`` (its ``stability`` settings)
@@ -593,7 +615,10 @@ def summary(result: StabilityResult) -> dict:
                 "estimate_band_max": float(window.band.max()),
                 "threshold_above": window.lowest,
                 "threshold_below": window.highest,
-                "one_threshold": window.feasible}}
+                "one_threshold": window.feasible,
+                "motion_error_max": float(
+                    result.sensing_in_motion.error[
+                        result.sensing_in_motion.largest])}}
 
 
 def summary_text(result: StabilityResult) -> str:
@@ -628,6 +653,7 @@ def summary_text(result: StabilityResult) -> str:
     if window is not None:
         lines.append(window.text(result.scenario.lift.inertia.load_mass,
                                  config.sensing_trip_factor))
+        lines.append(result.sensing_in_motion.text())
     return "\n".join(lines)
 
 

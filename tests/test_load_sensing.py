@@ -82,3 +82,40 @@ def test_one_threshold_meets_the_window_only_if_the_band_allows():
     assert not sensing_window(lift, 2000.0).feasible
     with pytest.raises(UserError, match="trip_factor = 1.0 is invalid"):
         sensing_window(lift, 2000.0, trip_factor=1.0)
+
+
+def test_the_estimate_in_motion_is_the_plans_inertia():
+    """While B1's lift follows the tracking controller's S-curve (0.3 ->
+    1.0 m, 0.5 m/s), the estimate from the plan's inverse dynamics
+    (``motion_estimates``) is 0 at rest at both ends (1e-9 kg: eq. 39
+    inverted) and equals, within 2 % of its largest value, the estimate
+    from the force the minimal model's run actually applied, sampled at the
+    same times (the feedback's share: the tracking error of a 1e-6
+    accuracy run, under 0.1 mm here); it is negative while the plan
+    decelerates the platform."""
+    import numpy as np
+
+    from lift_drake.controllers.tracking import platform_plan
+    from lift_drake.load_sensing import motion_estimates
+    from lift_drake.simulation import simulate
+
+    scenario = load_scenario("B1")
+    scenario.model = "minimal"
+    scenario.controller = "tracking"
+    scenario.duration = 2.5
+    scenario.output_period = 0.01
+    scenario.validate()
+    lift = scenario.lift
+    plan = platform_plan(lift, scenario.tracking)
+    estimates = motion_estimates(lift, plan, points=101)
+    assert abs(estimates.error[0]) < 1e-9 and abs(estimates.error[-1]) < 1e-9
+    largest = abs(estimates.error[estimates.largest])
+    assert largest > 10.0
+    result = simulate(scenario)
+    force = np.interp(estimates.time, result.time, result.lift_force)
+    height = np.interp(estimates.time, result.time, result["h"])
+    simulated = np.array([load_estimate(lift, h, f) for h, f in
+                          zip(height, force)]) - lift.inertia.load_mass
+    assert np.abs(simulated - estimates.error).max() < 0.02 * largest
+    decelerating = estimates.time > plan.end_time() - 0.3
+    assert (estimates.error[decelerating][:-1] < 0).all()
