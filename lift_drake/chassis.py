@@ -42,7 +42,15 @@ per step:
 The rest state at a height (``rest_pose``) puts the chassis where the
 static analysis's tyre law puts it: the deflections N_i / k of
 ``stability.wheel_reactions`` for the machine's own weight and centre of
-gravity, a plane, as a small rotation and a sinking of the chassis.
+gravity, the wind and the manual force, a plane, as a small rotation and
+a sinking of the chassis.
+
+**Ground features** (``stability.ground_features``): the ground is then a
+pad under each wheel; a curb's is raised by its height, a pothole's is a
+body on a prismatic joint along the ground's normal, limited to
+[-depth, 0] and locked (SAP's joint locking) until the feature's time,
+when ``PlantLiftModel.timed_events`` unlocks it and the wheel drops onto
+the hole's bottom.
 """
 
 import numpy as np
@@ -61,18 +69,33 @@ GROUND_SIZE, GROUND_DEPTH = 200.0, 1.0
 """m: the ground is a slab this wide and deep, its top face the contact
 plane through the world's origin."""
 
+PAD_SIZE = 0.6
+"""m: the side of the pad under each wheel when the ground has features
+(``add_ground``)."""
+PAD_MASS = 10.0
+"""kg: a pothole's pad, light so that it falls away faster than the
+wheel (under gravity and the wheel's load) when the ground gives way."""
+FEATURES_INSTANCE = "ground_features"
+"""The model instance of the potholes' pads."""
+
 OUTPUTS = {"chassis_tilt": 1, "tip_margin": 1}
 """The chassis's scalar outputs (beside one ``wheel_reactions`` column per
 wheel)."""
 
 
 def add_ground(plant, config: StabilityConfig) -> None:
-    """Registers the sloped ground on ``plant``'s world body (before
-    Finalize): a rigid half-space with the tyres' friction."""
+    """Registers the sloped ground on ``plant`` (before Finalize): a rigid
+    slab with the tyres' friction, or, with ground features, a pad under
+    each wheel (``PAD_SIZE`` square): a curb's raised by its height, a
+    pothole's a body on a prismatic joint along the ground's normal
+    limited to [-depth, 0], locked until the ground gives way
+    (``pothole_joints``)."""
     from pydrake.geometry import (AddContactMaterial, Box,
                                   ProximityProperties)
     from pydrake.math import RigidTransform, RotationMatrix
     from pydrake.multibody.plant import CoulombFriction
+    from pydrake.multibody.tree import (PrismaticJoint, SpatialInertia,
+                                        UnitInertia)
 
     properties = ProximityProperties()
     mu = config.chassis.friction
@@ -80,18 +103,63 @@ def add_ground(plant, config: StabilityConfig) -> None:
                        point_stiffness=GROUND_STIFFNESS,
                        properties=properties)
     properties.AddProperty("material", "relaxation_time", 0.0)
-    # A slab rather than Drake's HalfSpace, which the deformable solver
-    # warns about at every registration.
     R = ground_rotation(config)
-    pose = RigidTransform(RotationMatrix(R), R @ [0.0, 0.0, -GROUND_DEPTH / 2])
-    plant.RegisterCollisionGeometry(
-        plant.world_body(), pose, Box(GROUND_SIZE, GROUND_SIZE, GROUND_DEPTH),
-        "ground", properties)
+    world = plant.world_body()
     # Drawn smaller: meshcat's camera frames what it draws.
     plant.RegisterVisualGeometry(
-        plant.world_body(), RigidTransform(
-            RotationMatrix(R), R @ [0.6, 0.5, -0.005]),
+        world, RigidTransform(RotationMatrix(R), R @ [0.6, 0.5, -0.005]),
         Box(8.0, 8.0, 0.01), "ground", [0.75, 0.78, 0.72, 1.0])
+    if not config.ground_features:
+        # A slab rather than Drake's HalfSpace, which the deformable
+        # solver warns about at every registration.
+        plant.RegisterCollisionGeometry(
+            world, RigidTransform(RotationMatrix(R),
+                                  R @ [0.0, 0.0, -GROUND_DEPTH / 2]),
+            Box(GROUND_SIZE, GROUND_SIZE, GROUND_DEPTH), "ground",
+            properties)
+        return
+    potholes = {f.wheel - 1: f for f in config.ground_features
+                if f.type == "pothole"}
+    heights = support_heights(config)
+    instance = plant.AddModelInstance(FEATURES_INSTANCE)
+    pad = Box(PAD_SIZE, PAD_SIZE, GROUND_DEPTH)
+    below = RigidTransform([0.0, 0.0, -GROUND_DEPTH / 2])
+    for k, (x, y) in enumerate(config.chassis.wheels):
+        X_WT = RigidTransform(RotationMatrix(R), R @ [x, y, heights[k]])
+        if k not in potholes:
+            plant.RegisterCollisionGeometry(world, X_WT @ below, pad,
+                                            f"pad_{k + 1}", properties)
+            plant.RegisterVisualGeometry(world, X_WT @ below, pad,
+                                         f"pad_{k + 1}",
+                                         [0.6, 0.6, 0.58, 1.0])
+            continue
+        body = plant.AddRigidBody(
+            f"pothole_{k + 1}", instance, SpatialInertia(
+                PAD_MASS, np.zeros(3), UnitInertia.SolidBox(
+                    PAD_SIZE, PAD_SIZE, GROUND_DEPTH)))
+        plant.RegisterCollisionGeometry(body, below, pad,
+                                        f"pothole_{k + 1}", properties)
+        plant.RegisterVisualGeometry(body, below, pad, f"pothole_{k + 1}",
+                                     [0.5, 0.4, 0.35, 1.0])
+        joint = plant.AddJoint(PrismaticJoint(
+            f"pothole_{k + 1}", plant.AddFrame(_fixed_frame(
+                f"pothole_{k + 1}_top", world.body_frame(), X_WT)),
+            body.body_frame(), [0.0, 0.0, 1.0],
+            -potholes[k].depth, 0.0))
+        joint.set_default_translation(0.0)
+
+
+def _fixed_frame(name, parent, X):
+    from pydrake.multibody.tree import FixedOffsetFrame
+
+    return FixedOffsetFrame(name, parent, X)
+
+
+def pothole_joints(plant, config: StabilityConfig) -> list:
+    """(joint, feature) of each pothole of ``config``: the prismatic
+    joints that hold its pad until the ground gives way."""
+    return [(plant.GetJointByName(f"pothole_{f.wheel}"), f)
+            for f in config.ground_features if f.type == "pothole"]
 
 
 class ChassisOutputs:
@@ -119,11 +187,19 @@ class ChassisOutputs:
 
         bodies = [plant.get_body(BodyIndex(i))
                   for i in range(plant.num_bodies())]
-        world = int(plant.world_body().index())
-        self.masses = np.array([0.0 if int(b.index()) == world
-                                else b.default_mass() for b in bodies])
-        self.coms = np.array([np.zeros(3) if int(b.index()) == world
-                              else b.default_com() for b in bodies])
+        lift = plant.GetModelInstanceByName(MODEL_NAME)
+        # The machine's bodies only: not the world, not the ground's pads.
+        self.masses = np.array([b.default_mass() if b.model_instance() == lift
+                                else 0.0 for b in bodies])
+        self.coms = np.array([b.default_com() if b.model_instance() == lift
+                              else np.zeros(3) for b in bodies])
+        self.support = support_heights(config)
+        """Each wheel's ground height (m): a curb's, or 0."""
+        self.pads = [(f.wheel - 1, int(plant.GetBodyByName(
+            f"pothole_{f.wheel}").index())) for f in config.ground_features
+            if f.type == "pothole"]
+        """(wheel, pad body) of each pothole: the ground under that wheel
+        is its pad's top, which moves."""
         self.names = tuple(f"wheel_{k + 1}" for k in range(len(wheels)))
 
     def set_mass(self, body_index: int, mass: float) -> None:
@@ -139,9 +215,14 @@ class ChassisOutputs:
         tilt = np.arccos(np.clip(R_G[:, 2, 2], -1.0, 1.0))
         centres = p_G[:, None] + np.einsum("nij,wj->nwi", R_G, self.wheels)
         speeds = v_G[:, None] + np.cross(w_G[:, None], centres - p_G[:, None])
-        phi = self.r - centres @ self.normal
+        support = np.tile(self.support, (len(R_G), 1))
+        support_speed = np.zeros_like(support)
+        for wheel, pad in self.pads:
+            support[:, wheel] = p[:, pad] @ self.normal
+            support_speed[:, wheel] = v[:, pad] @ self.normal
+        phi = self.r + support - centres @ self.normal
         reactions = np.maximum(0.0, self.k * phi - self.c * (
-            speeds @ self.normal))
+            speeds @ self.normal - support_speed))
         points = centres - self.r * self.normal
         com = p + np.einsum("nbij,bj->nbi", R, self.coms)
         cog = np.einsum("b,nbi->ni", self.masses, com) / self.masses.sum()
@@ -224,38 +305,58 @@ def rest_pose(config: StabilityConfig, weight: float,
               center_of_gravity: np.ndarray, loads=()) -> np.ndarray:
     """The floating joint's q = [quaternion w x y z; position] (world) of
     the chassis at rest on its tyres under the whole machine's ``weight``
-    (N) at
-    ``center_of_gravity`` (m, the stack's base frame with the chassis
-    undeflected) and the further ``loads`` [(point, force)] (the wind and
-    the manual force, ``stability.horizontal_loads``: points in the base
-    frame, forces in the world): the deflections N_i / k of
-    ``stability.wheel_reactions``
-    form a plane phi = w + a y + b x over the contact points, which is the
-    chassis sunk by w and turned by -a about x and b about y (first order
-    in the angles, the tyre law's own order)."""
+    (N) at ``center_of_gravity`` (m, the stack's base frame with the
+    chassis undeflected) and the further ``loads`` [(point, force)] (the
+    wind and the manual force, ``stability.horizontal_loads``: points in
+    the base frame, forces in the world), on the supports' heights (a
+    curb's, ``support_heights``): the deflections N_i / k of
+    ``stability.wheel_reactions`` less the supports form a plane w + a y +
+    b x over the contact points, which is the chassis sunk by w and turned
+    by -a about x and b about y; a wheel whose reaction would pull lifts
+    off and the plane is found on the others (three at least). The loads
+    are taken in the chassis so turned and the plane found again until it
+    turns by less than 1e-12 rad (a curb turns it by degrees; on level
+    supports one pass moves it by the angles squared)."""
     from pydrake.math import RollPitchYaw, RotationMatrix
 
     chassis = config.chassis
     deck = np.array([0.0, 0.0, chassis.deck_height])
     R = ground_rotation(config)
-    gravity = R.T @ np.array([0.0, 0.0, -weight])
+    forces = [(center_of_gravity + deck, R.T @ [0.0, 0.0, -weight]),
+              *((point + deck, R.T @ force) for point, force in loads)]
     wheels = np.asarray(chassis.wheels, float)
+    support = support_heights(config)
     k = chassis.tyre_stiffness
-    reactions = wheel_reactions(wheels, k, [
-        (center_of_gravity + deck, gravity),
-        *((point + deck, R.T @ force) for point, force in loads)])
     x, y = wheels[:, 0], wheels[:, 1]
-    w, a, b = np.linalg.lstsq(np.column_stack([np.ones_like(x), y, x]),
-                              reactions / k, rcond=None)[0]
-    R_CS = RollPitchYaw(-a, b, 0.0).ToRotationMatrix().matrix()
+    plane = np.column_stack([np.ones_like(x), y, x])
+    R_CS, angles = np.eye(3), np.zeros(2)
+    for _ in range(50):
+        turned = [(point, R_CS.T @ force) for point, force in forces]
+        active = np.ones(len(wheels), bool)
+        while True:
+            # A wheel that would have to pull lifts off: the machine rests
+            # on the others (three at least span the support).
+            reactions = wheel_reactions(wheels[active], k, turned,
+                                        support[active])
+            if reactions.min() >= 0 or active.sum() <= 3:
+                break
+            active[np.flatnonzero(active)[np.argmin(reactions)]] = False
+        w, a, b = np.linalg.lstsq(plane[active], reactions / k
+                                  - support[active], rcond=None)[0]
+        R_CS = RollPitchYaw(-a, b, 0.0).ToRotationMatrix().matrix()
+        if np.abs(np.array([a, b]) - angles).max() < 1e-12:
+            break
+        angles = np.array([a, b])
     p_CS = deck - [0.0, 0.0, w]
     R_WS = RotationMatrix(R @ R_CS)
     return np.concatenate([R_WS.ToQuaternion().wxyz(), R @ p_CS])
 
 
-def tip_angle_note(margin: float) -> str:
-    """The status line's reason for a run that tipped."""
-    return (f"the machine tipped over: its centre of gravity passed "
-            f"{-margin:.3g} m beyond a tipping line (an edge of the wheels' "
-            "support polygon)")
-
+def support_heights(config: StabilityConfig) -> np.ndarray:
+    """Each wheel's ground height at the start (m): a curb's height, 0
+    elsewhere (a pothole's ground gives way later)."""
+    heights = np.zeros(len(config.chassis.wheels))
+    for feature in config.ground_features:
+        if feature.type == "curb":
+            heights[feature.wheel - 1] = feature.height
+    return heights

@@ -417,7 +417,7 @@ def _run(args, scenario, out) -> None:
           f"{scenario.duration:g} s simulated:")
     print(metrics_text(metrics))
     for event in result.events:
-        print(f"  interlock: {event}")
+        print(f"  event: {event}")
     for note in result.warnings():
         _warn(note)
     print(f"wrote {csv}")

@@ -78,8 +78,9 @@ class RunResult:
     build_time: float = 0.0
     """Wall-clock seconds building the diagram (0 when one was reused)."""
     events: list = field(default_factory=list)
-    """What the run's safety functions did, one line each with its time
-    (``lift_drake.interlocks``)."""
+    """What happened in the run, one line each with its time: the safety
+    functions' cutouts (``lift_drake.interlocks``), the ground giving way
+    under a wheel (``LiftModel.timed_events``)."""
     statistics: dict = field(default_factory=dict)
     """The model's ``run_statistics`` (e.g. the continuous plant's closure
     residual of the integrator's states) and, for the continuous models,
@@ -589,10 +590,19 @@ def simulate(scenario: Scenario, meshcat=None,
                 simulator.AdvanceTo(scenario.duration)
             else:
                 chunk = max(CHUNK, scenario.plant.time_step)
+                timed = [e for e in lift_diagram.model.timed_events(
+                    scenario) if e[0] <= scenario.duration]
                 while context.get_time() < scenario.duration and \
                         watch.check(context) is None:
-                    simulator.AdvanceTo(min(scenario.duration,
-                                            context.get_time() + chunk))
+                    target = min(scenario.duration,
+                                 context.get_time() + chunk)
+                    if timed and timed[0][0] <= target:
+                        target = timed[0][0]
+                    simulator.AdvanceTo(target)
+                    while timed and timed[0][0] <= context.get_time():
+                        when, what, action = timed.pop(0)
+                        action(context)
+                        interlocks.events.append(f"t = {when:g} s: {what}")
                     interlocks.check(context)
         except (RuntimeError, SystemExit) as e:
             # Drake's solvers report a failed step as RuntimeError, and a

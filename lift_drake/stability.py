@@ -149,6 +149,46 @@ class ChassisConfig:
                             "or more, not on one line)")
 
 
+FEATURE_TYPES = ("curb", "pothole")
+
+
+@dataclass
+class GroundFeature:
+    """What lies under one wheel in the dynamic runs on wheels
+    (``on_wheels``; the static analysis takes level supports): a ``curb``,
+    on which the wheel stands ``height`` higher from the start, or a
+    ``pothole``: at ``time`` the ground under the wheel gives way and the
+    wheel drops ``depth`` onto the hole's bottom (a drain cover or soft
+    ground collapsing under a parked machine)."""
+
+    wheel: int = 1
+    """Which wheel (1 for the first of ``chassis.wheels``)."""
+    type: str = "curb"
+    """``curb`` or ``pothole``."""
+    height: float = 0.1
+    """m: a curb's height."""
+    depth: float = 0.1
+    """m: a pothole's depth."""
+    time: float = 0.0
+    """s: when a pothole's ground gives way."""
+
+    def validate(self, prefix: str, wheels: int) -> None:
+        if self.type not in FEATURE_TYPES:
+            raise UserError(f"{prefix}.type = {self.type!r} is invalid: must "
+                            f"be one of {', '.join(FEATURE_TYPES)}")
+        if isinstance(self.wheel, bool) or not isinstance(self.wheel, int) \
+                or not 1 <= self.wheel <= wheels:
+            raise UserError(f"{prefix}.wheel = {self.wheel!r} is invalid: "
+                            f"must be a wheel's number in [1, {wheels}]")
+        size = self.height if self.type == "curb" else self.depth
+        name = "height" if self.type == "curb" else "depth"
+        check_positive(f"{prefix}.{name}", size)
+        if size > 1.0:
+            raise UserError(f"{prefix}.{name} = {size!r} is invalid: must "
+                            "be at most 1 m")
+        check_nonnegative(f"{prefix}.time", self.time)
+
+
 @dataclass
 class WindConfig:
     """Wind on the raised lift (``speed`` 0: none)."""
@@ -213,6 +253,9 @@ class StabilityConfig:
     required_margin: float = 1.0
     """The stabilizing over the overturning moment the allowed load keeps
     on every tipping line."""
+    ground_features: list[GroundFeature] = field(default_factory=list)
+    """Curbs and potholes under the wheels in the dynamic runs on wheels
+    (``GroundFeature``; one per wheel at most)."""
     wind_direction: float = 0.0
     """deg from +x: the direction of the wind and the manual force in a
     dynamic run on wheels (``on_wheels``); the static analysis takes
@@ -245,6 +288,13 @@ class StabilityConfig:
         if not isinstance(self.on_wheels, bool):
             raise UserError(f"{prefix}.on_wheels = {self.on_wheels!r} is "
                             "invalid: must be true or false")
+        wheels = len(self.chassis.wheels)
+        for k, feature in enumerate(self.ground_features):
+            feature.validate(f"{prefix}.ground_features[{k}]", wheels)
+        used = [f.wheel for f in self.ground_features]
+        if len(set(used)) < len(used):
+            raise UserError(f"{prefix}.ground_features = wheels {used} is "
+                            "invalid: one feature per wheel at most")
         if isinstance(self.wind_direction, bool) or not isinstance(
                 self.wind_direction, (int, float)) or not math.isfinite(
                 self.wind_direction):
@@ -383,13 +433,16 @@ def horizontal_loads(config: StabilityConfig, lift, height: float,
              config.manual_force * along)]
 
 
-def wheel_reactions(wheels: np.ndarray, stiffness: float, forces) -> \
-        np.ndarray:
+def wheel_reactions(wheels: np.ndarray, stiffness: float, forces,
+                    support=None) -> np.ndarray:
     """The normal reaction of each wheel (N, along the ground's normal)
     balancing ``forces`` [(point, force)] with a rigid chassis on tyres of
     equal ``stiffness`` (the module docstring); negative: a wheel that
-    would have to pull."""
+    would have to pull. ``support``: each wheel's ground height (m, 0:
+    the plane; a curb's height), which compresses its tyre that much
+    more: N_i = k (w + a y_i + b x_i + s_i)."""
     x, y = wheels[:, 0], wheels[:, 1]
+    s = np.zeros(len(x)) if support is None else np.asarray(support, float)
     force = sum(f for _, f in forces)
     moment = sum(np.cross(p, f) for p, f in forces)
     A = stiffness * np.array([
@@ -397,8 +450,10 @@ def wheel_reactions(wheels: np.ndarray, stiffness: float, forces) -> \
         [y.sum(), (y * y).sum(), (x * y).sum()],
         [x.sum(), (x * y).sum(), (x * x).sum()]])
     # sum N + F_z = 0; sum y N + M_x = 0; sum -x N + M_y = 0.
-    w, a, b = np.linalg.solve(A, [-force[2], -moment[0], moment[1]])
-    return stiffness * (w + a * y + b * x)
+    w, a, b = np.linalg.solve(A, np.array(
+        [-force[2], -moment[0], moment[1]])
+        - stiffness * np.array([s.sum(), (y * s).sum(), (x * s).sum()]))
+    return stiffness * (w + a * y + b * x + s)
 
 
 def tipping_moments(hull: np.ndarray, forces) -> tuple:

@@ -281,3 +281,114 @@ def test_the_wheel_reactions_are_the_contact_forces_in_a_transient():
                 - weight * chassis.normal[2] + wind @ chassis.normal)
     assert np.abs(inertia).max() > 0.1 * weight
     assert np.abs(inertia - external).max() < 1e-4 * weight
+
+
+def held_on_features(*features, duration):
+    """B1's lift held at 1.0 m on the default chassis on level ground, no
+    wind, the ``features`` under its wheels."""
+    from lift_drake.diagram import build_diagram
+
+    scenario = on_wheels(1.0, ground_features=list(features))
+    scenario.duration = duration
+    scenario.validate()
+    diagram = build_diagram(scenario)
+    return scenario, diagram, simulate(scenario, lift_diagram=diagram)
+
+
+def wheel_geometry(diagram, result):
+    """(contact points (N, wheels, 3), centre of gravity (N, 3), weight) of
+    the run's logged positions (``ChassisOutputs``'s geometry)."""
+    lift = diagram.model.lift
+    chassis = lift.chassis
+    q = result.signal("plant_positions")
+    R, p, _, _ = lift.kinematics.calc(np.hstack(
+        [q, np.zeros((len(q), lift.plant.num_velocities()))]))
+    g = int(lift._ground.index())
+    centres = p[:, g][:, None] + np.einsum("nij,wj->nwi", R[:, g],
+                                           chassis.wheels)
+    cog = np.einsum("b,nbi->ni", chassis.masses, p + np.einsum(
+        "nbij,bj->nbi", R, chassis.coms)) / chassis.masses.sum()
+    return (centres - chassis.r * chassis.normal, cog,
+            chassis.masses.sum() * 9.80665)
+
+
+def test_on_a_curb_the_machine_rests_on_three_wheels():
+    """A 0.1 m curb under wheel 1, five times the tyres' deflection: the
+    rigid chassis rests on wheels 1, 3 and 4 (wheel 2 off the ground),
+    turned 3.5 deg. Settled (its last second within 1e-3 of the weight:
+    SAP's regularized friction still creeps, 2.8e-4 measured),
+    the reactions sum to the weight to 1e-5 (level ground: the friction
+    is horizontal; measured 3.4e-6, the creep's accelerations) and split as the three-point statics of the logged
+    contact points and centre of gravity say within 1 % of the weight:
+    the braked tyres' friction keeps tangential forces from the
+    settling, whose moments between contacts at different heights (the
+    curb's 0.1 m) move normal load (measured 0.4 %)."""
+    from lift_drake.stability import GroundFeature
+
+    scenario, diagram, result = held_on_features(
+        GroundFeature(wheel=1, type="curb", height=0.1), duration=3.0)
+    reactions = result.signal("wheel_reactions")
+    last = result.time >= 2.0
+    settled = reactions[last]
+    contacts, cog, _ = wheel_geometry(diagram, result)
+    weight = diagram.model.lift.chassis.masses.sum() * scenario.lift.g
+    assert np.ptp(settled, axis=0).max() < 1e-3 * weight
+    assert (settled[:, 1] == 0).all() and (settled[:, [0, 2, 3]] > 0).all()
+    assert np.abs(settled.sum(axis=1) - weight).max() < 1e-5 * weight
+    k = np.flatnonzero(last)[-1]
+    on = [0, 2, 3]
+    A = np.vstack([np.ones(3), contacts[k, on, 0], contacts[k, on, 1]])
+    statics = np.linalg.solve(A, weight * np.array([1, cog[k, 0],
+                                                    cog[k, 1]]))
+    assert np.abs(reactions[k, on] - statics).max() < 0.01 * weight
+    assert 3.0 < math.degrees(result.signal("chassis_tilt")[k, 0]) < 4.0
+
+
+def test_a_wheel_drops_into_a_pothole_and_lands_on_its_bottom():
+    """The ground under wheel 1 gives way by 0.1 m at 0.5 s: until then the
+    run is the level one (reactions within 1e-6 of the weight of it), the
+    run reports the event, wheel 1 loses its load at once and lands on
+    the hole's bottom, 0.1 m lower (its contact point 0.1 m below the
+    others' plane, within the tyre's deflection, 3 cm), carrying load
+    again; the machine rocks (6 deg here) and stands."""
+    from lift_drake.stability import GroundFeature
+
+    scenario, diagram, result = held_on_features(
+        GroundFeature(wheel=1, type="pothole", depth=0.1, time=0.5),
+        duration=2.0)
+    assert result.events == ["t = 0.5 s: the ground under wheel_1 gave way"
+                             " (a pothole 0.1 m deep)"]
+    _, _, level = held_on_features(duration=0.5)
+    reactions = result.signal("wheel_reactions")
+    before = result.time <= 0.5
+    weight = diagram.model.lift.chassis.masses.sum() * scenario.lift.g
+    assert np.abs(reactions[before] - level.signal("wheel_reactions")
+                  ).max() < 1e-6 * weight
+    assert reactions[result.time >= 0.51][0, 0] == 0
+    contacts, _, _ = wheel_geometry(diagram, result)
+    landed = (result.time > 0.6) & (reactions[:, 0] > 0.05 * weight)
+    assert landed.any()
+    k = np.flatnonzero(landed)[0]
+    drop = contacts[k, 1:, 2].mean() - contacts[k, 0, 2]
+    assert drop == pytest.approx(0.1, abs=0.03)
+    assert result.signal("tip_margin").min() > 0
+    pad = diagram.model.lift.plant.GetJointByName("pothole_1")
+    q = result.signal("plant_positions")[:, pad.position_start()]
+    assert q[before].max() == 0 and q[-1] == pytest.approx(-0.1, abs=1e-3)
+
+
+def test_ground_features_are_checked():
+    from lift_drake.stability import GroundFeature
+
+    scenario = on_wheels()
+    scenario.stability.ground_features = [
+        GroundFeature(wheel=2, type="curb"), GroundFeature(wheel=2)]
+    with pytest.raises(UserError, match="one feature per wheel"):
+        scenario.validate()
+    scenario.stability.ground_features = [GroundFeature(type="hole")]
+    with pytest.raises(UserError, match="type = 'hole' is invalid"):
+        scenario.validate()
+    scenario.stability.ground_features = [
+        GroundFeature(type="pothole", depth=-0.1)]
+    with pytest.raises(UserError, match="depth = -0.1 is invalid"):
+        scenario.validate()

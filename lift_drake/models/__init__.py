@@ -95,6 +95,12 @@ class LiftModel:
         ``height``, every loop closed."""
         raise NotImplementedError
 
+    def timed_events(self, scenario) -> list:
+        """(time, what, action(root context)) the run applies at those
+        times of simulated time (the ground giving way under a wheel); a
+        discrete model's only."""
+        return []
+
     def SetLiftParameters(self, context, lift) -> None:
         """Writes the context-settable parameters of ``lift``
         (``LiftParameters``; the load mass) into this model's context."""

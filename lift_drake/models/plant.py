@@ -43,8 +43,8 @@ from lift_drake.models import LiftModel
 from lift_drake.parameters import LiftParameters, check_height
 from lift_drake.rotations import rotation_from_euler
 from lift_drake.scalars import laws_are_stateless, symbolic_function
-from lift_drake.sdf_model import (DECK, GROUND, LOAD, MOUNT_JOINTS,
-                                  PLATFORM, actuated_joints,
+from lift_drake.sdf_model import (DECK, GROUND, LOAD, MODEL_NAME,
+                                  MOUNT_JOINTS, PLATFORM, actuated_joints,
                                   ball_constraints, lift_sdf_text,
                                   mount_damping, mount_inertias, tree_joints)
 
@@ -284,6 +284,11 @@ class LiftPlant:
             self.chassis = ChassisOutputs(plant, self.stability,
                                           self._ground)
             self._load_index = int(plant.GetBodyByName(LOAD).index())
+            from lift_drake.chassis import pothole_joints
+
+            self.potholes = pothole_joints(plant, self.stability)
+            """(joint, feature) of the potholes, locked until their
+            time."""
 
     def joint(self, name: str):
         return self.plant.GetJointByName(name)
@@ -368,16 +373,20 @@ class LiftPlant:
         if self.chassis is not None:
             from lift_drake.chassis import rest_pose
 
+            machine = [plant.GetModelInstanceByName(MODEL_NAME)]
             X_WG = plant.EvalBodyPoseInWorld(plant_context, self._ground)
             cog = X_WG.inverse() @ plant.CalcCenterOfMassPositionInWorld(
-                plant_context)
-            weight = plant.CalcTotalMass(plant_context) * self.params.g
+                plant_context, machine)
+            weight = plant.CalcTotalMass(plant_context, machine) \
+                * self.params.g
             q = plant.GetPositions(plant_context)
             start = self._ground.floating_positions_start()
             q[start:start + 7] = rest_pose(self.stability, weight, cog,
                                            self.horizontal_loads(height))
             plant.SetPositions(plant_context, q)
             self.settle_mount(plant, plant_context)
+            for joint, _ in self.potholes:
+                joint.Lock(plant_context)
 
     def settle_mount(self, plant, plant_context) -> None:
         """``settle_mount`` of this lift's mount, if it has one, in the
@@ -1091,6 +1100,22 @@ class PlantLiftModel(Diagram, PlantOutputsModel):
             self._horizontal.set_height(
                 self._horizontal.GetMyMutableContextFromRoot(context),
                 height)
+
+    def timed_events(self, scenario) -> list:
+        """(time, what, action(root context)) of the ground giving way
+        under a wheel at a pothole's time (``lift_drake.chassis``)."""
+        lift = self.lift
+        if lift.chassis is None:
+            return []
+        plant = lift.plant
+        events = []
+        for joint, feature in lift.potholes:
+            def unlock(context, joint=joint):
+                joint.Unlock(plant.GetMyMutableContextFromRoot(context))
+            events.append((feature.time, f"the ground under "
+                           f"wheel_{feature.wheel} gave way (a pothole "
+                           f"{feature.depth:g} m deep)", unlock))
+        return sorted(events, key=lambda e: e[0])
 
     def SetLiftParameters(self, context, lift: LiftParameters) -> None:
         plant = self.lift.plant
