@@ -71,7 +71,7 @@ plane through the world's origin."""
 
 PAD_SIZE = 0.6
 """m: the side of the pad under each wheel when the ground has features
-(``add_ground``)."""
+(``add_ground``; smaller for wheels closer than that)."""
 PAD_MASS = 10.0
 """kg: a pothole's pad, light so that it falls away faster than the
 wheel (under gravity and the wheel's load) when the ground gives way."""
@@ -94,8 +94,8 @@ def add_ground(plant, config: StabilityConfig) -> None:
                                   ProximityProperties)
     from pydrake.math import RigidTransform, RotationMatrix
     from pydrake.multibody.plant import CoulombFriction
-    from pydrake.multibody.tree import (PrismaticJoint, SpatialInertia,
-                                        UnitInertia)
+    from pydrake.multibody.tree import (FixedOffsetFrame, PrismaticJoint,
+                                        SpatialInertia, UnitInertia)
 
     properties = ProximityProperties()
     mu = config.chassis.friction
@@ -122,7 +122,11 @@ def add_ground(plant, config: StabilityConfig) -> None:
                 if f.type == "pothole"}
     heights = support_heights(config)
     instance = plant.AddModelInstance(FEATURES_INSTANCE)
-    pad = Box(PAD_SIZE, PAD_SIZE, GROUND_DEPTH)
+    wheels = np.asarray(config.chassis.wheels, float)
+    gaps = np.linalg.norm(wheels[:, None] - wheels[None], axis=2)
+    # Pads apart, so that a falling pad touches no other.
+    side = min(PAD_SIZE, 0.9 * gaps[gaps > 0].min())
+    pad = Box(side, side, GROUND_DEPTH)
     below = RigidTransform([0.0, 0.0, -GROUND_DEPTH / 2])
     for k, (x, y) in enumerate(config.chassis.wheels):
         X_WT = RigidTransform(RotationMatrix(R), R @ [x, y, heights[k]])
@@ -136,23 +140,16 @@ def add_ground(plant, config: StabilityConfig) -> None:
         body = plant.AddRigidBody(
             f"pothole_{k + 1}", instance, SpatialInertia(
                 PAD_MASS, np.zeros(3), UnitInertia.SolidBox(
-                    PAD_SIZE, PAD_SIZE, GROUND_DEPTH)))
+                    side, side, GROUND_DEPTH)))
         plant.RegisterCollisionGeometry(body, below, pad,
                                         f"pothole_{k + 1}", properties)
         plant.RegisterVisualGeometry(body, below, pad, f"pothole_{k + 1}",
                                      [0.5, 0.4, 0.35, 1.0])
-        joint = plant.AddJoint(PrismaticJoint(
-            f"pothole_{k + 1}", plant.AddFrame(_fixed_frame(
-                f"pothole_{k + 1}_top", world.body_frame(), X_WT)),
-            body.body_frame(), [0.0, 0.0, 1.0],
+        top = plant.AddFrame(FixedOffsetFrame(
+            f"pothole_{k + 1}_top", world.body_frame(), X_WT))
+        plant.AddJoint(PrismaticJoint(
+            f"pothole_{k + 1}", top, body.body_frame(), [0.0, 0.0, 1.0],
             -potholes[k].depth, 0.0))
-        joint.set_default_translation(0.0)
-
-
-def _fixed_frame(name, parent, X):
-    from pydrake.multibody.tree import FixedOffsetFrame
-
-    return FixedOffsetFrame(name, parent, X)
 
 
 def pothole_joints(plant, config: StabilityConfig) -> list:
