@@ -24,11 +24,13 @@ a MultibodyPlant needs and the loops closed by ``drake:ball_constraint``
 - ``bricard_sdf`` (A04): five rods of 1 m and 1 kg on six revolute joints
   whose loop is overconstrained: Grubler's count gives 0 degrees of
   freedom, the axes' arrangement leaves 1 (the closure's 6 rows have rank
-  4 on 5 coordinates).
+  4 on 5 coordinates); placed as the benchmark places it
+  (``BENCHMARK_BRICARD_VERTICES``), released from rest.
 
-Conventions: the benchmarks are planar in x-y with gravity along -y;
-Drake's gravity is along -z, so A01 and A02 lie in the x-z plane here (the
-benchmarks' y is this z); A03, without gravity, keeps its x-y plane. Every
+Conventions: the benchmarks have gravity along -y; Drake's is along -z,
+so A01 and A02 (planar in x-y) lie in the x-z plane here (the
+benchmarks' y is this z), A04 is turned by ``benchmark_to_drake``, and
+A03, without gravity, keeps its x-y plane. Every
 rod is a uniform bar, of square section ``ROD_SECTION`` in A04 and slender
 in A02; its link frame is at its centre with x along it. The benchmarks'
 reference point names are kept: B0 of A02 is the top of the first
@@ -192,12 +194,41 @@ def n_four_bar_parallelogram_b0(n: int, times, length: float = 1.0,
     return length * np.cos(solution.y[0]), length * np.sin(solution.y[0])
 
 
-BRICARD_VERTICES = np.array([
-    [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, 1.0, 1.0],
-    [0.0, 1.0, 1.0], [0.0, 0.0, 1.0]])
-"""The loop's joints P0..P5 on six edges of the unit cube (a skew hexagon,
-every angle 90 degrees); the ground is the edge P5 -> P0, the rods the
-other five."""
+BENCHMARK_BRICARD_VERTICES = np.array([
+    [0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, -1.0, 0.0], [1.0, -1.0, 1.0],
+    [0.0, -1.0, 1.0], [0.0, 0.0, 1.0]])
+"""A04's joints P0..P5 in the benchmark's frame (gravity along -y), on
+six edges of the unit cube, every angle 90 degrees: rod 1 along +x from
+the ground joint at the origin, rod 2 down along -y, rod 3 along +z, rod 4
+back along -x, rod 5 up along +y to the second ground joint at (0, 0, 1);
+the ground is the edge from there to the origin. This is the geometry the
+MBS-BOS implementation of the IFToMM problems (Tagliapietra, Vivian,
+Ceseracciu, Reggiani: "Multi-Body Systems Benchmark in OpenSim",
+github.com/RehabEngGroup/MBSbenchmarksInOpenSim, problem A04) builds,
+starting at rest; its reference point P3 is the end of rod 2, (1, -1,
+0)."""
+
+
+def benchmark_to_drake(points) -> np.ndarray:
+    """A04's benchmark frame (gravity along -y) to this module's (Drake's
+    gravity along -z): (x, y, z) -> (x, -z, y), a rotation."""
+    points = np.asarray(points, float)
+    return np.stack([points[..., 0], -points[..., 2], points[..., 1]],
+                    axis=-1) + 0.0        # no negative zeros
+
+
+def drake_to_benchmark(points) -> np.ndarray:
+    """The inverse of ``benchmark_to_drake``: (x, y, z) -> (x, z, -y)."""
+    points = np.asarray(points, float)
+    return np.stack([points[..., 0], points[..., 2], -points[..., 1]],
+                    axis=-1) + 0.0
+
+
+BRICARD_VERTICES = benchmark_to_drake(BENCHMARK_BRICARD_VERTICES)
+"""A04's joints in this module's frame (``benchmark_to_drake``)."""
+
+BRICARD_P3 = ("rod_2", (0.5, 0.0, 0.0))
+"""A04's reference point P3, the end of rod 2, as (body, point in it)."""
 
 
 def bricard_sdf(length: float = 1.0, mass: float = 1.0) -> str:
@@ -232,9 +263,10 @@ def bricard_sdf(length: float = 1.0, mass: float = 1.0) -> str:
         body += _ball("rod_5", np.array([half, 0.0, 0.0]) + sign * half * a_rod,
                       "ground", P[5] + sign * half * a_world)
     return _model("bricard", body, f"""
-  IFToMM benchmark A04 as a Bricard loop on the edges of a cube: five rods
-  of {length:g} m and {mass:g} kg, six revolute joints (Grubler count 0,
-  mobility 1).""")
+  IFToMM benchmark A04, the Bricard mechanism, on the edges of a cube:
+  five rods of {length:g} m and {mass:g} kg, six revolute joints (Grubler
+  count 0, mobility 1), the benchmark's frame turned so that its gravity
+  (-y) is Drake's (-z).""")
 
 
 ANDREWS = dict(

@@ -12,7 +12,8 @@ from scipy.special import ellipk
 from lift_drake.chain import ChainConfig, simulate_chain
 from lift_drake.linkages import (ANDREWS, ANDREWS_REFERENCE, andrews_forces,
                                  andrews_squeezer_sdf, andrews_work,
-                                 bricard_sdf, n_four_bar_parallelogram_b0,
+                                 BRICARD_P3, bricard_sdf, drake_to_benchmark,
+                                 n_four_bar_parallelogram_b0,
                                  n_four_bar_sdf, pendulum_sdf)
 from lift_drake.models.continuous_plant import ClosedChain
 
@@ -70,18 +71,31 @@ def test_a02_passes_its_singular_positions_on_the_parallelogram_branch(n):
 
 
 def test_a04_bricard_is_overconstrained_and_conserves_energy():
+    """A04 as the benchmark places it, released from rest: the sixth
+    revolute closed by two balls gives 6 rows on 5 coordinates, of rank 4
+    (Grubler's count: 0 degrees of freedom; the mechanism has 1). Gravity
+    swings it through its one-parameter motion: joints 0, 2, 4 turn by pi
+    and 1, 3 by pi/6 (measured to 1e-5), and along all of it the loop's
+    threefold symmetry about the cube's diagonal holds, q0 = q2 = q4 and
+    q1 = q3 (to 1e-8: the closures' 1e-10 m over 1 m rods, measured
+    8e-11). Accuracy 1e-10 over 10 s: the energy within 1e-8 (measured
+    5e-11)."""
     chain = ClosedChain(bricard_sdf(), gravity=G)
-    # Two balls close the sixth revolute: 6 rows on 5 coordinates, of rank
-    # 4 (Grubler's count: 0 degrees of freedom; the mechanism has 1).
     assert chain.jacobian(chain.default_positions).shape == (6, 5)
     assert chain.partition.rank == 4
     run = simulate_chain(bricard_sdf(), _config(
-        3.0, 1e-10, velocities={"joint_0": 1.0}))
-    assert np.ptp(run.positions[:, 0]) > 1.0          # it moves: 3.3 rad
-    # Accuracy 1e-10 over 3 s, the closures projected to 1e-10 m: measured
-    # 9e-11 (J/J).
+        10.0, 1e-10, points={"P3": BRICARD_P3}))
+    q = run.positions
+    assert np.abs(run.velocities[0]).max() == 0
+    assert np.ptp(q[:, 0]) == pytest.approx(math.pi, abs=1e-4)
+    assert np.ptp(q[:, 1]) == pytest.approx(math.pi / 6, abs=1e-4)
+    assert np.abs(q[:, [2, 4]] - q[:, [0]]).max() < 1e-8
+    assert np.abs(q[:, 3] - q[:, 1]).max() < 1e-8
     assert run.energy_drift < 1e-8
     assert run.statistics["max_closure_residual"] <= 1e-9
+    # P3, the end of rod 2, starts at the benchmark's (1, -1, 0).
+    assert np.abs(drake_to_benchmark(run.points["P3"][0, :3])
+                  - [1.0, -1.0, 0.0]).max() < 1e-12
 
 
 def test_n_four_bar_needs_a_window():

@@ -20,7 +20,9 @@ every step):
 - A03, Andrews' squeezer (driven, no gravity) over 0.03 s: its angles
   against the published reference at 0.03 s;
 - A04, the Bricard loop (overconstrained: 6 closure rows of rank 4 on 5
-  coordinates): energy drift and closures over 10 s;
+  coordinates) as the benchmark places it, from rest: energy drift and
+  closures over 10 s, and its point P3 in the benchmark's frame
+  (A04_P3.csv) for the comparison with the reference solution;
 - the lift's continuous plant on case B1 (10 s), here and with
   --baseline on another checkout in the same run (its wall time must not
   grow).
@@ -127,14 +129,22 @@ def a03(accuracy):
             "energy_drift": float("nan"), **run.statistics}
 
 
-def a04(accuracy):
+def a04(accuracy, out=None):
+    """A04 as the benchmark places it, from rest, 10 s; with ``out`` its
+    point P3's positions (the benchmark's frame) to ``A04_P3.csv`` there,
+    for the comparison with the benchmark's reference solution."""
     chain = ClosedChain(linkages.bricard_sdf(), gravity=G)
     run, wall, error = _timed(linkages.bricard_sdf(), _config(
-        10.0, accuracy, velocities={"joint_0": 1.0}))
+        10.0, accuracy, points={"P3": linkages.BRICARD_P3}))
+    p3 = linkages.drake_to_benchmark(run.points["P3"][:, :3])
+    if out is not None:
+        np.savetxt(out / "A04_P3.csv", np.column_stack([run.times, p3]),
+                   delimiter=",", header="t,x,y,z (the benchmark's frame)",
+                   comments="")
     return {"rows": int(len(chain.jacobian(chain.default_positions))),
             "coordinates": chain.n_q, "rank": chain.partition.rank,
             "wall_s": wall, "energy_drift": run.energy_drift,
-            **run.statistics}
+            "p3_at_end": p3[-1].tolist(), **run.statistics}
 
 
 LIFT_SCRIPT = """
@@ -199,8 +209,10 @@ def markdown(results) -> str:
         f"angles {a['angle_error_rad']:.1e} rad from the published "
         "reference")
     a = results["A04"]
-    row("A04 Bricard, 10 s", a, f"{a['rows']} rows of rank {a['rank']} on "
-        f"{a['coordinates']} coordinates")
+    row("A04 Bricard, 10 s from rest", a, f"{a['rows']} rows of rank "
+        f"{a['rank']} on {a['coordinates']} coordinates; P3 at 10 s "
+        "(" + ", ".join(f"{v:.6f}" for v in a["p3_at_end"]) + ") m, its "
+        "history in A04_P3.csv")
     lift = results["lift_B1"]
     lines += ["", f"The lift's continuous plant on B1 (10 s): "
               f"{lift['wall_s']:.2f} s, {lift['steps']} steps"]
@@ -241,7 +253,7 @@ def main(argv=None):
         print("A02", results["A02"][-1])
     results["A03"] = a03(1e-8)
     print("A03", results["A03"])
-    results["A04"] = a04(1e-10)
+    results["A04"] = a04(1e-10, args.out)
     print("A04", results["A04"])
     results["lift_B1"] = lift_b1()
     if args.baseline:
