@@ -78,9 +78,12 @@ wheel (under gravity and the wheel's load) when the ground gives way."""
 FEATURES_INSTANCE = "ground_features"
 """The model instance of the potholes' pads."""
 
-OUTPUTS = {"chassis_tilt": 1, "tip_margin": 1}
-"""The chassis's scalar outputs (beside one ``wheel_reactions`` column per
-wheel)."""
+
+
+def pothole_name(wheel: int) -> str:
+    """The name of the pad body and of its joint under ``wheel`` (1 for
+    the first) when the ground gives way there."""
+    return f"pothole_{wheel}"
 
 
 def add_ground(plant, config: StabilityConfig) -> None:
@@ -137,25 +140,25 @@ def add_ground(plant, config: StabilityConfig) -> None:
                                          f"pad_{k + 1}",
                                          [0.6, 0.6, 0.58, 1.0])
             continue
+        name = pothole_name(k + 1)
         body = plant.AddRigidBody(
-            f"pothole_{k + 1}", instance, SpatialInertia(
+            name, instance, SpatialInertia(
                 PAD_MASS, np.zeros(3), UnitInertia.SolidBox(
                     side, side, GROUND_DEPTH)))
-        plant.RegisterCollisionGeometry(body, below, pad,
-                                        f"pothole_{k + 1}", properties)
-        plant.RegisterVisualGeometry(body, below, pad, f"pothole_{k + 1}",
+        plant.RegisterCollisionGeometry(body, below, pad, name, properties)
+        plant.RegisterVisualGeometry(body, below, pad, name,
                                      [0.5, 0.4, 0.35, 1.0])
         top = plant.AddFrame(FixedOffsetFrame(
-            f"pothole_{k + 1}_top", world.body_frame(), X_WT))
+            f"{name}_top", world.body_frame(), X_WT))
         plant.AddJoint(PrismaticJoint(
-            f"pothole_{k + 1}", top, body.body_frame(), [0.0, 0.0, 1.0],
+            name, top, body.body_frame(), [0.0, 0.0, 1.0],
             -potholes[k].depth, 0.0))
 
 
 def pothole_joints(plant, config: StabilityConfig) -> list:
     """(joint, feature) of each pothole of ``config``: the prismatic
     joints that hold its pad until the ground gives way."""
-    return [(plant.GetJointByName(f"pothole_{f.wheel}"), f)
+    return [(plant.GetJointByName(pothole_name(f.wheel)), f)
             for f in config.ground_features if f.type == "pothole"]
 
 
@@ -165,7 +168,6 @@ class ChassisOutputs:
 
     def __init__(self, plant, config: StabilityConfig, chassis_body):
         chassis = config.chassis
-        self.config = config
         self.k = chassis.tyre_stiffness
         self.c = chassis.tyre_damping
         self.r = chassis.wheel_radius
@@ -193,11 +195,15 @@ class ChassisOutputs:
         self.support = support_heights(config)
         """Each wheel's ground height (m): a curb's, or 0."""
         self.pads = [(f.wheel - 1, int(plant.GetBodyByName(
-            f"pothole_{f.wheel}").index())) for f in config.ground_features
+            pothole_name(f.wheel)).index())) for f in config.ground_features
             if f.type == "pothole"]
         """(wheel, pad body) of each pothole: the ground under that wheel
         is its pad's top, which moves."""
-        self.names = tuple(f"wheel_{k + 1}" for k in range(len(wheels)))
+        self.columns = {"chassis_tilt": ("chassis_tilt",),
+                        "tip_margin": ("tip_margin",),
+                        "wheel_reactions": tuple(
+                            f"wheel_{k + 1}" for k in range(len(wheels)))}
+        """Output name -> its columns: what ``calc`` returns."""
 
     def set_mass(self, body_index: int, mass: float) -> None:
         """A body's mass as the context has it (the load's)."""
@@ -252,10 +258,9 @@ class HorizontalLoads(LeafSystem):
 
         plant, config = lift_plant.plant, lift_plant.stability
         self._lift_plant = lift_plant
-        self._bars = [plant.GetBodyByName(name) for name in
-                      (plant.get_body(i).name() for i in
-                       plant.GetBodyIndices(plant.GetModelInstanceByName(
-                           MODEL_NAME))) if "_bar" in name]
+        bodies = map(plant.get_body, plant.GetBodyIndices(
+            plant.GetModelInstanceByName(MODEL_NAME)))
+        self._bars = [body for body in bodies if "_bar" in body.name()]
         self._platform = plant.GetBodyByName(PLATFORM)
         # The platform's frame in the stack's base frame is level (its
         # rotation constant): the points above its centre, in its frame.

@@ -63,9 +63,10 @@ def check_interlocks(scenario) -> None:
 
 class Interlocks:
     """The cutouts of one run (the module docstring): ``at_start`` once
-    the simulator is initialized, ``check`` at every sensor reading."""
+    the simulator is initialized, ``check`` at every sensor reading; what
+    acts is appended to ``events`` (the run's)."""
 
-    def __init__(self, lift_diagram, scenario):
+    def __init__(self, lift_diagram, scenario, events: list):
         config = scenario.stability
         self.scenario = scenario
         self.controller = lift_diagram.controller
@@ -76,7 +77,7 @@ class Interlocks:
         self.raising = (scenario.lift.physical.final_height
                         > scenario.start_height)
         self.held = False
-        self.events: list[str] = []
+        self.events = events
 
     @property
     def active(self) -> bool:

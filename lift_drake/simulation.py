@@ -570,7 +570,8 @@ def simulate(scenario: Scenario, meshcat=None,
             integrator.set_maximum_step_size(
                 min(scenario.simulator.max_step_size, stable_step(scenario)))
         watch = _Watch(lift_diagram, scenario, max_wall, progress)
-        interlocks = Interlocks(lift_diagram, scenario)
+        events = []          # RunResult.events, in the order they happen
+        interlocks = Interlocks(lift_diagram, scenario, events)
         # A monitor costs a Python call (6 us) per step: the continuous
         # models get one when someone watches (progress, a wall budget) or
         # the run may be long, not in a sweep's short cases; the discrete
@@ -602,7 +603,7 @@ def simulate(scenario: Scenario, meshcat=None,
                     while timed and timed[0][0] <= context.get_time():
                         when, what, action = timed.pop(0)
                         action(context)
-                        interlocks.events.append(f"t = {when:g} s: {what}")
+                        events.append(f"t = {when:g} s: {what}")
                     interlocks.check(context)
         except (RuntimeError, SystemExit) as e:
             # Drake's solvers report a failed step as RuntimeError, and a
@@ -636,7 +637,7 @@ def simulate(scenario: Scenario, meshcat=None,
         scenario=scenario, time=times, signals=signals,
         signal_columns={s.name: s.columns for s in lift_diagram.signals},
         wall_time=wall_time, record_time=record_time, build_time=build_time,
-        events=interlocks.events, statistics=statistics)
+        events=events, statistics=statistics)
     problem = (None if result is None else
                _first_problem(scenario, result.time, result.signals))
     if problem is not None:

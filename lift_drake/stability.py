@@ -534,24 +534,18 @@ class StabilityResult:
 
     @functools.cached_property
     def sensing_in_motion(self):
-        """``load_sensing.motion_estimates`` along the scenario's plan:
-        its controller's (``tracking``) or, for the paper's controller,
-        eq. 8's smoothstep over T_a; None without a rated load."""
-        from lift_drake.controllers.plans import smoothstep_plan
-        from lift_drake.controllers.tracking import platform_plan
+        """``load_sensing.motion_estimates`` along the scenario's plan
+        (its controller's ``motion_plan``: the tracking controllers' plan,
+        eq. 8's smoothstep over T_a for the paper's); None without a
+        rated load."""
+        from lift_drake.controllers import CONTROLLERS
         from lift_drake.load_sensing import motion_estimates
 
         scenario = self.scenario
         lift = scenario.lift
         if lift.inertia.load_mass <= 0:
             return None
-        if scenario.controller in ("tracking", "valve_tracking",
-                                   "speed_tracking"):
-            plan = platform_plan(lift, scenario.tracking)
-        else:
-            plan = smoothstep_plan(lift.physical.initial_height,
-                                   lift.physical.final_height,
-                                   lift.control.actuation_time)
+        plan = CONTROLLERS.get(scenario.controller).motion_plan(scenario)
         return motion_estimates(lift, plan)
 
 

@@ -236,6 +236,22 @@ def test_a_run_that_tips_exits_3_naming_it(tmp_path):
     assert (tmp_path / "out" / "B1_plant.partial.csv").is_file()
 
 
+def wheel_geometry(diagram, result):
+    """(contact points (N, wheels, 3), centre of gravity (N, 3)) of the
+    run's logged positions (``ChassisOutputs``'s geometry)."""
+    lift = diagram.model.lift
+    chassis = lift.chassis
+    q = result.signal("plant_positions")
+    R, p, _, _ = lift.kinematics.calc(np.hstack(
+        [q, np.zeros((len(q), lift.plant.num_velocities()))]))
+    g = int(lift._ground.index())
+    centres = p[:, g][:, None] + np.einsum("nij,wj->nwi", R[:, g],
+                                           chassis.wheels)
+    cog = np.einsum("b,nbi->ni", chassis.masses, p + np.einsum(
+        "nbij,bj->nbi", R, chassis.coms)) / chassis.masses.sum()
+    return centres - chassis.r * chassis.normal, cog
+
+
 def test_the_wheel_reactions_are_the_contact_forces_in_a_transient():
     """B1_hydraulic on wheels (10 deg lateral slope, the design wind and
     manual force downhill), an emergency stop at full speed at 1.5 s: the
@@ -265,12 +281,8 @@ def test_the_wheel_reactions_are_the_contact_forces_in_a_transient():
     assert h[-1] > 0.4
     lift = diagram.model.lift
     chassis = lift.chassis
-    q = result.signal("plant_positions")
-    states = np.hstack([q, np.zeros((len(q), lift.plant.num_velocities()))])
-    R, p, _, _ = lift.kinematics.calc(states)
+    _, cog = wheel_geometry(diagram, result)
     mass = chassis.masses.sum()
-    cog = np.einsum("b,nbi->ni", chassis.masses,
-                    p + np.einsum("nbij,bj->nbi", R, chassis.coms)) / mass
     step = scenario.plant.time_step
     assert result.time[1] - result.time[0] == pytest.approx(step)
     inertia = mass * ((cog[2:] - 2 * cog[1:-1] + cog[:-2]) / step**2
@@ -295,23 +307,6 @@ def held_on_features(*features, duration):
     return scenario, diagram, simulate(scenario, lift_diagram=diagram)
 
 
-def wheel_geometry(diagram, result):
-    """(contact points (N, wheels, 3), centre of gravity (N, 3), weight) of
-    the run's logged positions (``ChassisOutputs``'s geometry)."""
-    lift = diagram.model.lift
-    chassis = lift.chassis
-    q = result.signal("plant_positions")
-    R, p, _, _ = lift.kinematics.calc(np.hstack(
-        [q, np.zeros((len(q), lift.plant.num_velocities()))]))
-    g = int(lift._ground.index())
-    centres = p[:, g][:, None] + np.einsum("nij,wj->nwi", R[:, g],
-                                           chassis.wheels)
-    cog = np.einsum("b,nbi->ni", chassis.masses, p + np.einsum(
-        "nbij,bj->nbi", R, chassis.coms)) / chassis.masses.sum()
-    return (centres - chassis.r * chassis.normal, cog,
-            chassis.masses.sum() * 9.80665)
-
-
 def test_on_a_curb_the_machine_rests_on_three_wheels():
     """A 0.1 m curb under wheel 1, five times the tyres' deflection: the
     rigid chassis rests on wheels 1, 3 and 4 (wheel 2 off the ground),
@@ -330,7 +325,7 @@ def test_on_a_curb_the_machine_rests_on_three_wheels():
     reactions = result.signal("wheel_reactions")
     last = result.time >= 2.0
     settled = reactions[last]
-    contacts, cog, _ = wheel_geometry(diagram, result)
+    contacts, cog = wheel_geometry(diagram, result)
     weight = diagram.model.lift.chassis.masses.sum() * scenario.lift.g
     assert np.ptp(settled, axis=0).max() < 1e-3 * weight
     assert (settled[:, 1] == 0).all() and (settled[:, [0, 2, 3]] > 0).all()
@@ -365,7 +360,7 @@ def test_a_wheel_drops_into_a_pothole_and_lands_on_its_bottom():
     assert np.abs(reactions[before] - level.signal("wheel_reactions")
                   ).max() < 1e-6 * weight
     assert reactions[result.time >= 0.51][0, 0] == 0
-    contacts, _, _ = wheel_geometry(diagram, result)
+    contacts, _ = wheel_geometry(diagram, result)
     landed = (result.time > 0.6) & (reactions[:, 0] > 0.05 * weight)
     assert landed.any()
     k = np.flatnonzero(landed)[0]

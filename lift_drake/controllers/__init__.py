@@ -76,6 +76,18 @@ class LiftController:
         the lift (a valve controller's, from its drive)."""
         raise NotImplementedError
 
+    @classmethod
+    def motion_plan(cls, scenario):
+        """The platform's h(t) the controller aims at, as a
+        PiecewisePolynomial: by default eq. 8's smoothstep from h_0 to h_e
+        over T_a, the shape the paper's feedforward follows."""
+        from lift_drake.controllers.plans import smoothstep_plan
+
+        lift = scenario.lift
+        return smoothstep_plan(lift.physical.initial_height,
+                               lift.physical.final_height,
+                               lift.control.actuation_time)
+
     follows_plan = False
     """True: the controller follows a platform plan (a
     ``plans.PlanReference`` as ``_plan``), which ``hold_motion`` can hold

@@ -84,15 +84,25 @@ def platform_plan(lift: LiftParameters, config: TrackingConfig):
     return s_curve_plan(h_0, h_e, config.limits)
 
 
-class TrackingController(Diagram, LiftController):
+class PlanFollower(LiftController):
+    """A controller that follows the platform plan of ``scenario.tracking``
+    (``platform_plan``) in a ``PlanReference`` as ``_plan``, which a
+    safety cutout can hold (``LiftController.hold_motion``)."""
+
+    follows_plan = True
+
+    @classmethod
+    def motion_plan(cls, scenario):
+        return platform_plan(scenario.lift, scenario.tracking)
+
+
+class TrackingController(Diagram, PlanFollower):
     """See the module docstring. Ports: inputs ``actuator_state`` and
     ``limited_command`` (the command through the actuator's saturation,
     for the anti-windup; wire the controller's own ``control_force`` when
     there is no actuator model); outputs ``control_force`` and the logged
     ``feedforward_force``, ``feedback_force``, ``integral_force``,
     ``reference_position``."""
-
-    follows_plan = True
 
     logged_outputs = ("feedforward_force", "feedback_force",
                       "integral_force", "reference_position")
@@ -178,15 +188,13 @@ class TrackingController(Diagram, LiftController):
             [self.config.integral_gain, self.config.back_calculation_time])
 
 
-class DrivePlanController(LiftController):
+class DrivePlanController(PlanFollower):
     """What the controllers of a drive's own command share (the valve
     controller, the speed controller): the platform plan of
     ``scenario.tracking`` in a ``PlanReference`` (``self._plan``), a law
     (``self._law``) whose numeric parameters the drive gives
     (``law_parameters``), and no force feedback of their own on the
     actuated coordinate (the drive closes the loop)."""
-
-    follows_plan = True
 
     @staticmethod
     def law_parameters(scenario) -> np.ndarray:

@@ -497,13 +497,11 @@ class LiftPlant:
 
     def output_sizes(self) -> dict:
         """name -> width of the outputs of ``PlantOutputs``: the lift's and,
-        on a chassis, ``chassis.OUTPUTS`` and one wheel reaction per
-        wheel."""
+        on a chassis, its (``ChassisOutputs.columns``)."""
         sizes = dict(PlantOutputs.NAMES)
         if self.chassis is not None:
-            from lift_drake.chassis import OUTPUTS
-
-            sizes.update(OUTPUTS, wheel_reactions=len(self.chassis.names))
+            sizes.update((name, len(columns)) for name, columns
+                         in self.chassis.columns.items())
         return sizes
 
     def set_load_mass(self, plant_context, mass: float) -> None:
@@ -629,11 +627,9 @@ class PlantOutputsModel(LiftModel):
         self.extra_outputs = {**type(self).extra_outputs,
                               "plant_positions": lift.position_names()}
         if lift.chassis is not None:
-            self.extra_outputs.update(
-                chassis_tilt=("chassis_tilt",), tip_margin=("tip_margin",),
-                wheel_reactions=lift.chassis.names)
-            self.batched_outputs = type(self).batched_outputs + (
-                "chassis_tilt", "tip_margin", "wheel_reactions")
+            self.extra_outputs.update(lift.chassis.columns)
+            self.batched_outputs = type(self).batched_outputs + tuple(
+                lift.chassis.columns)
         export_plant_outputs(builder, lift, state_port, actuation_port)
 
     def batch_outputs(self, states: np.ndarray) -> dict:
