@@ -95,16 +95,91 @@ def lu_solve(factor, b: np.ndarray) -> np.ndarray:
     return dgetrs(lu, pivots, b)[0]
 
 
-def singular_value_ratio(A: np.ndarray) -> float:
+def singular_value_ratio(A: np.ndarray, band=None) -> float:
     """An estimate of sigma_min / sigma_max of ``A`` (rows <= columns): the
     square root of the reciprocal condition number of A A^T, from its
     Cholesky factor by LAPACK (dpotrf, dpocon: O(m^3) and O(m^2) for m
-    rows, far less than an SVD); 0 where A A^T is singular."""
+    rows, far less than an SVD), or from its band LU (``band``: a ``Band``
+    of A A^T's pattern, where it is ``worthwhile``); 0 where A A^T is
+    singular."""
     from scipy.linalg.lapack import dpocon, dpotrf
 
     G = A @ A.T
+    if band is not None and band.worthwhile:
+        return float(np.sqrt(band.reciprocal_condition(G)))
     factor, info = dpotrf(G)
     if info:
         return 0.0
     rcond, info = dpocon(factor, np.abs(G).sum(axis=0).max())
     return float(np.sqrt(rcond)) if info == 0 else 0.0
+
+
+BAND_FRACTION = 0.25
+"""A banded solve replaces the dense one where the reordered matrix's
+half-bandwidth is below this fraction of its size: LAPACK's band LU costs
+O(n b^2) against the dense LU's O(n^3), and below a quarter it also wins on
+the gathering of the band (measured on the IFToMM N four-bar: N = 40, 161
+unknowns of half-bandwidth 6)."""
+
+
+class Band:
+    """A square matrix's structural sparsity ``pattern`` (bool, symmetric)
+    reordered by reverse Cuthill-McKee (George and Liu, Computer Solution
+    of Large Sparse Positive Definite Systems, 1981) into a band of
+    half-bandwidth ``width``: the matrices of that pattern are then solved
+    and their condition estimated by LAPACK's band routines (dgbsv,
+    dgbtrf, dgbcon), in O(n width^2). The entries outside the pattern must
+    be zero in every matrix given (the pattern is structural)."""
+
+    def __init__(self, pattern: np.ndarray):
+        from scipy.sparse import csr_matrix
+        from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+        pattern = np.asarray(pattern, bool)
+        self.size = n = len(pattern)
+        self.order = (reverse_cuthill_mckee(csr_matrix(pattern),
+                                            symmetric_mode=True)
+                      if n else np.zeros(0, int)).astype(int)
+        i, j = np.nonzero(pattern[np.ix_(self.order, self.order)])
+        self.width = w = int(np.abs(i - j).max()) if len(i) else 0
+        # LAPACK's band storage: A[i, j] at ab[2 w + i - j, j] (its first
+        # w rows are the LU's room for the row interchanges).
+        self._band_index = (2 * w + i - j, j)
+        self._source = (self.order[i], self.order[j])
+        self._shape = (3 * w + 1, n)
+
+    @property
+    def worthwhile(self) -> bool:
+        """Whether the banded solve beats the dense one (``BAND_FRACTION``)."""
+        return self.width < BAND_FRACTION * self.size
+
+    def _band(self, A):
+        ab = np.zeros(self._shape)
+        ab[self._band_index] = A[self._source]
+        return ab
+
+    def solve(self, A: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """x with A x = b (LU with partial pivoting in the band)."""
+        from scipy.linalg.lapack import dgbsv
+
+        w = self.width
+        _, _, y, info = dgbsv(w, w, self._band(A), b[self.order],
+                              overwrite_ab=1, overwrite_b=1)
+        if info > 0:
+            raise np.linalg.LinAlgError("singular matrix")
+        x = np.empty_like(y)
+        x[self.order] = y
+        return x
+
+    def reciprocal_condition(self, A: np.ndarray) -> float:
+        """LAPACK's estimate of 1 / (|A|_1 |A^-1|_1); 0 where A is
+        singular."""
+        from scipy.linalg.lapack import dgbcon, dgbtrf
+
+        w, ab = self.width, self._band(A)
+        norm = float(np.abs(ab).sum(axis=0).max())   # A's columns, reordered
+        lu, pivots, info = dgbtrf(ab, w, w, overwrite_ab=1)
+        if info > 0:
+            return 0.0
+        rcond, info = dgbcon(w, w, lu, pivots, norm)
+        return float(rcond) if info == 0 else 0.0

@@ -53,12 +53,13 @@ from pydrake.systems.framework import (BasicVector_, Diagram, DiagramBuilder,
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.errors import UserError
-from lift_drake.linalg import (lu_factor, lu_solve, partition,
+from lift_drake.linalg import (Band, lu_factor, lu_solve, partition,
                                singular_value_ratio, solve)
 from lift_drake.models.plant import (LOAD, LiftPlant, PlantOutputsModel,
                                      guide_friction, guide_velocity_indices)
 from lift_drake.parameters import LiftParameters
 from lift_drake.sdf_model import closures, lift_sdf_text, mount_damping
+from lift_drake.tree_kinematics import PointKinematics, moved_bodies, supports
 
 DRAKE_NS = "{http://drake.mit.edu}"
 PROJECTION_TOLERANCE = 1e-12
@@ -92,6 +93,16 @@ AL_ITERATIONS = 4
 """Augmented Lagrangian iterations per evaluation: each divides the
 closures' acceleration residual by (sigma / (RELEASE sigma_max))^2 (1e-8
 at a regular configuration)."""
+AXES_FROM_BODIES = 20
+"""From this many bodies carrying closure points on, their Jacobians and
+bias accelerations come from the joints' axes in one vectorized pass
+(``tree_kinematics.PointKinematics``: a fixed ~50 us of numpy, then ~4 us
+a body) rather than Drake's calls a body (~5 us each at 10 bodies, growing
+with the tree: 12 us each at 80). Measured in one run on one machine, the
+Jacobians with their bias by Drake's calls / from the axes: the lift of
+one stage (7 bodies) 53 / 105 us, of three stages (15 bodies) 115 / 137,
+the N four-bar with N = 10 (20 bodies) 113-162 / 94-154, N = 20 (40)
+354 / 212, N = 40 (80) 1,000 / 400."""
 RANK_TOLERANCE = 1e-10
 """Singular values below this fraction of the largest count as zero where
 the initial configuration is solved (``ClosedChain.close``)."""
@@ -176,13 +187,28 @@ class ClosedChain:
             for _, k, side in entries:
                 stacked[k, side] = len(stacked)
             self._groups.append((body, np.array([e[0] for e in entries]).T))
+        # Each stacked point's group and its offset p_BP on the body.
+        self._point_group = np.concatenate([
+            np.full(points.shape[1], g)
+            for g, (_, points) in enumerate(self._groups)]).astype(int)
+        self._point_offsets = (np.concatenate(
+            [points.T for _, points in self._groups]) if self._groups
+            else np.zeros((0, 3)))
+        self._group_bodies = [int(body.index()) for body, _ in self._groups]
+        # The structure: which speeds move which bodies (the joint's
+        # outboard bodies), hence which speeds each closure's rows and each
+        # entry of the mass matrix can depend on (``repartition``).
+        moves = moved_bodies(plant)
+        self._closure_speeds = np.array([
+            moves[:, int(body_A.index())] | moves[:, int(body_B.index())]
+            for body_A, _, body_B, _ in self._closures]).reshape(-1, self.n_v)
+        self._mass_pattern = (moves.astype(int) @ moves.T.astype(int)) > 0
         # Row 3 k + i of the closures' stack is row 3 a + i minus row
         # 3 b + i of the stacked point rows (a, b: closure k's points).
         self._plus, self._minus = (
             np.array([3 * stacked[k, side] + i
                       for k in range(len(self._closures)) for i in range(3)])
             for side in (0, 1))
-        n_rows = 3 * len(stacked)
         self._point_rows = np.cumsum([0] + [3 * points.shape[1]
                                             for _, points in self._groups])
         self.actuation = plant.MakeActuationMatrix()
@@ -214,9 +240,14 @@ class ClosedChain:
         self._plants = {float: plant}
         self._frames = {}
         self._last_masses = {}
-        self._selections = {}
-        self._stack = np.empty((n_rows, self.n_v))
-        self._bias_stack = np.empty(n_rows)
+        # The points' kinematics from the joints' axes where the joints
+        # allow and the bodies with points are many (``AXES_FROM_BODIES``;
+        # lift_drake.tree_kinematics), else Drake's calls a body.
+        self._kinematics = (PointKinematics(
+            plant, [self._group_bodies[g] for g in self._point_group],
+            self._point_offsets)
+            if supports(plant) and len(self._groups) >= AXES_FROM_BODIES
+            else None)
         self.sdf_positions = plant.GetPositions(self._contexts[float])
         """q of the SDF's own configuration (all joints at zero)."""
         q = (self.sdf_positions if default_positions is None
@@ -267,14 +298,27 @@ class ClosedChain:
         in the plant context by the caller (or at ``q`` at rest);
         ``select``: only these rows."""
         plant, context = self._plant_context(T, q=q)
+        plus, minus = ((self._plus, self._minus) if select is None else
+                       (self._plus[select], self._minus[select]))
+        if T is float and self._kinematics is not None:
+            stack, bias_stack = self._kinematics(context, with_bias)
+        else:
+            stack, bias_stack = self._points_jacobian(T, with_bias)
+        J = stack[plus] - stack[minus]
+        if not with_bias:
+            return J
+        return J, bias_stack[plus] - bias_stack[minus]
+
+    def _points_jacobian(self, T, with_bias):
+        """The stacked points' Jacobian and bias accelerations (or None)
+        by Drake's calls, one a body: any joint, any scalar."""
+        plant, context = self._plant_context(T)
         world = plant.world_frame()
         kV = JacobianWrtVariable.kV
-        if T is float:
-            stack, bias_stack = self._stack, self._bias_stack
-        else:
-            stack = np.empty(self._stack.shape, dtype=object)
-            bias_stack = np.empty(self._bias_stack.shape, dtype=object)
+        dtype = float if T is float else object
         rows = self._point_rows
+        stack = np.empty((rows[-1], self.n_v), dtype=dtype)
+        bias_stack = np.empty(rows[-1], dtype=dtype) if with_bias else None
         for k, (frame, (_, points)) in enumerate(zip(self._frames[T],
                                                      self._groups)):
             stack[rows[k]:rows[k + 1]] = \
@@ -284,31 +328,7 @@ class ClosedChain:
                 bias_stack[rows[k]:rows[k + 1]] = \
                     plant.CalcBiasTranslationalAcceleration(
                         context, kV, frame, points, world, world).T.ravel()
-        if T is float:
-            # The rows' differences as one product with a signed selection
-            # (half the cost of two fancy indexings).
-            S = self._selection(select)
-            J = S @ stack
-            return (J, S @ bias_stack) if with_bias else J
-        plus, minus = ((self._plus, self._minus) if select is None else
-                       (self._plus[select], self._minus[select]))
-        J = stack[plus] - stack[minus]
-        if not with_bias:
-            return J
-        return J, bias_stack[plus] - bias_stack[minus]
-
-    def _selection(self, select) -> np.ndarray:
-        """S with S @ stack = stack[plus] - stack[minus] (rows ``select``),
-        made once per selection."""
-        key = None if select is None else tuple(np.asarray(select).tolist())
-        if key not in self._selections:
-            plus, minus = ((self._plus, self._minus) if select is None else
-                           (self._plus[select], self._minus[select]))
-            S = np.zeros((len(plus), len(self._stack)))
-            S[np.arange(len(plus)), plus] += 1.0
-            S[np.arange(len(plus)), minus] -= 1.0
-            self._selections[key] = S
-        return self._selections[key]
+        return stack, bias_stack
 
     def _bodies_of(self, T=float):
         """Every body but the world, in index order, of the plant of T."""
@@ -394,12 +414,14 @@ class ClosedChain:
                 [v, solve(K, np.concatenate([tau, -bias_r]))[:n]])
         K = self._kkt                    # its lower right block stays zero
         K[:n, :n], K[:n, n:], K[n:, :n] = M, J_r.T, J_r
+        rhs = np.concatenate([tau, -bias_r])
         # LAPACK's dgesv directly: numpy's solve costs 4 us more per call, a
-        # tenth of an evaluation here.
-        solution = dgesv(K, np.concatenate([tau, -bias_r]))[2]
+        # tenth of an evaluation of the lift.
+        solution = (self._kkt_band.solve(K, rhs) if self._kkt_band.worthwhile
+                    else dgesv(K, rhs)[2])
         if not self.singular_passages:
             return np.concatenate([v, solution[:n]])
-        ratio = singular_value_ratio(J_r)
+        ratio = singular_value_ratio(J_r, self._gram_band)
         self._ratio_reference = max(self._ratio_reference, ratio)
         self._approach = ratio / self._ratio_reference
         if self._approach >= APPROACH:
@@ -466,8 +488,16 @@ class ClosedChain:
         self._counts["partitions"] += 1
         self._sigma_reference = max(self._sigma_reference,
                                     float(np.linalg.norm(J, 2)))
-        size = self.n_v + self.partition.rank
-        self._kkt = np.zeros((size, size))
+        n, m = self.n_v, self.partition.rank
+        self._kkt = np.zeros((n + m, n + m))
+        # The KKT matrix's and J_r J_r^T's structural patterns, reordered
+        # into bands: banded solves where they pay (linalg.Band).
+        rows = self._closure_speeds[self.partition.independent_rows // 3]
+        pattern = np.zeros((n + m, n + m), bool)
+        pattern[:n, :n], pattern[:n, n:], pattern[n:, :n] = \
+            self._mass_pattern, rows.T, rows
+        self._kkt_band = Band(pattern)
+        self._gram_band = Band((rows.astype(int) @ rows.T.astype(int)) > 0)
 
     def project(self, q, v, max_iterations: int = 20):
         """Coordinate partitioning: the independent coordinates and speeds
