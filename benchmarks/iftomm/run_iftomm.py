@@ -80,18 +80,24 @@ def a01(accuracy):
             "energy_drift": run.energy_drift, **run.statistics}
 
 
-def evaluation_cost(n, repeats=200):
+def evaluation_costs(windows, rounds=7, repeats=100):
     """Seconds per derivative evaluation of the N four-bar's chain at its
-    initial state (the median of ``repeats``)."""
-    chain = ClosedChain(linkages.n_four_bar_sdf(n), gravity=G)
-    x = initial_state(chain, {}, {"pivot_0": 1.0})
-    u = np.zeros(chain.actuation.shape[1])
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        chain.accelerations(x, u)
-        times.append(time.perf_counter() - started)
-    return float(np.median(times))
+    initial state, for every N of ``windows``: the N interleaved in each
+    of ``rounds`` rounds of ``repeats`` evaluations (so that a slower spell
+    of the machine falls on all of them alike), the least round's mean."""
+    chains = {}
+    for n in windows:
+        chain = ClosedChain(linkages.n_four_bar_sdf(n), gravity=G)
+        chains[n] = (chain, initial_state(chain, {}, {"pivot_0": 1.0}),
+                     np.zeros(chain.actuation.shape[1]))
+    best = {n: math.inf for n in windows}
+    for _ in range(rounds):
+        for n, (chain, x, u) in chains.items():
+            started = time.perf_counter()
+            for _ in range(repeats):
+                chain.accelerations(x, u)
+            best[n] = min(best[n], (time.perf_counter() - started) / repeats)
+    return best
 
 
 def a02(n, duration, accuracy):
@@ -99,8 +105,7 @@ def a02(n, duration, accuracy):
         duration, accuracy, sample_period=duration / 400,
         velocities={"pivot_0": 1.0},
         points={"B0": ("crank_0", (0.5, 0, 0))}))
-    result = {"n": n, "duration_s": duration, "wall_s": wall,
-              "evaluation_s": evaluation_cost(n)}
+    result = {"n": n, "duration_s": duration, "wall_s": wall}
     if run is None:
         return {**result, "failed": error}
     x, z = linkages.n_four_bar_parallelogram_b0(n, run.times, gravity=G)
@@ -204,6 +209,14 @@ def markdown(results) -> str:
             other += (f"; B0 error {r['b0_error_m']:.1e} m, within 1e-3 m "
                       f"until {r['b0_within_high_precision_until_s']:.2f} s")
         row(f"A02 N = {r['n']}, {r['duration_s']:g} s", r, other)
+    windows = [r for r in results["A02"] if r["n"] > 1]
+    growth = [f"N {a['n']} -> {b['n']}: "
+              f"x {b['evaluation_s'] / a['evaluation_s']:.2f} "
+              f"for x {b['n'] / a['n']:g}"
+              for a, b in zip(windows, windows[1:])]
+    if growth:
+        lines.append(f"| A02's cost per evaluation | | | | | | "
+                     f"{'; '.join(growth)} (interleaved rounds, the least) |")
     a = results["A03"]
     row("A03 Andrews' squeezer, 0.03 s (driven: energy n/a)", a,
         f"angles {a['angle_error_rad']:.1e} rad from the published "
@@ -251,6 +264,9 @@ def main(argv=None):
     for n in args.windows:
         results["A02"].append(a02(n, args.duration, args.accuracy))
         print("A02", results["A02"][-1])
+    costs = evaluation_costs([r["n"] for r in results["A02"]])
+    for r in results["A02"]:
+        r["evaluation_s"] = costs[r["n"]]
     results["A03"] = a03(1e-8)
     print("A03", results["A03"])
     results["A04"] = a04(1e-10, args.out)
