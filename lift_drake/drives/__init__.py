@@ -123,9 +123,12 @@ class LiftDrive:
 
     @classmethod
     def fastest_rate(cls, scenario) -> float:
-        """1/s: the drive's fastest mode at rest (its lag, its spool, the
-        oil's stiffness), which bounds an explicit integrator's step; 0
-        for a drive without dynamics."""
+        """1/s: the drive's fastest mode present all along a run (its lag,
+        its spool, a screw's axial mode), which bounds an explicit
+        integrator's step everywhere (``simulation.stable_step`` caps the
+        step there); a stiff mode the run passes through only for moments
+        (an oil volume's relaxation through a valve at its steepest) is
+        left to the error control. 0 for a drive without dynamics."""
         return 0.0
 
     def neutral_command(self) -> float:

@@ -880,7 +880,14 @@ def HydraulicDrive_(T):
 
         @classmethod
         def fastest_rate(cls, scenario) -> float:
-            return fastest_rate(scenario)
+            # The spool: the one fast mode present all along. The nodes'
+            # rates (node_rates) are their worst case, an orifice at its
+            # laminar slope fully open, which the circuit passes through
+            # for moments; elsewhere their relaxation is slower and the
+            # error control finds the step (B1_hydraulic on the minimal
+            # model: 3,726 steps of RK5 instead of 15,752 capped at the
+            # chamber's 4.4e3 1/s, h within 4e-6 m of accuracy 1e-8).
+            return float(node_rates(scenario)["spool"])
 
         @classmethod
         def sizing(cls, scenario, height: float, force: float) -> dict:
@@ -950,8 +957,9 @@ def node_rates(scenario) -> dict:
     return rates
 
 
-def fastest_rate(scenario) -> float:
-    """The drive's fastest mode (``node_rates``), rad/s or 1/s."""
+def stiffest_rate(scenario) -> float:
+    """The drive's fastest mode at its worst (``node_rates``), rad/s or
+    1/s: what a fixed step must resolve (``substeps``)."""
     return max(node_rates(scenario).values())
 
 
@@ -964,7 +972,7 @@ into ``substeps``."""
 def substeps(scenario, time_step: float) -> int:
     """How many Heun steps a drive stepped with a discrete plant of
     ``time_step`` takes per plant step (``HEUN_STEP``)."""
-    return max(1, math.ceil(fastest_rate(scenario) * time_step / HEUN_STEP))
+    return max(1, math.ceil(stiffest_rate(scenario) * time_step / HEUN_STEP))
 
 
 MAX_SUBSTEPS = 50
