@@ -53,11 +53,17 @@ def _default_plant_config() -> MultibodyPlantConfig:
 
 
 DENSE_OUTPUT_SCHEMES = ("runge_kutta5", "runge_kutta3", "bogacki_shampine3",
-                        "radau3", "runge_kutta2", "explicit_euler",
+                        "runge_kutta2", "explicit_euler",
                         "semi_explicit_euler")
-"""Drake's schemes whose dense output the continuous models' recording can
-use (implicit_euler, velocity_implicit_euler and radau1 fail to build it;
-cenic integrates MultibodyPlants only)."""
+"""Drake's explicit schemes, whose dense output the continuous models'
+recording uses."""
+STEP_RECORDED_SCHEMES = ("radau3",)
+"""Drake's implicit scheme for stiff continuous models (a hydraulic drive's
+oil volumes): its dense output fails in Drake 1.51 (at a retried step, in
+PiecewisePolynomial::ConcatenateInTime), so the recording interpolates its
+steps' ends itself (``simulation.StepRecorder``). The first-order implicit
+schemes are not offered (radau1 at accuracy 1e-6 leaves B1's h 3.6e-4 m
+off over 3 s, radau3 4.2e-7 m), nor cenic (MultibodyPlants only)."""
 FIXED_STEP_SCHEMES = ("runge_kutta2", "explicit_euler", "semi_explicit_euler")
 """Drake's schemes without error control: they take steps of
 max_step_size (capped at the stability limit) whatever the accuracy."""
@@ -268,14 +274,15 @@ class Scenario:
                     f"{_round_down(self.output_period * (MAX_SAMPLES - 1)):g}"
                     " s)")
             check_simulator_config(self.simulator)
+            schemes = DENSE_OUTPUT_SCHEMES + STEP_RECORDED_SCHEMES
             if not model.is_discrete and self.simulator.integration_scheme \
-                    not in DENSE_OUTPUT_SCHEMES:
+                    not in schemes:
                 raise UserError(
                     "simulator.integration_scheme = "
                     f"{self.simulator.integration_scheme!r} is invalid for "
-                    f"model {self.model!r}: its dense output, which the "
-                    "recording needs, is one of "
-                    f"{', '.join(DENSE_OUTPUT_SCHEMES)}")
+                    f"model {self.model!r}: one of {', '.join(schemes)} "
+                    "(the schemes whose steps the recording can "
+                    "interpolate)")
             if self.initial_height is not None:
                 check_height("initial_height", self.initial_height,
                              self.lift.top_height)

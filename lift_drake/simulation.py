@@ -31,7 +31,7 @@ from lift_drake.errors import OutOfTime, RunError, Tipped, UserError
 from lift_drake.interlocks import SENSOR_PERIOD, Interlocks
 from lift_drake.io import write_text_atomic
 from lift_drake.models import MODELS
-from lift_drake.scenario import Scenario
+from lift_drake.scenario import STEP_RECORDED_SCHEMES, Scenario
 
 FORCE_NAMES = ("feedforward_force", "feedback_force", "control_force")
 """The paper controller's force columns (Figures 7 and 11)."""
@@ -469,6 +469,48 @@ class _Problem(str):
         return problem
 
 
+class StepRecorder:
+    """The simulator's monitor for the implicit schemes
+    (``scenario.STEP_RECORDED_SCHEMES``, whose dense output Drake 1.51
+    cannot build): the state and its time derivative at every step's end,
+    and from them the cubic Hermite interpolation of the steps, the one
+    Drake's dense output makes of an explicit scheme's steps
+    (``trajectory``). A step's end is kept before the next step's
+    per-step events (the continuous plant's projection onto its closures)
+    move it by at most their threshold. ``then``: a monitor called after
+    (``_Watch``)."""
+
+    def __init__(self, diagram, then=None):
+        from pydrake.systems.framework import EventStatus
+
+        self.diagram, self.then = diagram, then
+        self._succeeded = EventStatus.Succeeded()
+        self.times, self.states, self.rates = [], [], []
+
+    def __call__(self, context):
+        t = context.get_time()
+        if self.times and t <= self.times[-1]:
+            # The same instant again (the initialization's call and a
+            # first step's): the latest state stands.
+            del self.times[-1], self.states[-1], self.rates[-1]
+        self.times.append(t)
+        self.states.append(
+            context.get_continuous_state_vector().CopyToVector())
+        self.rates.append(self.diagram.EvalTimeDerivatives(
+            context).CopyToVector())
+        return self._succeeded if self.then is None else self.then(context)
+
+    def trajectory(self):
+        """The steps' cubic Hermite interpolation (a PiecewisePolynomial:
+        ``vector_values`` as a dense output's)."""
+        from pydrake.trajectories import PiecewisePolynomial
+
+        if len(self.times) < 2:
+            raise RuntimeError("no integration step was taken")
+        return PiecewisePolynomial.CubicHermite(
+            self.times, np.array(self.states).T, np.array(self.rates).T)
+
+
 class _Watch:
     """The simulator's monitor: checks the run's health every CHECK_PERIOD
     of wall clock, stops it at its wall budget, reports progress."""
@@ -577,8 +619,16 @@ def simulate(scenario: Scenario, meshcat=None,
         # the run may be long, not in a sweep's short cases; the discrete
         # plant, whose steps are fixed, is advanced in chunks checked in
         # between (the same steps either way).
-        if continuous and (max_wall is not None or progress is not None
-                           or estimate_wall_time(scenario) > WATCH_AFTER):
+        watched = continuous and (
+            max_wall is not None or progress is not None
+            or estimate_wall_time(scenario) > WATCH_AFTER)
+        recorder = (StepRecorder(lift_diagram.diagram,
+                                 watch if watched else None)
+                    if continuous and scenario.simulator.integration_scheme
+                    in STEP_RECORDED_SCHEMES else None)
+        if recorder is not None:
+            simulator.set_monitor(recorder)
+        elif watched:
             simulator.set_monitor(watch)
         failure = None
         start = time.perf_counter()
@@ -587,7 +637,8 @@ def simulate(scenario: Scenario, meshcat=None,
             if interlocks.active:
                 interlocks.at_start(context)
             if continuous:
-                integrator.StartDenseIntegration()
+                if recorder is None:
+                    integrator.StartDenseIntegration()
                 simulator.AdvanceTo(scenario.duration)
             else:
                 chunk = max(CHUNK, scenario.plant.time_step)
@@ -616,7 +667,8 @@ def simulate(scenario: Scenario, meshcat=None,
         reached = context.get_time()
         try:
             if continuous:
-                trajectory = integrator.StopDenseIntegration()
+                trajectory = (integrator.StopDenseIntegration()
+                              if recorder is None else recorder.trajectory())
                 times = output_times(scenario)
                 times = times[times <= reached + 1e-12]
                 signals = _record_dense(lift_diagram, context, trajectory,

@@ -10,7 +10,11 @@ description: "Three stages, single-acting hydraulic cylinders, 3D plant"
 model: plant
 controller: valve_tracking
 duration: 14.0
-simulator: {integration_scheme: runge_kutta5, accuracy: 1.0e-6,
+# The oil volumes' relaxation through the open check valve (up to 4.4e3
+# 1/s at the chamber's smallest) is stiff: on the continuous models the
+# implicit Radau 3 at 1e-5 follows the height as closely as Runge-Kutta 5
+# at 1e-6 in a third of the time (docs/drives.md, Numerics).
+simulator: {integration_scheme: radau3, accuracy: 1.0e-5,
             max_step_size: 0.05}
 lift:
   geometry: {stages: 3}

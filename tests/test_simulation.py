@@ -48,3 +48,44 @@ def test_a_controller_with_state_is_recorded_sample_by_sample():
     built = build_diagram(scenario)
     assert not built.records_state and not built.controller_batched
     assert np.isfinite(simulate(scenario, lift_diagram=built)["h"]).all()
+
+
+def test_an_implicit_scheme_is_recorded_from_its_steps():
+    """Radau 3, whose dense output Drake 1.51 cannot build, runs B1 on the
+    minimal model: its recording is the cubic Hermite interpolation of the
+    steps' ends (``StepRecorder``), and at accuracy 1e-6 it stays within
+    1e-5 m of a reference at 1e-12 (a relative local error of 1e-6 a step
+    on h ~ 1 m over its ~600 steps; measured 4.2e-7 m). A step's end is
+    recorded once, at increasing times."""
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+
+    from lift_drake.simulation import StepRecorder
+
+    b1 = load_scenario("B1").replace(model="minimal", duration=3.0)
+    reference = b1.replace()
+    reference.simulator.accuracy = 1e-12
+    reference.simulator.max_step_size = 2e-3
+    implicit = b1.replace()
+    implicit.simulator.integration_scheme = "radau3"
+    implicit.simulator.accuracy = 1e-6
+    result = simulate(implicit)
+    assert result.statistics["steps"] > 100
+    assert np.abs(result["h"] - simulate(reference)["h"]).max() < 1e-5
+    # The recorder keeps each step's end once; its interpolation passes
+    # through them with their derivatives.
+    built = build_diagram(implicit)
+    simulator = Simulator(built.diagram, built.create_context(implicit))
+    ApplySimulatorConfig(implicit.simulator, simulator)
+    recorder = StepRecorder(built.diagram)
+    simulator.set_monitor(recorder)
+    simulator.AdvanceTo(0.5)
+    assert np.all(np.diff(recorder.times) > 0)
+    assert len(recorder.times) == \
+        simulator.get_integrator().get_num_steps_taken() + 1
+    trajectory = recorder.trajectory()
+    np.testing.assert_allclose(trajectory.vector_values(recorder.times),
+                               np.array(recorder.states).T, rtol=0,
+                               atol=1e-14)
+    np.testing.assert_allclose(
+        trajectory.EvalDerivative(recorder.times[3]).ravel(),
+        recorder.rates[3], rtol=1e-12)

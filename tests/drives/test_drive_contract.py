@@ -26,6 +26,11 @@ def scenario_of(drive: str, model: str = "minimal"):
     scenario = load_scenario("B1_hydraulic").replace(
         model=model, controller=CONTROLLER_OF[drive])
     scenario.drive.type = drive
+    # Runge-Kutta 5 at 1e-8, tighter than the scenario's Radau 3 at 1e-5,
+    # so that the models' differences are theirs, not the integrator's
+    # (Radau 3 at 1e-8 takes thousands of steps through the electric
+    # drive's oscillatory screw mode).
+    scenario.simulator.integration_scheme = "runge_kutta5"
     scenario.simulator.accuracy = 1e-8
     return scenario.validate()
 
