@@ -26,8 +26,8 @@
 7. Drives: B1_hydraulic (10 s) on the minimal model, the SAP plant and
    the continuous plant against the same lift, plan and tracking
    controller on the ideal force drive, with the integrator's steps and
-   evaluations, an implicit integrator beside the explicit one, and the
-   height's difference to a tight minimal-model run with the drive.
+   evaluations, the scenario's implicit Radau 3 beside the explicit
+   Runge-Kutta 5, and the height's difference to a tight minimal-model run with the drive.
 8. Stability: ``lift-drake stability``'s analysis of 1,000 cases; a 10 s
    run of B1's lift on its wheels against the same run welded.
 
@@ -534,14 +534,22 @@ def _stage_growth(rows, label, key):
     return by_n[3] / by_n[1], math.log(by_n[5] / by_n[1]) / math.log(5)
 
 
-# (label, model, drive, integration scheme or None: the scenario's)
+EXPLICIT = ("runge_kutta5", 1e-6)
+"""The explicit scheme and accuracy of the force rows, and of the hydraulic
+rows beside the scenario's implicit Radau 3 at 1e-5."""
+# (label, model, drive, (integration scheme, accuracy) or None: the
+# scenario's)
 DRIVE_CONFIGURATIONS = [
-    ("minimal, force", "minimal", "force", None),
+    ("minimal, force", "minimal", "force", EXPLICIT),
     ("minimal, hydraulic", "minimal", "hydraulic", None),
+    ("minimal, hydraulic, runge_kutta5 at 1e-6", "minimal", "hydraulic",
+     EXPLICIT),
     ("plant 1 ms, force", "plant", "force", None),
     ("plant 1 ms, hydraulic (stepped with it)", "plant", "hydraulic", None),
-    ("continuous plant, force", "continuous_plant", "force", None),
+    ("continuous plant, force", "continuous_plant", "force", EXPLICIT),
     ("continuous plant, hydraulic", "continuous_plant", "hydraulic", None),
+    ("continuous plant, hydraulic, runge_kutta5 at 1e-6",
+     "continuous_plant", "hydraulic", EXPLICIT),
 ]
 DRIVE_TARGETS = {"minimal": 2.0, "plant": 1.5, "continuous_plant": 2.0}
 """The issue's targets: wall with the hydraulic drive / wall with the
@@ -564,12 +572,14 @@ def drive_scenario(model: str, drive: str, scheme, accuracy=None):
     return scenario
 
 
-def _drive_run(model, drive, scheme, accuracy=None) -> dict:
+def _drive_run(model, drive, integration=None) -> dict:
     """Worker (a fresh process): one timed run after the diagram's build
-    (these runs take seconds to minutes: one each)."""
+    (these runs take seconds to minutes: one each); ``integration``:
+    (scheme, accuracy) or None (the scenario's)."""
     from lift_drake.diagram import build_diagram
     from lift_drake.simulation import simulate
 
+    scheme, accuracy = integration or (None, None)
     scenario = drive_scenario(model, drive, scheme, accuracy)
     built = build_diagram(scenario)
     result = simulate(scenario, lift_diagram=built)
@@ -579,39 +589,14 @@ def _drive_run(model, drive, scheme, accuracy=None) -> dict:
                            if isinstance(v, (int, float))}}
 
 
-IMPLICIT_SECONDS = 1.0
-"""s of B1_hydraulic the integrators are compared over (Radau 3 with a
-finite-difference Jacobian is an order of magnitude slower)."""
-
-
-def _integrator_run(scheme: str) -> dict:
-    """Worker: B1_hydraulic's first IMPLICIT_SECONDS on the minimal model
-    with ``scheme``, advanced without a recording (Drake 1.51's Radau 3
-    fails at t = 0 with dense output on: 'RemoveFinalSegment(): condition
-    !empty() failed')."""
-    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-
-    from lift_drake.diagram import build_diagram
-
-    built = build_diagram(drive_scenario("minimal", "hydraulic", scheme))
-    simulator = Simulator(built.diagram, built.create_context())
-    ApplySimulatorConfig(built.scenario.simulator, simulator)
-    start = time.perf_counter()
-    simulator.AdvanceTo(IMPLICIT_SECONDS)
-    integrator = simulator.get_integrator()
-    return {"scheme": scheme, "wall_s": time.perf_counter() - start,
-            "steps": integrator.get_num_steps_taken(),
-            "derivative_evaluations":
-                integrator.get_num_derivative_evaluations()}
-
-
 def drives(progress) -> dict:
     progress("  reference: minimal, hydraulic, accuracy 1e-10 ...")
-    ref = in_fresh_process(_drive_run, "minimal", "hydraulic", None, 1e-10)
+    ref = in_fresh_process(_drive_run, "minimal", "hydraulic",
+                           ("runge_kutta5", 1e-10))
     rows = []
-    for label, model, drive, scheme in DRIVE_CONFIGURATIONS:
+    for label, model, drive, integration in DRIVE_CONFIGURATIONS:
         progress(f"  {label} ...")
-        run = in_fresh_process(_drive_run, model, drive, scheme)
+        run = in_fresh_process(_drive_run, model, drive, integration)
         n = min(len(run["h"]), len(ref["h"]))
         rows.append({"configuration": label, "model": model, "drive": drive,
                      "wall_s": run["wall_s"],
@@ -625,13 +610,7 @@ def drives(progress) -> dict:
         force = next(r for r in rows if r["model"] == row["model"]
                      and r["drive"] == "force")
         row["ratio_to_force"] = row["wall_s"] / force["wall_s"]
-    integrators = []
-    for scheme in ("runge_kutta3", "runge_kutta5", "radau3"):
-        progress(f"  minimal, hydraulic, {scheme}, first "
-                 f"{IMPLICIT_SECONDS:g} s ...")
-        integrators.append(in_fresh_process(_integrator_run, scheme))
-    return {"rows": rows, "targets": DRIVE_TARGETS,
-            "integrators": integrators}
+    return {"rows": rows, "targets": DRIVE_TARGETS}
 
 
 def stability(progress) -> dict:
@@ -828,13 +807,6 @@ def markdown(results: dict) -> str:
             lines.append(f"| {r['configuration']} | {r['wall_s']:.2f} | "
                          f"{r['ratio_to_force']:.1f} | {r['steps'] or '-'} | "
                          f"{r['derivative_evaluations'] or '-'} | {dh} |")
-        lines += ["", f"Explicit against implicit (minimal model with the "
-                  f"drive, first {IMPLICIT_SECONDS:g} s, no recording): "
-                  + "; ".join(f"{r['scheme']} {r['wall_s']:.2f} s, "
-                              f"{r['steps']} steps, "
-                              f"{r['derivative_evaluations']} evaluations"
-                              for r in results["drives"]["integrators"])
-                  + "."]
     if "stability" in results:
         t = results["stability"]
         lines += ["", f"**Static stability** `lift-drake stability B1`'s "
