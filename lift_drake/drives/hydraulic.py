@@ -544,6 +544,10 @@ def _float_supply_root(double: bool, p_line: float, p_b: float,
     root = min(max(P["p_full"], low), high)
     for _ in range(100):
         f, slope = balance(root)
+        if f == 0:
+            # Exactly (the relief's full flow with the edge closed): the
+            # Newton step would land on the bracket's end and bisect.
+            return root
         if f > 0:
             low = root
         else:

@@ -157,6 +157,35 @@ def test_against_an_overload_the_relief_takes_the_pumps_flow():
     assert data["lift"][2].max() - 0.3 < 1e-6
 
 
+def test_the_quasistatic_supply_balances_the_flows():
+    """The supply pressure of a pump without a volume is the root of the
+    pump's flow less the relief's and the metering edge's
+    (``_float_supply_root``): with the edge shut, the relief's full-flow
+    pressure exactly (the linear characteristic's closed form); with it
+    open, the root scipy's brentq finds to the same 1e-3 Pa."""
+    from scipy.optimize import brentq
+
+    from lift_drake.drives.hydraulic import (PARAMETERS, _float_supply_root,
+                                             parameter_values)
+
+    scenario = hydraulic_scenario()
+    P = dict(zip(PARAMETERS, parameter_values(scenario.drive.hydraulic,
+                                              scenario)))
+    assert _float_supply_root(False, 9.9e6, 0.0, 0.0, 0.3, P) == P["p_full"]
+    for p_line, opening in [(9.9e6, 0.03), (6.2e6, 0.27), (1e5, 1.0)]:
+        def balance(p_s):
+            dp = p_s - p_line
+            relief = P["pump_flow"] * max(0.0, p_s - P["p_crack"]) / (
+                P["p_full"] - P["p_crack"])
+            return (P["pump_flow"] - relief - P["K_v"] * opening * dp
+                    / (dp * dp + P["p_lam"] ** 2) ** 0.25)
+
+        expected = brentq(balance, p_line - 1.0, P["p_full"] + 1e6,
+                          xtol=1e-4)
+        assert _float_supply_root(False, p_line, 0.0, opening, 0.0, P) \
+            == pytest.approx(expected, abs=2e-3)
+
+
 def _burst(holding: str):
     scenario = hydraulic_scenario(initial_height=1.0)
     scenario.faults = [Fault(type="hose_burst", time=0.5)]
