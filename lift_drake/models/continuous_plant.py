@@ -303,16 +303,17 @@ class ClosedChain:
         if T is float and self._kinematics is not None:
             stack, bias_stack = self._kinematics(context, with_bias)
         else:
-            stack, bias_stack = self._points_jacobian(T, with_bias)
+            stack, bias_stack = self._points_jacobian(T, plant, context,
+                                                      with_bias)
         J = stack[plus] - stack[minus]
         if not with_bias:
             return J
         return J, bias_stack[plus] - bias_stack[minus]
 
-    def _points_jacobian(self, T, with_bias):
+    def _points_jacobian(self, T, plant, context, with_bias):
         """The stacked points' Jacobian and bias accelerations (or None)
-        by Drake's calls, one a body: any joint, any scalar."""
-        plant, context = self._plant_context(T)
+        by Drake's calls on ``plant`` of T at ``context``, one a body: any
+        joint, any scalar."""
         world = plant.world_frame()
         kV = JacobianWrtVariable.kV
         dtype = float if T is float else object
