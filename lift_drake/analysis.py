@@ -106,6 +106,12 @@ class LoopAnalysis:
     """s: phase margin (rad) / crossover frequency."""
     plant: StateSpace = field(repr=False)
     controller_side: StateSpace = field(repr=False)
+    loop_open: bool = False
+    """The command does not reach the measurements at the operating point
+    (L = 0 at every frequency): a drive's dead band, the hydraulic valve
+    centred within its overlap, where a small command passes no flow. The
+    loop then has no margins; its poles are those of the plant and the
+    controller apart."""
 
     @property
     def stable(self) -> bool:
@@ -145,14 +151,24 @@ class LoopAnalysis:
             + (f" ({self.decoupled_poles} decoupled)"
                if self.decoupled_poles else ""),
             f"  stable: {'yes' if self.stable else 'NO'}",
-            f"  gain margin: x{self.gain_margin_low:.4g} "
-            f"({_db(self.gain_margin_low):.2f} dB) down, x"
-            f"{self.gain_margin_high:.4g} ({_db(self.gain_margin_high):.2f}"
-            " dB) up",
-            f"  phase margin: {self.phase_margin:.2f} deg at "
-            f"{self.crossover_frequency:.4g} rad/s; delay margin "
-            f"{self.delay_margin * 1e3:.3f} ms",
         ]
+        if self.loop_open:
+            lines.append(
+                "  the loop is open here: the command does not reach the "
+                "measurements at rest (a drive's dead band, such as a "
+                "hydraulic valve centred within its overlap, which passes "
+                "no flow for a small command), so it has no gain or phase "
+                "margin")
+        else:
+            lines.append(
+                f"  gain margin: x{self.gain_margin_low:.4g} "
+                f"({_db(self.gain_margin_low):.2f} dB) down, x"
+                f"{self.gain_margin_high:.4g} "
+                f"({_db(self.gain_margin_high):.2f} dB) up")
+            lines.append(
+                f"  phase margin: {self.phase_margin:.2f} deg at "
+                f"{self.crossover_frequency:.4g} rad/s; delay margin "
+                f"{self.delay_margin * 1e3:.3f} ms")
         modes = self.oscillations()
         if modes:
             lines.append("  oscillatory modes: " + ", ".join(
@@ -167,9 +183,34 @@ def _db(factor: float) -> float:
     return 20 * math.log10(factor)
 
 
+REST_TOLERANCE = 1e-6
+"""Drake's Linearize's own equilibrium tolerance on each state derivative
+(``equilibrium_check_tolerance``'s default)."""
+
+
+def _linearize_at_rest(system, context, **ports):
+    """Drake's Linearize of ``system`` at ``context``, an operating point
+    where every state rests except integrals nothing depends on (the
+    hydraulic drive's energy states integrate the pump's power over the
+    relief, which flows at rest): a drifting state must have a zero column
+    in A, or this is no operating point (a bug: RuntimeError)."""
+    linear = Linearize(system, context, equilibrium_check_tolerance=math.inf,
+                       **ports)
+    rates = system.EvalTimeDerivatives(context).CopyToVector()
+    A = np.array(linear.A())
+    drifting = np.flatnonzero((np.abs(rates) > REST_TOLERANCE)
+                              & np.any(A, axis=0))
+    if drifting.size:
+        raise RuntimeError(
+            f"{system.get_name()}: not at rest at the operating point: "
+            f"states {drifting.tolist()} drift at {rates[drifting]} and "
+            "others depend on them")
+    return linear
+
+
 def _linearize(system, context) -> StateSpace:
     """From the first (only) input to the first (only) output."""
-    linear = Linearize(system, context)
+    linear = _linearize_at_rest(system, context)
     return StateSpace(*(np.array(m) for m in (
         linear.A(), linear.B(), linear.C(), linear.D()))).reduced()
 
@@ -293,13 +334,16 @@ def analyze_loop(scenario) -> LoopAnalysis:
     built.model.SetRestState(context, h_e)
     built.drive.SetRestState(context, scenario, h_e, force)
     context.SetTime(t_op)
-    whole = Linearize(built.diagram, context,
-                      input_port_index=InputPortSelection.kNoInput,
-                      output_port_index=OutputPortSelection.kNoOutput).A()
+    whole = _linearize_at_rest(
+        built.diagram, context, input_port_index=InputPortSelection.kNoInput,
+        output_port_index=OutputPortSelection.kNoOutput).A()
     poles, decoupled = _seen_poles(whole)
 
-    low, high = _gain_margins(plant, control)
-    margin, crossover = _phase_margin(plant, control)
+    loop_open = not np.any(_loop(plant, control, FREQUENCIES))
+    low, high = ((math.nan, math.nan) if loop_open
+                 else _gain_margins(plant, control))
+    margin, crossover = ((math.nan, math.nan) if loop_open
+                         else _phase_margin(plant, control))
     return LoopAnalysis(
         scenario=scenario.name, model=scenario.model,
         controller=scenario.controller, operating_time=t_op,
@@ -308,7 +352,7 @@ def analyze_loop(scenario) -> LoopAnalysis:
         crossover_frequency=crossover,
         delay_margin=(math.radians(margin) / crossover
                       if math.isfinite(margin) and margin > 0 else math.nan),
-        plant=plant, controller_side=control)
+        plant=plant, controller_side=control, loop_open=loop_open)
 
 
 def _seen_poles(A) -> tuple[np.ndarray, int]:
@@ -407,7 +451,11 @@ def bode_figure(analysis: LoopAnalysis, omega=None):
     L = analysis.loop_response(omega)
     figure, (top, bottom) = plt.subplots(2, 1, sharex=True,
                                          figsize=(7, 6))
-    top.semilogx(omega, 20 * np.log10(np.abs(L)))
+    if analysis.loop_open:
+        top.text(0.5, 0.5, "L = 0: the loop is open at the operating point "
+                 "(a dead band)", transform=top.transAxes, ha="center")
+    else:
+        top.semilogx(omega, 20 * np.log10(np.abs(L)))
     top.axhline(0.0, color="0.5", lw=0.8)
     top.set_ylabel("|L(jω)| (dB)")
     bottom.semilogx(omega, np.degrees(np.unwrap(np.angle(L))))

@@ -97,3 +97,27 @@ def test_written_summary_and_bode(paper_loop, tmp_path):
     assert data["stable"] is True and data["gain_margin_high"] is None
     assert data["phase_margin"] == pytest.approx(paper_loop.phase_margin)
     assert png_path.stat().st_size > 10_000
+
+
+def test_a_hydraulic_loop_at_rest_is_open_and_shows_its_resonance():
+    """B1_hydraulic at rest at h_e: the valve centred within its overlap
+    passes no flow for a small command, so the loop is open there (no
+    margins, said in one line, no traceback); the energy states, which
+    integrate the pump's power over the relief at rest, drift without
+    anything depending on them and are left out. The oil-spring pair is
+    the closed form omega_h of ``operating_point`` to 1e-5: it leaves out
+    the check valve's seat leakage between the line and the chamber,
+    which moves it by 1.1e-6."""
+    from lift_drake.drives.hydraulic import operating_point
+
+    scenario = load_scenario("B1_hydraulic").replace(model="minimal")
+    loop = analyze_loop(scenario)
+    assert loop.loop_open and loop.stable
+    assert math.isnan(loop.phase_margin) and math.isnan(loop.gain_margin_low)
+    assert "the loop is open here" in loop.to_text()
+    omega_h = operating_point(scenario,
+                              scenario.lift.physical.final_height
+                              ).natural_frequency
+    frequencies = [2 * math.pi * f for f, _ in loop.oscillations()]
+    assert min(frequencies, key=lambda w: abs(w - omega_h)) == \
+        pytest.approx(omega_h, rel=1e-5)
