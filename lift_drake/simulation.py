@@ -30,6 +30,7 @@ from lift_drake.drives import DRIVES
 from lift_drake.errors import OutOfTime, RunError, Tipped, UserError
 from lift_drake.interlocks import SENSOR_PERIOD, Interlocks
 from lift_drake.io import write_text_atomic
+from lift_drake.parameters import check_positive
 from lift_drake.models import MODELS
 from lift_drake.scenario import STEP_RECORDED_SCHEMES, Scenario
 
@@ -515,7 +516,8 @@ class _Watch:
     """The simulator's monitor: checks the run's health every CHECK_PERIOD
     of wall clock, stops it at its wall budget, reports progress."""
 
-    def __init__(self, lift_diagram, scenario, max_wall, progress):
+    def __init__(self, lift_diagram, scenario, max_wall, progress,
+                 max_step_rate=None):
         from pydrake.systems.framework import EventStatus
 
         self._succeeded = EventStatus.Succeeded()     # returned every step
@@ -523,6 +525,7 @@ class _Watch:
         self.diagram = lift_diagram.diagram
         self.lift_diagram, self.scenario = lift_diagram, scenario
         self.max_wall, self.progress = max_wall, progress
+        self.max_step_rate, self.steps = max_step_rate, 0
         self.start = self.last_check = self.last_report = time.perf_counter()
         self.problem = None
         self.out_of_time = False
@@ -531,7 +534,18 @@ class _Watch:
                        if s.port.get_system() is model]
 
     def __call__(self, context):
-        """The simulator's monitor (continuous models)."""
+        """The simulator's monitor (continuous models): every step, the
+        step budget (deterministic); the run's health at ``check``."""
+        self.steps += 1
+        if self.max_step_rate is not None:
+            t = context.get_time()
+            if self.steps > self.max_step_rate * max(t, 1.0):
+                self.problem = (
+                    f"t = {t:.4f} s: the run took {self.steps:,} integrator "
+                    f"steps, more than its budget of {self.max_step_rate:g} "
+                    "a simulated second (it rings faster than the "
+                    "integrator can follow cheaply)")
+                return self._terminate(self.diagram, self.problem)
         problem = self.check(context)
         if problem is not None:
             return self._terminate(self.diagram, problem)
@@ -572,7 +586,8 @@ class _Watch:
 
 def simulate(scenario: Scenario, meshcat=None,
              lift_diagram: LiftDiagram | None = None,
-             max_wall: float | None = None, progress=None) -> RunResult:
+             max_wall: float | None = None, progress=None,
+             max_step_rate: float | None = None) -> RunResult:
     """Runs ``scenario`` from its start state for ``scenario.duration``.
 
     The discrete plant is logged every output period as it steps. A
@@ -591,10 +606,17 @@ def simulate(scenario: Scenario, meshcat=None,
     histories up to there as ``partial``): a non-finite state, the lift out
     of its reachable range, a closure open beyond
     ``scenario.closure_tolerance``, Drake's solver failing, or more than
-    ``max_wall`` seconds of wall clock. ``progress(t, duration, elapsed,
+    ``max_wall`` seconds of wall clock, or (a continuous model) more
+    integrator steps than ``max_step_rate`` a simulated second (counted
+    from the start, from the first second on): a budget that, unlike the
+    wall clock's, stops the same run at the same step on any machine (the
+    tuner cuts a candidate that rings short with it). ``progress(t,
+    duration, elapsed,
     eta)`` is called about once a second once a run has taken
     PROGRESS_AFTER seconds.
     """
+    if max_step_rate is not None:
+        check_positive("max_step_rate", max_step_rate)
     with single_blas_thread():
         start = time.perf_counter()
         built_here = lift_diagram is None
@@ -611,7 +633,8 @@ def simulate(scenario: Scenario, meshcat=None,
         if integrated:
             integrator.set_maximum_step_size(
                 min(scenario.simulator.max_step_size, stable_step(scenario)))
-        watch = _Watch(lift_diagram, scenario, max_wall, progress)
+        watch = _Watch(lift_diagram, scenario, max_wall, progress,
+                       max_step_rate)
         events = []          # RunResult.events, in the order they happen
         interlocks = Interlocks(lift_diagram, scenario, events)
         # A monitor costs a Python call (6 us) per step: the continuous
@@ -621,6 +644,7 @@ def simulate(scenario: Scenario, meshcat=None,
         # between (the same steps either way).
         watched = continuous and (
             max_wall is not None or progress is not None
+            or max_step_rate is not None
             or estimate_wall_time(scenario) > WATCH_AFTER)
         recorder = (StepRecorder(lift_diagram.diagram,
                                  watch if watched else None)

@@ -89,3 +89,26 @@ def test_an_implicit_scheme_is_recorded_from_its_steps():
     np.testing.assert_allclose(
         trajectory.EvalDerivative(recorder.times[3]).ravel(),
         recorder.rates[3], rtol=1e-12)
+
+
+def test_a_step_budget_stops_a_run_at_the_same_step_on_any_machine():
+    """``max_step_rate``: a continuous run that takes more integrator steps
+    than the budget a simulated second (from the first second on) stops
+    with a RunError naming it, at a step that depends on the integrator
+    only, not on the wall clock: twice the same stop."""
+    from lift_drake.errors import RunError, UserError
+
+    scenario = load_scenario("A1").replace(model="minimal", duration=3.0)
+    stops = []
+    for _ in range(2):
+        with pytest.raises(RunError, match="integrator steps, more than its "
+                           "budget of 20 a simulated second") as caught:
+            simulate(scenario, max_step_rate=20.0)
+        stops.append(caught.value.partial.time[-1])
+    assert stops[0] == stops[1] < scenario.duration
+    # A generous budget changes nothing.
+    free = simulate(scenario)
+    budgeted = simulate(scenario, max_step_rate=1e5)
+    np.testing.assert_array_equal(free["h"], budgeted["h"])
+    with pytest.raises(UserError, match="max_step_rate = 0.0"):
+        simulate(scenario, max_step_rate=0.0)
