@@ -365,19 +365,28 @@ def sweep(progress) -> dict:
 
 
 def tuning(progress) -> dict:
+    """``lift-drake tune`` on the shipped specifications: the tracking
+    controller through a servo (raise_2000kg) and the valve controller on
+    the hydraulic drive (raise_hydraulic)."""
     from lift_drake.tuning import load_spec, tune
 
-    progress("  lift-drake tune raise_2000kg ...")
-    spec, folder = load_spec("raise_2000kg")
-    candidates = []
-    result = tune(spec, folder, log=lambda n, m: candidates.append(m))
-    return {"spec": spec.name, "wall_s": result.wall_time,
-            "candidates": len(candidates),
-            "simulations": result.simulations,
-            "simulated_s": result.simulated_seconds,
-            "s_per_simulation": result.wall_time / result.simulations,
-            "verified": result.verified, "binding": result.binding,
-            "smallest_margin": max(candidates)}
+    out = {}
+    for name in ("raise_2000kg", "raise_hydraulic"):
+        progress(f"  lift-drake tune {name} ...")
+        spec, folder = load_spec(name)
+        margins = []
+        result = tune(spec, folder, log=lambda count, budget, margin, best:
+                      margins.append(margin))
+        out[name] = {"spec": spec.name, "wall_s": result.wall_time,
+                     "candidates": len(margins),
+                     "simulations": result.simulations,
+                     "simulated_s": result.simulated_seconds,
+                     "s_per_simulation": result.wall_time
+                     / result.simulations,
+                     "verified": result.verified, "binding": result.binding,
+                     "smallest_margin": max(margins),
+                     "design": result.design.describe()}
+    return out
 
 
 def sweeps(progress) -> dict:
@@ -824,14 +833,19 @@ def markdown(results: dict) -> str:
                       f"{d['ratio']:.2f} x (target {d['target_ratio']:g} "
                       "x)."]
     if "tuning" in results:
-        t = results["tuning"]
-        lines += ["", f"**Tuning** `lift-drake tune {t['spec']}`: "
-                  f"{t['wall_s']:.1f} s wall, {t['candidates']} candidates, "
-                  f"{t['simulations']} simulations ({t['simulated_s']:.0f} s "
-                  f"simulated, {t['s_per_simulation']:.3f} s each on average, "
-                  "the SAP checks included); "
-                  f"{'met' if t['verified'] else 'NOT met'}, smallest margin "
-                  f"{t['smallest_margin']:+.3f} ({t['binding']})."]
+        runs = results["tuning"]
+        if "spec" in runs:                  # a record of one specification
+            runs = {runs["spec"]: runs}
+        for t in runs.values():
+            lines += ["", f"**Tuning** `lift-drake tune {t['spec']}`: "
+                      f"{t['wall_s']:.1f} s wall, {t['candidates']} "
+                      f"candidates, {t['simulations']} simulations "
+                      f"({t['simulated_s']:.0f} s simulated, "
+                      f"{t['s_per_simulation']:.3f} s each on average, the "
+                      "SAP checks included); "
+                      f"{'met' if t['verified'] else 'NOT met'}, smallest "
+                      f"margin {t['smallest_margin']:+.3f} ({t['binding']})"
+                      + (f"; {t['design']}" if "design" in t else "") + "."]
     if results.get("mujoco"):
         lines += mujoco_markdown(results["mujoco"])
     return "\n".join(lines) + "\n"

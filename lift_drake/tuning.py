@@ -36,13 +36,24 @@ placement. A smallest margin >= 0 meets the specification; below 0 the
 result is the best compromise and the limit with the smallest margin is the
 one that binds. The winner is then checked again on the minimal model at the
 scenario's own accuracy (Table 7) and on the SAP plant.
+
+A base on a **hydraulic drive** keeps its drive and is tuned with its valve
+controller (``controllers.valve``, ``ValveDesign``): three variables, the
+damping ratio the pressure feedback gives the hydraulic resonance, the
+position gain as a fraction of that resonance, and the plan's
+acceleration fraction as above. The force limit becomes the drive's
+limits: the chamber's peak pressure within ``max_pressure`` (default: the
+relief's cracking pressure) and the flow the controller commands within
+``max_flow`` (default: the pump's flow, beyond which the valve cannot
+follow). The candidates run at the base's own integration (the implicit
+Radau 3 of the hydraulic scenarios), the checks as above.
 """
 
 import json
 import math
 import time
 import typing
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -54,11 +65,25 @@ MAX_EVALUATIONS = 10_000
 """The most candidates a specification may allow the optimizer."""
 TUNING_PERIOD = 2e-3
 """s: the output period of the candidates' runs (``_quick``)."""
+CANDIDATE_STEP_RATE = 2000.0
+"""The integrator steps a simulated second a candidate's run may take
+(``simulate``'s ``max_step_rate``): beyond it the run is cut and the
+candidate fails. The force tuner's candidates take 70-450 (the last at
+the corner of ``Design.BOUNDS``: 20 Hz, xi = 5), the hydraulic
+scenarios' about 90; a valve loop that rings against the spool takes
+4,000-6,000 and would cost a minute a run."""
 MAX_RUN_SAMPLES = 1_000_000
 """The samples of a candidate's run at most (``scenario.MAX_SAMPLES``)."""
 LIMITS = ("max_force", "max_overshoot", "max_settling_time",
           "max_acceleration", "motion_time")
-"""The specification's limits, in the order margins are reported."""
+"""The specification's limits on a force drive, in the order margins are
+reported."""
+VALVE_LIMITS = ("max_pressure", "max_flow") + LIMITS[1:]
+"""The limits on a hydraulic drive (the force's becomes the drive's
+pressure and flow)."""
+UNITS = {"max_force": "N", "max_pressure": "Pa", "max_flow": "m^3/s",
+         "max_overshoot": "%", "max_settling_time": "s",
+         "max_acceleration": "m/s^2", "motion_time": "s"}
 
 
 @dataclass
@@ -75,7 +100,15 @@ class TuningSpec:
     """s: the plan must bring the platform from h_0 to h_e within it."""
     max_force: float = 2.5e5
     """N: the largest force the actuator delivers; the command must stay
-    within it (the actuator saturates there)."""
+    within it (the actuator saturates there). Force drives only."""
+    max_pressure: typing.Optional[float] = None
+    """Pa: hydraulic drives: the largest pressure in the cylinder's
+    chamber A; None: the relief valve's cracking pressure (or the ideal
+    supply's pressure)."""
+    max_flow: typing.Optional[float] = None
+    """m^3/s: hydraulic drives: the largest flow the valve controller may
+    command; None: the pump's flow (or, for an ideal supply, the valve's
+    nominal flow)."""
     max_overshoot: float = 0.5
     """%: (max h - h_e) / h_e, the paper's convention (Tables 8-9)."""
     max_settling_time: float = 1.0
@@ -104,6 +137,9 @@ class TuningSpec:
         from lift_drake.outputs import check_name
 
         check_name("name", self.name)
+        for name in ("max_pressure", "max_flow"):
+            if getattr(self, name) is not None:
+                check_positive(name, getattr(self, name))
         for name in ("motion_time", "max_force", "max_overshoot",
                      "max_settling_time", "settling_band",
                      "max_acceleration", "actuator_time_constant",
@@ -138,9 +174,40 @@ class TuningSpec:
 
 
 
+class _DesignSpace:
+    """A design's variables to and from the optimizer's unbounded ones:
+    logarithms, and a logit for the plan's acceleration fraction (in (0,
+    1)); ``BOUNDS`` the range of each field, ``STEPS`` the initial
+    simplex's step of each unbounded variable."""
+
+    BOUNDS: tuple = ()
+    STEPS: tuple = ()
+
+    def values(self) -> tuple:
+        return tuple(getattr(self, f.name) for f in fields(self))
+
+    def in_bounds(self) -> bool:
+        return all(low <= v <= high
+                   for v, (low, high) in zip(self.values(), self.BOUNDS))
+
+    @classmethod
+    def from_vector(cls, x):
+        return cls(*(1.0 / (1.0 + math.exp(-v)) if f.name in _LOGIT
+                     else math.exp(v) for f, v in zip(fields(cls), x)))
+
+    def to_vector(self) -> np.ndarray:
+        return np.array([math.log(v / (1.0 - v)) if f.name in _LOGIT
+                         else math.log(v)
+                         for f, v in zip(fields(self), self.values())])
+
+
+_LOGIT = ("acceleration_fraction",)
+
+
 @dataclass
-class Design:
-    """One point of the design space."""
+class Design(_DesignSpace):
+    """One point of the design space of the tracking controller (force
+    drives)."""
 
     natural_frequency: float
     """f_n (Hz) of the loop at theta_e (eq. 74)."""
@@ -153,27 +220,42 @@ class Design:
 
     BOUNDS = ((0.5, 20.0), (0.3, 5.0), (1e-3, 30.0), (0.05, 1.0))
     """The range of each variable, in field order."""
+    STEPS = (math.log(1.5), math.log(1.5), math.log(3.0), 1.0)
 
-    def in_bounds(self) -> bool:
-        values = (self.natural_frequency, self.damping_ratio,
-                  self.integral_frequency, self.acceleration_fraction)
-        return all(low <= v <= high
-                   for v, (low, high) in zip(values, self.BOUNDS))
+    def describe(self) -> str:
+        return (f"f_n = {self.natural_frequency:.4g} Hz, xi = "
+                f"{self.damping_ratio:.4g}, omega_i = "
+                f"{self.integral_frequency:.4g} rad/s, plan acceleration "
+                f"{self.acceleration_fraction:.3f} x the limit")
 
-    @classmethod
-    def from_vector(cls, x) -> "Design":
-        """From the optimizer's unbounded variables (logs and a logit)."""
-        return cls(natural_frequency=math.exp(x[0]),
-                   damping_ratio=math.exp(x[1]),
-                   integral_frequency=math.exp(x[2]),
-                   acceleration_fraction=1.0 / (1.0 + math.exp(-x[3])))
 
-    def to_vector(self) -> np.ndarray:
-        a = self.acceleration_fraction
-        return np.array([math.log(self.natural_frequency),
-                         math.log(self.damping_ratio),
-                         math.log(self.integral_frequency),
-                         math.log(a / (1.0 - a))])
+@dataclass
+class ValveDesign(_DesignSpace):
+    """One point of the design space of the valve controller (hydraulic
+    drives; ``controllers.valve``)."""
+
+    damping_ratio: float
+    """zeta_h the pressure feedback gives the hydraulic resonance
+    (``valve_tracking.damping_ratio``)."""
+    bandwidth_fraction: float
+    """k_x / omega_h, the position loop's gain
+    (``valve_tracking.bandwidth_fraction``)."""
+    acceleration_fraction: float
+    """alpha: the plan's acceleration over the spec's limit."""
+
+    BOUNDS = ((0.05, 3.0), (0.01, 1.0), (0.05, 1.0))
+    """The range of each variable, in field order: below 0.01 omega_h the
+    position loop is slower than any plan the tuner would accept, above
+    omega_h it is beyond the valve-controlled cylinder's rule k_x < 2
+    zeta_h omega_h for any zeta_h the range allows."""
+    STEPS = (math.log(0.5), math.log(0.5), 1.0)
+    """The initial simplex steps down: a pressure feedback too strong for
+    the spool rings (B1_hydraulic at 0 kg with its own zeta_h = 0.5)."""
+
+    def describe(self) -> str:
+        return (f"pressure feedback for zeta_h = {self.damping_ratio:.4g}, "
+                f"position gain {self.bandwidth_fraction:.4g} omega_h, plan "
+                f"acceleration {self.acceleration_fraction:.3f} x the limit")
 
 
 @dataclass
@@ -232,32 +314,52 @@ def plan_limits(spec: TuningSpec, scenario, fraction: float):
     return SCurveLimits(speed, acceleration, jerk)
 
 
-def design_scenario(spec: TuningSpec, base, design: Design, payload: float,
+def design_scenario(spec: TuningSpec, base, design, payload: float,
                     model: str | None = None):
-    """The scenario that runs ``design`` with ``payload`` on the lift."""
-    scenario = base.replace(name=f"{spec.name}_{payload:g}kg",
-                            controller="tracking",
-                            model=model or base.model)
-    scenario.drive.type = "servo"
-    scenario.drive.servo.max_force = spec.max_force
-    scenario.drive.servo.time_constant = spec.actuator_time_constant
+    """The scenario that runs ``design`` (a ``Design``: the tracking
+    controller through a servo of the spec's force limit and lag; a
+    ``ValveDesign``: the valve controller on the base's hydraulic drive)
+    with ``payload`` on the lift."""
+    valve = isinstance(design, ValveDesign)
+    scenario = base.replace(
+        name=f"{spec.name}_{payload:g}kg",
+        controller="valve_tracking" if valve else "tracking",
+        model=model or base.model)
     lift = scenario.lift
     lift.inertia.load_mass = float(payload)
-    lift.control.natural_frequency = design.natural_frequency
-    lift.control.damping_ratio = design.damping_ratio
-    lift.control.proportional_gain = lift.control.derivative_gain = None
     tracking = scenario.tracking
     tracking.plan = "s_curve"
     tracking.limits = plan_limits(spec, scenario,
                                   design.acceleration_fraction)
+    scenario.duration = spec.motion_time + spec.max_settling_time + 1.0
+    if valve:
+        scenario.valve_tracking.damping_ratio = design.damping_ratio
+        scenario.valve_tracking.bandwidth_fraction = \
+            design.bandwidth_fraction
+        return scenario.validate()
+    scenario.drive.type = "servo"
+    scenario.drive.servo.max_force = spec.max_force
+    scenario.drive.servo.time_constant = spec.actuator_time_constant
+    lift.control.natural_frequency = design.natural_frequency
+    lift.control.damping_ratio = design.damping_ratio
+    lift.control.proportional_gain = lift.control.derivative_gain = None
     from lift_drake.design import feedback_gains
 
     k_c, _ = feedback_gains(lift)
     tracking.integral_gain = k_c * design.integral_frequency
     tracking.back_calculation_time = spec.back_calculation_time
     tracking.model_load_mass = spec.nominal_payload
-    scenario.duration = spec.motion_time + spec.max_settling_time + 1.0
     return scenario.validate()
+
+
+def _is_valve(scenario) -> bool:
+    return scenario.controller == "valve_tracking"
+
+
+def limits_of(scenario) -> tuple:
+    """The limits that bound a run of ``scenario`` (``LIMITS`` or, for
+    the valve controller, ``VALVE_LIMITS``)."""
+    return VALVE_LIMITS if _is_valve(scenario) else LIMITS
 
 
 def run_values(spec: TuningSpec, result) -> dict:
@@ -271,42 +373,54 @@ def run_values(spec: TuningSpec, result) -> dict:
     t, h = result.time, result["h"]
     motion_end = platform_plan(scenario.lift, scenario.tracking).end_time()
     settled = settling_time(t, h, h_e, spec.settling_band)
-    return {
-        "max_force": float(np.max(np.abs(result["control_force"]))),
+    values = {
         "max_overshoot": overshoot(h, scenario.start_height, h_e),
         "max_settling_time": (math.inf if math.isnan(settled)
                               else max(0.0, settled - motion_end)),
         "max_acceleration": peak_acceleration(t, result["h_dot"]),
         "motion_time": motion_end,
     }
+    if _is_valve(scenario):
+        values["max_pressure"] = float(np.max(result["chamber_a_pressure"]))
+        values["max_flow"] = float(np.max(np.abs(result["flow_command"])))
+    else:
+        values["max_force"] = float(np.max(np.abs(result["control_force"])))
+    return {name: values[name] for name in limits_of(scenario)}
 
 
 def evaluate(spec: TuningSpec, scenario, simulate_fn,
-             max_wall: float | None = None) -> Evaluation:
-    """Runs ``scenario`` (within ``max_wall`` s of wall clock, if given)
-    and compares it with the limits."""
+             max_wall: float | None = None, **budget) -> Evaluation:
+    """Runs ``scenario`` (within ``max_wall`` s of wall clock, if given;
+    ``budget``: ``simulate``'s ``max_step_rate``) and compares it with the
+    limits."""
     payload = scenario.lift.inertia.load_mass
+    limits = limits_of(scenario)
     try:
-        values = run_values(spec, simulate_fn(scenario, max_wall=max_wall))
+        values = run_values(spec, simulate_fn(scenario, max_wall=max_wall,
+                                              **budget))
     except OutOfTime as e:
-        return Evaluation(payload, {}, {name: -1e3 for name in LIMITS},
+        return Evaluation(payload, {}, {name: -1e3 for name in limits},
                           failure=str(e), checked=False)
     except RunError as e:
-        return Evaluation(payload, {}, {name: -1e3 for name in LIMITS},
+        return Evaluation(payload, {}, {name: -1e3 for name in limits},
                           failure=str(e))
     margins = {name: (getattr(spec, name) - values[name])
-               / getattr(spec, name) for name in LIMITS}
+               / getattr(spec, name) for name in limits}
     margins = {k: (-1e3 if not math.isfinite(v) else v)
                for k, v in margins.items()}
     return Evaluation(payload, values, margins)
 
 
-
 def _quick(scenario):
     """The tuner's runs: accuracy 1e-6 and 2 ms output (the margins are
-    read to 1e-3; the winner is re-run at the scenario's accuracy)."""
+    read to 1e-3; the winner is re-run at the scenario's accuracy). The
+    valve controller's keep the base's integration: the hydraulic
+    scenarios' Radau 3 at 1e-5 follows the height as closely as Runge-Kutta
+    5 at 1e-6 in half the time (docs/drives.md)."""
     from pydrake.systems.analysis import SimulatorConfig
 
+    if _is_valve(scenario):
+        return scenario.replace(output_period=TUNING_PERIOD)
     return scenario.replace(
         output_period=TUNING_PERIOD, simulator=SimulatorConfig(
             integration_scheme="runge_kutta5", accuracy=1e-6,
@@ -382,25 +496,28 @@ class TuningResult:
                    "meets it where checked; NOT CHECKED on "
                    + ", ".join(self.unchecked) + " (the wall-clock budget "
                    "ran out)")
-        units = {"max_force": "N", "max_overshoot": "%",
-                 "max_settling_time": "s", "max_acceleration": "m/s^2",
-                 "motion_time": "s"}
         lines = [f"Tuning {spec.name}: {verdict}; binding limit: "
                  f"{self.binding}",
-                 f"  f_n = {self.design.natural_frequency:.4g} Hz, xi = "
-                 f"{self.design.damping_ratio:.4g}, omega_i = "
-                 f"{self.design.integral_frequency:.4g} rad/s, plan "
-                 f"acceleration {self.design.acceleration_fraction:.3f} x "
-                 "the limit",
+                 "  " + self.design.describe(),
                  *(["  " + ", ".join(f"{k} = {v:.6g}" for k, v in
                                      self.gains.items())] if self.gains
                    else [])]
-        if self.linear:
+        if self.linear.get("loop_open"):
+            lines.append(
+                "  linear check at the heaviest payload at rest at h_e: the "
+                "valve centred within its overlap leaves the loop open there "
+                "(no margins)")
+        elif self.linear:
             lines.append(
                 f"  linear check at the heaviest payload: phase margin "
                 f"{self.linear['phase_margin']:.1f} deg, gain margin x"
                 f"{self.linear['gain_margin_low']:.3g} down, delay margin "
                 f"{self.linear['delay_margin'] * 1e3:.2f} ms")
+        modes = self.linear.get("oscillations") or []
+        if modes:
+            lines.append("  its oscillatory modes: " + ", ".join(
+                f"{m['frequency']:.4g} Hz (damping ratio "
+                f"{m['damping_ratio']:.3g})" for m in modes))
         runs = [(model, e) for model, es in self.checked.items()
                 for e in es] or [("minimal (tuning)", e) for e in self.tuned]
         if runs:
@@ -408,9 +525,11 @@ class TuningResult:
                          "scenario's accuracy:")
             lines.append(f"  {'limit':<18s}{'bound':>14s}" + "".join(
                 f"{f'{label} {e.payload:g} kg':>24s}" for label, e in runs))
-        for name in LIMITS if runs else ():
+        limits = VALVE_LIMITS if isinstance(self.design, ValveDesign) \
+            else LIMITS
+        for name in limits if runs else ():
             row = f"  {name:<18s}{getattr(spec, name):>8.4g} " \
-                  f"{units[name]:<5s}"
+                  f"{UNITS[name]:<5s}"
             for _, e in runs:
                 row += (f"{'not checked':>24s}" if not e.checked else
                         f"{'failed':>24s}" if e.failure else
@@ -429,70 +548,74 @@ class TuningResult:
 
 def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
          max_wall: float | None = None) -> TuningResult:
-    """Tunes the tracking controller and its plan to ``spec`` (see the
-    module docstring); ``folder`` resolves a relative ``spec.base``.
-    ``log(count, budget, margin, best)`` is told of each candidate: its
-    number, the most there can be, its smallest margin and the best so
-    far. ``max_wall``: the user's wall-clock budget of each check's run
-    (s; None: none; no result depends on the machine's speed otherwise);
-    a check it stops is reported as not checked, never as failing."""
+    """Tunes the tracking controller (force drives) or the valve
+    controller (hydraulic drives) and its plan to ``spec`` (see the module
+    docstring); ``folder`` resolves a relative ``spec.base``. ``log(count,
+    budget, margin, best)`` is told of each candidate: its number, the
+    most there can be, its smallest margin and the best so far.
+    ``max_wall``: the user's wall-clock budget of each check's run (s;
+    None: none; no result depends on the machine's speed otherwise); a
+    check it stops is reported as not checked, never as failing."""
     from scipy.optimize import minimize
 
-    from lift_drake.design import feedback_gains
     from lift_drake.scenario import load_scenario
     from lift_drake.simulation import simulate
 
     spec.validate()
     start = time.perf_counter()
     base = load_scenario(spec.base, folder)
-    # It replaces a force drive by a servo of the spec's limit and lag.
-    from lift_drake.drives import DRIVES
-
-    force_drives = DRIVES.names(
-        where=lambda d: d.command_for(base) == "force")
-    if base.drive.type not in force_drives:
-        raise UserError(
-            f"base = {spec.base!r} has drive {base.drive.type!r}: tune "
-            "designs the tracking controller on a force drive ("
-            + ", ".join(force_drives) + "; the spec's max_force and "
-            "actuator_time_constant make its servo); for a hydraulic or "
-            "electric drive the valve and speed controllers design their "
-            "gains from the linearized drive (docs/drives.md)")
+    valve = _valve_base(spec, base)
+    if valve:
+        spec = _hydraulic_limits(spec, base)
     # The check model must take this lift before any tuning is spent.
     base.replace(model=spec.verify_model).validate()
     counters = {"simulations": 0, "seconds": 0.0}
 
-    def counted(scenario, max_wall=None):
+    def counted(scenario, max_wall=None, max_step_rate=None):
         counters["simulations"] += 1
         counters["seconds"] += scenario.duration
-        return simulate(scenario, max_wall=max_wall)
+        return simulate(scenario, max_wall=max_wall,
+                        max_step_rate=max_step_rate)
 
     def evaluations(design, model=None, quick=True):
         runs = []
         for payload in dict.fromkeys(spec.payload_range):   # once if equal
             scenario = design_scenario(spec, base, design, payload, model)
             # The user's budget bounds the checks; the candidates are
-            # minimal-model runs bounded by Design.BOUNDS.
-            runs.append(evaluate(spec, _quick(scenario) if quick
-                                 else scenario, counted,
-                                 None if quick else max_wall))
+            # minimal-model runs bounded by the design's BOUNDS.
+            if quick:
+                runs.append(evaluate(spec, _quick(scenario), counted,
+                                     max_step_rate=CANDIDATE_STEP_RATE))
+            else:
+                runs.append(evaluate(spec, scenario, counted, max_wall))
         return runs
 
-    start_design = Design(base.lift.control.natural_frequency,
-                          base.lift.control.damping_ratio, 1.0, 0.5)
+    if valve:
+        start_design = ValveDesign(base.valve_tracking.damping_ratio,
+                                   base.valve_tracking.bandwidth_fraction,
+                                   0.5)
+    else:
+        start_design = Design(base.lift.control.natural_frequency,
+                              base.lift.control.damping_ratio, 1.0, 0.5)
     holding, where = _holding_force(spec, base)
-    if holding >= spec.max_force:
+    limit, name, unit = spec.max_force, "max_force", "N"
+    if valve:
+        area = base.drive.hydraulic.cylinder.area_a
+        holding, limit, name, unit = (holding / area, spec.max_pressure,
+                                      "max_pressure", "Pa")
+    if holding >= limit:
         return TuningResult(
             spec=spec, design=start_design, feasible=False, tuned=[],
-            binding=f"max_force: {holding:.6g} N (eq. 39) holds the "
+            binding=f"{name}: {holding:.6g} {unit} (eq. 39"
+            + (" over the bore's area" if valve else "") + ") holds the "
             f"heaviest payload at h = {where:g} m, more than the "
-            f"{spec.max_force:g} N allowed",
+            f"{limit:g} {unit} allowed",
             wall_time=time.perf_counter() - start)
     cache = {}
 
     def objective(x):
         key = tuple(np.round(x, 12))
-        design = Design.from_vector(x)
+        design = type(start_design).from_vector(x)
         if not design.in_bounds():
             # Outside the ranges: worse than any run, and more so farther.
             return 1e3 + float(np.sum(np.abs(x)))
@@ -505,46 +628,117 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
         return cache[key][0]
 
     x0 = start_design.to_vector()
-    steps = np.diag([math.log(1.5), math.log(1.5), math.log(3.0), 1.0])
-    simplex = np.vstack([x0, x0 + steps])
+    simplex = np.vstack([x0, x0 + np.diag(start_design.STEPS)])
     minimize(objective, x0, method="Nelder-Mead", options={
         "initial_simplex": simplex, "maxfev": spec.max_evaluations,
         # Margins are read to 1e-3 (2 ms samples, accuracy 1e-6).
         "xatol": 1e-2, "fatol": 1e-3})
     winner = min(cache, key=lambda key: cache[key][0])
     best_value, tuned = cache[winner]
-    best = Design.from_vector(winner)
+    best = type(start_design).from_vector(winner)
 
     worst = min(tuned, key=lambda e: e.smallest[1])
     result = TuningResult(
         spec=spec, design=best, feasible=-best_value >= 0,
         binding=f"{worst.smallest[0]} at {worst.payload:g} kg", tuned=tuned)
     scenario = design_scenario(spec, base, best, spec.payload_range[1])
-    k_c, sigma_c = feedback_gains(scenario.lift)
-    limits = scenario.tracking.limits
-    result.gains = {"k_c": k_c, "sigma_c": sigma_c,
-                    "k_i": scenario.tracking.integral_gain,
-                    "plan_speed": limits.max_speed,
-                    "plan_acceleration": limits.max_acceleration,
-                    "plan_jerk": limits.max_jerk}
+    result.gains = _gains(scenario)
     for model in dict.fromkeys(("minimal", spec.verify_model)):
         result.checked[model] = evaluations(best, model, quick=False)
     try:
         from lift_drake.analysis import analyze_loop
 
         ideal = scenario.replace(model="minimal")
-        ideal.drive.type = "force"
+        if not valve:
+            ideal.drive.type = "force"
         loop = analyze_loop(ideal)
         result.linear = {"phase_margin": loop.phase_margin,
                          "gain_margin_low": loop.gain_margin_low,
                          "delay_margin": loop.delay_margin,
-                         "poles": loop.summary()["poles"]}
+                         "poles": loop.summary()["poles"],
+                         "oscillations": loop.summary()["oscillations"],
+                         "loop_open": loop.loop_open}
     except UserError:
         pass
     result.simulations = counters["simulations"]
     result.simulated_seconds = counters["seconds"]
     result.wall_time = time.perf_counter() - start
     return result
+
+
+def _valve_base(spec: TuningSpec, base) -> bool:
+    """Whether ``base`` is tuned with the valve controller on its
+    hydraulic drive (else the tracking controller through a servo in the
+    place of its force drive); any other drive is refused in one line."""
+    from lift_drake.drives import DRIVES
+
+    command = DRIVES.get(base.drive.type).command_for(base)
+    if command == "valve":
+        if spec.nominal_payload is not None:
+            raise UserError(
+                f"nominal_payload = {spec.nominal_payload!r} is invalid for "
+                f"base = {spec.base!r} (a hydraulic drive): the valve "
+                "controller's feedforward takes the payload the lift "
+                "carries; leave it out")
+        return True
+    if command != "force":
+        force_drives = DRIVES.names(
+            where=lambda d: d.command_for(base) == "force")
+        raise UserError(
+            f"base = {spec.base!r} has drive {base.drive.type!r} "
+            f"(command: {command}): tune designs the tracking controller "
+            "on a force drive (" + ", ".join(force_drives) + ") or the "
+            "valve controller on a hydraulic drive; the speed "
+            "controller designs its gains from the linearized drive "
+            "(docs/drives.md)")
+    for name in ("max_pressure", "max_flow"):
+        if getattr(spec, name) is not None:
+            raise UserError(
+                f"{name} = {getattr(spec, name)!r} is invalid for base = "
+                f"{spec.base!r} (drive {base.drive.type!r}): it bounds a "
+                "hydraulic drive; a force drive is bounded by max_force")
+    return False
+
+
+def _hydraulic_limits(spec: TuningSpec, base) -> TuningSpec:
+    """``spec`` with its pressure and flow limits resolved for the base's
+    hydraulic drive (their defaults: the relief's cracking pressure or the
+    ideal supply's, the pump's flow or the valve's nominal flow); a
+    pressure limit above what the supply can give is refused."""
+    from dataclasses import replace
+
+    supply = base.drive.hydraulic.supply
+    pump = supply.type == "pump"
+    highest = supply.relief_cracking if pump else supply.pressure
+    pressure = highest if spec.max_pressure is None else spec.max_pressure
+    if pressure > highest:
+        raise UserError(
+            f"max_pressure = {pressure!r} Pa is invalid for base = "
+            f"{spec.base!r}: its supply gives at most {highest:g} Pa ("
+            + ("the relief's cracking pressure" if pump else
+               "the ideal supply's pressure") + ")")
+    flow = spec.max_flow if spec.max_flow is not None else (
+        supply.pump_flow if pump else base.drive.hydraulic.valve.nominal_flow)
+    return replace(spec, max_pressure=pressure, max_flow=flow)
+
+
+def _gains(scenario) -> dict:
+    """The tuned controller's gains and the plan's limits (``scenario``
+    at the heaviest payload)."""
+    limits = scenario.tracking.limits
+    plan = {"plan_speed": limits.max_speed,
+            "plan_acceleration": limits.max_acceleration,
+            "plan_jerk": limits.max_jerk}
+    if _is_valve(scenario):
+        from lift_drake.controllers.valve import valve_gains
+
+        k_x, k_p = valve_gains(scenario)
+        return {"k_x": k_x, "k_p": k_p, **plan}
+    from lift_drake.design import feedback_gains
+
+    k_c, sigma_c = feedback_gains(scenario.lift)
+    return {"k_c": k_c, "sigma_c": sigma_c,
+            "k_i": scenario.tracking.integral_gain, **plan}
 
 
 def _holding_force(spec: TuningSpec, base) -> tuple[float, float]:

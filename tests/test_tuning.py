@@ -99,7 +99,8 @@ def test_bad_specifications(changes, match):
 
 def test_unknown_spec_name():
     with pytest.raises(UserError, match="unknown specification 'nope': the "
-                       "shipped ones are raise_2000kg, too_fast"):
+                       "shipped ones are raise_2000kg, raise_hydraulic, "
+                       "too_fast"):
         load_spec("nope")
 
 
@@ -115,11 +116,103 @@ def test_a_check_model_that_cannot_take_the_lift_is_refused_first(
         tune(TuningSpec(base="A1_cylinder", verify_model="plant"))
 
 
-def test_a_base_on_a_hydraulic_drive_is_refused_not_replaced():
-    """The tuner puts a servo of the spec's force limit in the drive's
-    place: a base on a hydraulic drive is refused in one line before any
-    run, rather than tuned as another machine."""
-    with pytest.raises(UserError, match="base = 'B1_hydraulic' has drive "
-                       "'hydraulic': tune designs the tracking controller "
-                       "on a force drive"):
-        tune(TuningSpec(base="B1_hydraulic"))
+def test_a_base_on_an_electric_drive_is_refused_before_any_run():
+    """The speed controller's gains come from the linearized drive: the
+    tuner refuses an electric base in one line rather than tune it as
+    another machine."""
+    with pytest.raises(UserError, match="base = 'N3_electric' has drive "
+                       "'electric' \\(command: speed\\): tune designs the "
+                       "tracking controller on a force drive"):
+        tune(TuningSpec(base="N3_electric"))
+
+
+@pytest.mark.parametrize("changes, match", [
+    ({"base": "B1_hydraulic", "nominal_payload": 1000.0},
+     "nominal_payload = 1000.0 is invalid for base = 'B1_hydraulic'"),
+    ({"base": "B1_hydraulic", "max_pressure": 2.5e7},
+     "max_pressure = 25000000.0 Pa is invalid for base = 'B1_hydraulic': "
+     "its supply gives at most 2e\\+07 Pa"),
+    ({"base": "A1", "max_flow": 1e-3},
+     "max_flow = 0.001 is invalid for base = 'A1' \\(drive 'force'\\): it "
+     "bounds a hydraulic drive"),
+    ({"base": "B1_hydraulic", "max_pressure": -1.0}, "max_pressure = -1.0"),
+])
+def test_limits_that_do_not_fit_the_drive_are_refused(changes, match):
+    with pytest.raises(UserError, match=match):
+        tune(TuningSpec(**changes))
+
+
+def test_pressure_below_holding_is_infeasible_without_running():
+    """B1_hydraulic holds the lift at h_0 with 2000 kg at 11.5 MPa (eq. 39
+    over the 110 mm bore): a 10 MPa limit cannot be met, and no run is
+    spent to say so."""
+    result = tune(TuningSpec(base="B1_hydraulic", max_pressure=1e7))
+    assert not result.feasible and result.simulations == 0
+    assert result.binding.startswith("max_pressure: 1.15")
+    assert "over the bore's area" in result.binding
+
+
+@pytest.fixture(scope="module")
+def hydraulic():
+    spec, folder = load_spec("raise_hydraulic")
+    return spec, folder, load_scenario(spec.base, folder)
+
+
+def test_the_base_valve_design_rings_at_no_payload(hydraulic):
+    """raise_hydraulic's base, B1_hydraulic, designs its pressure feedback
+    for zeta_h = 0.5 at its own payload: at 0 kg that feedback rings
+    against the 35 Hz spool, and the candidate's run is cut at the step
+    budget (it takes more than CANDIDATE_STEP_RATE steps a simulated
+    second) and fails. A softer feedback (zeta_h = 0.1) raises the empty
+    lift within every limit of the specification."""
+    from lift_drake.simulation import simulate
+    from lift_drake.tuning import (CANDIDATE_STEP_RATE, VALVE_LIMITS,
+                                   ValveDesign, _hydraulic_limits, _quick)
+
+    spec, _, base = hydraulic
+    spec = _hydraulic_limits(spec, base)
+    assert (spec.max_pressure, spec.max_flow) == (2e7, 1.6e-3)
+    runs = {}
+    for zeta in (0.5, 0.1):
+        scenario = design_scenario(
+            spec, base, ValveDesign(zeta, 0.15, 0.5), 0.0, "minimal")
+        runs[zeta] = evaluate(spec, _quick(scenario), simulate,
+                              max_step_rate=CANDIDATE_STEP_RATE)
+    assert "integrator steps" in runs[0.5].failure
+    assert runs[0.5].smallest[1] == -1e3
+    good = runs[0.1]
+    assert not good.failure and set(good.values) == set(VALVE_LIMITS)
+    assert good.smallest[1] > 0, good.margins
+
+
+def test_a_hydraulic_base_keeps_its_drive_and_tunes_its_valve_controller(
+        hydraulic, tmp_path):
+    """A short tuning (5 candidates, the heaviest payload only, checked on
+    the minimal model): the winner is the best candidate, the checks
+    re-run it at the scenario's accuracy within the pressure and flow
+    limits, and the tuned scenario keeps the hydraulic drive with the
+    valve controller's tuned values."""
+    from dataclasses import replace
+
+    from lift_drake.tuning import VALVE_LIMITS, ValveDesign, write_tuning
+
+    spec, folder, _ = hydraulic
+    spec = replace(spec, payload_range=[2000.0, 2000.0], max_evaluations=5,
+                   verify_model="minimal")
+    result = tune(spec, folder)
+    assert isinstance(result.design, ValveDesign)
+    assert result.feasible and result.verified, result.to_text()
+    [check] = result.checked["minimal"]
+    for name in VALVE_LIMITS:
+        assert check.values[name] <= getattr(result.spec, name), name
+    assert set(result.gains) >= {"k_x", "k_p"}
+    assert result.linear["loop_open"]          # the valve centred at rest
+    text = result.to_text()
+    assert "max_pressure" in text and "max_flow" in text
+    scenario = load_scenario(write_tuning(result, tmp_path, folder)[0])
+    assert (scenario.controller, scenario.drive.type) == (
+        "valve_tracking", "hydraulic")
+    assert scenario.valve_tracking.damping_ratio == pytest.approx(
+        result.design.damping_ratio)
+    assert scenario.valve_tracking.bandwidth_fraction == pytest.approx(
+        result.design.bandwidth_fraction)
