@@ -154,16 +154,32 @@ class Band:
         return self.width < BAND_FRACTION * self.size
 
     def _band(self, A):
-        ab = np.zeros(self._shape)
+        ab = self.storage()
         ab[self._band_index] = A[self._source]
         return ab
 
+    def storage(self) -> np.ndarray:
+        """LAPACK's band storage of the pattern, zero: fill it at
+        ``entries`` (``solve_stored``), without a dense matrix."""
+        return np.zeros(self._shape)
+
+    @property
+    def entries(self) -> tuple:
+        """((storage rows, columns), (matrix rows, columns)) of the
+        pattern's entries: A[matrix] goes to the storage at storage."""
+        return self._band_index, self._source
+
     def solve(self, A: np.ndarray, b: np.ndarray) -> np.ndarray:
         """x with A x = b (LU with partial pivoting in the band)."""
+        return self.solve_stored(self._band(A), b)
+
+    def solve_stored(self, ab: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """x with A x = b, A given in its band storage ``ab`` (``storage``,
+        filled at ``entries``; overwritten)."""
         from scipy.linalg.lapack import dgbsv
 
         w = self.width
-        _, _, y, info = dgbsv(w, w, self._band(A), b[self.order],
+        _, _, y, info = dgbsv(w, w, ab, b[self.order],
                               overwrite_ab=1, overwrite_b=1)
         if info > 0:
             raise np.linalg.LinAlgError("singular matrix")

@@ -25,7 +25,7 @@ import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from lift_drake.errors import UserError, check_choice
-from lift_drake.linalg import Partition, partition
+from lift_drake.linalg import Band, Partition, partition
 from lift_drake.mechanism import Mechanism, lift_mechanism
 from lift_drake.models import LiftModel
 from lift_drake.rotations import (euler_parameters_from_rotation, joint_triad,
@@ -213,6 +213,21 @@ class RedundantFormulation:
             axis=0).ravel()
         self._phi_rows = np.arange(self.n_bodies)[:, None]
         self._phi_cols = N_P * self._phi_rows + 3 + np.arange(4)[None, :]
+        # C_q's structural pattern, for the band of eq. (164)'s augmented
+        # matrix (``_augmented_band``): a joint's row a . b depends on the
+        # columns of the moving bodies whose vectors a and b combine (with
+        # a nonzero coefficient; the padding's and the ground's are not).
+        psi = np.zeros((R, self.n_q), bool)
+        for index, coef in ((self._ai, self._ac), (self._bi, self._bc)):
+            for t in (0, 1):
+                k = index[:, t]
+                used = (coef[:, t] != 0) & self._v_moving[k]
+                psi[np.nonzero(used)[0][:, None], self._v_cols[k[used]]] = \
+                    True
+        phi = np.zeros((self.n_bodies, self.n_q), bool)
+        phi[self._phi_rows, self._phi_cols] = True
+        self._cq_pattern = np.vstack([phi, psi])
+        self._bands = {}
         self.masses = np.array([b.total_mass for b in self.mechanism.bodies])
         """Each body's mass with its payload (the default of the methods'
         ``masses`` argument)."""
@@ -432,10 +447,14 @@ class RedundantFormulation:
         Cq, Qd = Cq[rows], -kappa[rows]
         if method == "augmented":
             n, m = self.n_q, len(rows)
+            rhs = np.concatenate([Q, Qd])
+            band = self._augmented_band(rows)
+            if band is not None:
+                return band.solve(M, Cq, rhs)[:n]
             Ma = np.zeros((n + m, n + m))
             Ma[:n, :n] = M
             Ma[:n, n:], Ma[n:, :n] = Cq.T, Cq
-            return np.linalg.solve(Ma, np.concatenate([Q, Qd]))[:n]
+            return np.linalg.solve(Ma, rhs)[:n]
         check_choice("method", method, ACCELERATION_METHODS)
         dep, ind = analysis.dependent_coordinates, \
             analysis.independent_coordinates
@@ -447,6 +466,16 @@ class RedundantFormulation:
         g[dep] = solved[:, len(ind)]
         qdd_ind = np.linalg.solve(B.T @ M @ B, B.T @ (Q - M @ g))
         return B @ qdd_ind + g
+
+    def _augmented_band(self, rows) -> "_AugmentedBand | None":
+        """The band of eq. (164)'s augmented matrix on the independent
+        ``rows`` (built once per partition), or None where it does not pay
+        (``linalg.Band.worthwhile``)."""
+        key = tuple(rows)
+        if key not in self._bands:
+            band = _AugmentedBand(self._cq_pattern[list(key)], self.n_bodies)
+            self._bands[key] = band if band.band.worthwhile else None
+        return self._bands[key]
 
     # --- constraint stabilization (GCP) -----------------------------------
 
@@ -501,6 +530,43 @@ def mechanism_positions(mechanism: Mechanism) -> np.ndarray:
         q[N_P * k + 3:N_P * k + 7] = euler_parameters_from_rotation(
             rotation_from_euler(body.euler_xyz))
     return q
+
+
+class _AugmentedBand:
+    """Eq. (164)'s augmented matrix [M C^T; C 0] solved in its band
+    (``linalg.Band``): its structural pattern (M's 7 x 7 blocks, one per
+    body, and the joints' columns of C_q on the independent rows)
+    reordered by reverse Cuthill-McKee, and filled straight from M and C_q
+    into LAPACK's band storage, without the dense matrix. The paper's
+    lift's 125 x 125 matrix has a half-bandwidth of 22, three stages' 237 x
+    237 one 26 (tests/models/test_redundant.py)."""
+
+    def __init__(self, cq_pattern: np.ndarray, n_bodies: int):
+        m, n = cq_pattern.shape
+        pattern = np.zeros((n + m, n + m), bool)
+        pattern[:n, :n] = np.kron(np.eye(n_bodies, dtype=bool),
+                                  np.ones((N_P, N_P), bool))
+        pattern[:n, n:], pattern[n:, :n] = cq_pattern.T, cq_pattern
+        self.band = Band(pattern)
+        (bi, bj), (si, sj) = self.band.entries
+        in_m, upper = (si < n) & (sj < n), (si < n) & (sj >= n)
+        lower = (si >= n) & (sj < n)
+        # M's entries; C_q's, from the lower block C and the upper C^T.
+        self._m = (bi[in_m], bj[in_m]), (si[in_m], sj[in_m])
+        self._c = ((np.concatenate([bi[lower], bi[upper]]),
+                    np.concatenate([bj[lower], bj[upper]])),
+                   (np.concatenate([si[lower] - n, sj[upper] - n]),
+                    np.concatenate([sj[lower], si[upper]])))
+
+    def solve(self, M, C, rhs) -> np.ndarray:
+        """[q''; lambda] of eq. (164) for M and C (the independent rows of
+        C_q)."""
+        ab = self.band.storage()
+        (to, source) = self._m
+        ab[to] = M[source]
+        (to, source) = self._c
+        ab[to] = C[source]
+        return self.band.solve_stored(ab, rhs)
 
 
 class RedundantLiftModel(LeafSystem, LiftModel):

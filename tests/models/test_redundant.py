@@ -112,6 +112,40 @@ def test_partitioned_solve_equals_augmented(formulation):
         formulation.accelerations(q, v, 0.0, analysis, "lu")
 
 
+@pytest.mark.parametrize("stages", [1, 3])
+def test_augmented_band_covers_the_matrix_and_solves_as_dense(paper, stages):
+    """Eq. (164)'s augmented matrix solved in its band (``linalg.Band``):
+    at random states (off the constraint manifold too, where no entry is
+    zero by accident) every nonzero lies in the band's structural
+    pattern, the band is narrow (half-bandwidth 22 of 125 for the
+    paper's lift, 26 of 237 for three stages), and q'' equals numpy's
+    dense LU to round-off: two pivoted LUs of a matrix of condition ~1e6,
+    1e-10 of |q''|."""
+    from dataclasses import replace
+
+    params = replace(paper, geometry=replace(paper.geometry, stages=stages))
+    formulation = RedundantFormulation(lift_mechanism(params))
+    q0 = formulation.initial_positions()
+    analysis = formulation.analyse(q0)
+    rows = analysis.independent_rows
+    band = formulation._augmented_band(rows).band
+    n, m = formulation.n_q, len(rows)
+    assert band.worthwhile and band.size == n + m
+    order = np.argsort(band.order)
+    rng = np.random.default_rng(stages)
+    for _ in range(3):
+        q = q0 + 0.1 * rng.normal(size=n)
+        v = rng.normal(size=n)
+        Cq, kappa, M, Q = formulation.dynamics_terms(q, v, -5e4)
+        A = np.block([[M, Cq[rows].T], [Cq[rows], np.zeros((m, m))]])
+        i, j = np.nonzero(A)
+        assert np.abs(order[i] - order[j]).max() <= band.width
+        dense = np.linalg.solve(A, np.concatenate([Q, -kappa[rows]]))[:n]
+        banded = formulation.accelerations(q, v, -5e4, analysis)
+        np.testing.assert_allclose(banded, dense,
+                                   atol=1e-10 * np.abs(dense).max())
+
+
 def test_mechanism_yaml(paper, tmp_path):
     assert load_mechanism(PAPER_MECHANISM_YAML) == lift_mechanism(paper)
     path = tmp_path / "m.yaml"
