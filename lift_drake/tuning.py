@@ -182,6 +182,8 @@ class _DesignSpace:
 
     BOUNDS: tuple = ()
     STEPS: tuple = ()
+    LIMITS: tuple = ()
+    """The specification's limits that bound its runs."""
 
     def values(self) -> tuple:
         return tuple(getattr(self, f.name) for f in fields(self))
@@ -221,6 +223,7 @@ class Design(_DesignSpace):
     BOUNDS = ((0.5, 20.0), (0.3, 5.0), (1e-3, 30.0), (0.05, 1.0))
     """The range of each variable, in field order."""
     STEPS = (math.log(1.5), math.log(1.5), math.log(3.0), 1.0)
+    LIMITS = LIMITS
 
     def describe(self) -> str:
         return (f"f_n = {self.natural_frequency:.4g} Hz, xi = "
@@ -251,6 +254,7 @@ class ValveDesign(_DesignSpace):
     STEPS = (math.log(0.5), math.log(0.5), 1.0)
     """The initial simplex steps down: a pressure feedback too strong for
     the spool rings (B1_hydraulic at 0 kg with its own zeta_h = 0.5)."""
+    LIMITS = VALVE_LIMITS
 
     def describe(self) -> str:
         return (f"pressure feedback for zeta_h = {self.damping_ratio:.4g}, "
@@ -525,9 +529,7 @@ class TuningResult:
                          "scenario's accuracy:")
             lines.append(f"  {'limit':<18s}{'bound':>14s}" + "".join(
                 f"{f'{label} {e.payload:g} kg':>24s}" for label, e in runs))
-        limits = VALVE_LIMITS if isinstance(self.design, ValveDesign) \
-            else LIMITS
-        for name in limits if runs else ():
+        for name in self.design.LIMITS if runs else ():
             row = f"  {name:<18s}{getattr(spec, name):>8.4g} " \
                   f"{UNITS[name]:<5s}"
             for _, e in runs:

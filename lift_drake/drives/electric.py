@@ -255,7 +255,9 @@ class ElectricDrive(Diagram, LiftDrive):
     scenario's)."""
     state_names = OUTPUT_NAMES
     headline = ("current", "motor current (A)", 1.0)
-    cost_factor = 25.0      # N3, 14 s: 259 s on the redundant model
+    # N3, 14 s: 142 s on the redundant model (B1 with the force: 4.5 s
+    # for 10 s).
+    cost_factor = 22.0
 
     def __init__(self, config: ElectricConfig, scenario):
         Diagram.__init__(self)

@@ -763,7 +763,8 @@ def HydraulicDrive_(T):
         state_names = OUTPUT_NAMES
         faults = ("hose_burst",)
         headline = ("chamber_a_pressure", "chamber A pressure (MPa)", 1e-6)
-        cost_factor = 25.0      # B1, 10 s: 134 s on the redundant model
+        # B1, 10 s: 17.7 s on the redundant model (4.5 s with the force).
+        cost_factor = 4.0
 
         def _construct(self, structure: dict, parameters,
                        time_step: float = 0.0, substeps: int = 1,
