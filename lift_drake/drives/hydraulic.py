@@ -609,9 +609,11 @@ def rod_force(structure: dict, state, q_dot, P):
     return P["sigma"] * (push - friction)
 
 
-def drive_outputs(structure: dict, state, P) -> list:
-    """The ``OUTPUT_NAMES`` from the state (and the parameters) alone."""
-    p = pressures(structure, state, P)
+def drive_outputs(structure: dict, state, P, p=None) -> list:
+    """The ``OUTPUT_NAMES`` from the state (and the parameters) alone
+    (``p``: its ``pressures``, when the caller has them)."""
+    if p is None:
+        p = pressures(structure, state, P)
     a_plus, a_minus = openings(state[0], P)
     metered, relief = supply_flows(structure, p, a_plus, P)
     supplied = P["pump_flow"] + 0.0 * metered
@@ -624,18 +626,21 @@ def drive_outputs(structure: dict, state, P) -> list:
             metered, *(energy * E_REF for energy in state[6:])]
 
 
-def hydraulic_law(structure: dict, t, state, u, q, q_dot, P) -> list:
+def hydraulic_law(structure: dict, t, state, u, q, q_dot, P,
+                  p=None) -> list:
     """The drive's state derivatives for ``structure`` (acting, supply
     type, load holding type, whether a hose bursts) at time ``t``, its
     ``state`` (``STATE_NAMES``), the command ``u`` and the actuated
-    coordinate q, q' (any scalar type; P: the parameters by name), every
-    flow computed once."""
+    coordinate q, q' (any scalar type; P: the parameters by name; ``p``:
+    the state's ``pressures``, when the caller has them), every flow
+    computed once."""
     x_s, v_s = state[0], state[1]
     single = structure["acting"] == "single"
     pump = structure["supply"] == "pump"
     holding = structure["holding"]
     zero = 0.0 * x_s
-    p = pressures(structure, state, P)
+    if p is None:
+        p = pressures(structure, state, P)
     line = "L" if holding != "none" else "A"
     sigma = P["sigma"]
     x = P["x_0"] + sigma * (q - P["q_0"])
@@ -772,6 +777,7 @@ def HydraulicDrive_(T):
             LeafSystem_[T].__init__(self, converter)
             self.structure = dict(structure)
             self.substeps = substeps
+            self._cached_parameters = self._cached_pressures = None
             self.defaults = np.asarray(parameters, float)
             self.DeclareNumericParameter(BasicVector_[T](
                 list(self.defaults)))
@@ -804,17 +810,41 @@ def HydraulicDrive_(T):
             return _values(self.state_vector(context).CopyToVector())
 
         def _parameters(self, context) -> dict:
-            return dict(zip(PARAMETERS, _values(
-                context.get_numeric_parameter(0).CopyToVector())))
+            values = _values(context.get_numeric_parameter(0).CopyToVector())
+            if T is not float:
+                return dict(zip(PARAMETERS, values))
+            # The float path: one dict while the values stay (a tenth of a
+            # run's time went to building it at every call). One
+            # attribute, swapped whole: safe for contexts evaluated in
+            # threads.
+            cached = self._cached_parameters
+            if cached is None or cached[0] != values:
+                cached = self._cached_parameters = (
+                    values, dict(zip(PARAMETERS, values)))
+            return cached[1]
+
+        def _pressures(self, state, P) -> dict:
+            """``pressures`` of ``state``; on floats, the last state's
+            again if it is the same (the derivatives and the controller's
+            drive_state at one evaluation: one root of the quasi-static
+            supply instead of two)."""
+            if T is not float:
+                return pressures(self.structure, state, P)
+            key = tuple(state[:6])
+            cached = self._cached_pressures
+            if cached is None or cached[0] is not P or cached[1] != key:
+                cached = self._cached_pressures = (
+                    P, key, pressures(self.structure, state, P))
+            return cached[2]
 
         def _law(self, context, state=None, time=None):
             P = self._parameters(context)
             u = _values(self.get_input_port(0).Eval(context))[0]
             q, q_dot = _values(self.get_input_port(1).Eval(context))
+            state = self._states(context) if state is None else state
             return hydraulic_law(
                 self.structure, context.get_time() if time is None else time,
-                self._states(context) if state is None else state, u, q,
-                q_dot, P)
+                state, u, q, q_dot, P, self._pressures(state, P))
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             if self.time_step == 0:          # else: discrete, no states
@@ -847,9 +877,9 @@ def HydraulicDrive_(T):
                 context)[0], -1.0, 1.0))
 
         def _outputs(self, context, output):
+            state, P = self._states(context), self._parameters(context)
             output.SetFromVector(drive_outputs(
-                self.structure, self._states(context),
-                self._parameters(context)))
+                self.structure, state, P, self._pressures(state, P)))
 
         @classmethod
         def from_scenario(cls, scenario, time_step: float = 0.0):
