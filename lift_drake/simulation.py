@@ -30,8 +30,8 @@ from lift_drake.drives import DRIVES
 from lift_drake.errors import OutOfTime, RunError, Tipped, UserError
 from lift_drake.interlocks import SENSOR_PERIOD, Interlocks
 from lift_drake.io import write_text_atomic
-from lift_drake.parameters import check_positive
 from lift_drake.models import MODELS
+from lift_drake.parameters import check_positive
 from lift_drake.scenario import STEP_RECORDED_SCHEMES, Scenario
 
 FORCE_NAMES = ("feedforward_force", "feedback_force", "control_force")
@@ -517,7 +517,7 @@ class _Watch:
     of wall clock, stops it at its wall budget, reports progress."""
 
     def __init__(self, lift_diagram, scenario, max_wall, progress,
-                 max_step_rate=None):
+                 max_step_rate=None, integrator=None):
         from pydrake.systems.framework import EventStatus
 
         self._succeeded = EventStatus.Succeeded()     # returned every step
@@ -525,7 +525,7 @@ class _Watch:
         self.diagram = lift_diagram.diagram
         self.lift_diagram, self.scenario = lift_diagram, scenario
         self.max_wall, self.progress = max_wall, progress
-        self.max_step_rate, self.steps = max_step_rate, 0
+        self.max_step_rate, self.integrator = max_step_rate, integrator
         self.start = self.last_check = self.last_report = time.perf_counter()
         self.problem = None
         self.out_of_time = False
@@ -536,12 +536,12 @@ class _Watch:
     def __call__(self, context):
         """The simulator's monitor (continuous models): every step, the
         step budget (deterministic); the run's health at ``check``."""
-        self.steps += 1
         if self.max_step_rate is not None:
             t = context.get_time()
-            if self.steps > self.max_step_rate * max(t, 1.0):
+            steps = self.integrator.get_num_steps_taken()
+            if steps > self.max_step_rate * max(t, 1.0):
                 self.problem = (
-                    f"t = {t:.4f} s: the run took {self.steps:,} integrator "
+                    f"t = {t:.4f} s: the run took {steps:,} integrator "
                     f"steps, more than its budget of {self.max_step_rate:g} "
                     "a simulated second (it rings faster than the "
                     "integrator can follow cheaply)")
@@ -611,9 +611,8 @@ def simulate(scenario: Scenario, meshcat=None,
     from the start, from the first second on): a budget that, unlike the
     wall clock's, stops the same run at the same step on any machine (the
     tuner cuts a candidate that rings short with it). ``progress(t,
-    duration, elapsed,
-    eta)`` is called about once a second once a run has taken
-    PROGRESS_AFTER seconds.
+    duration, elapsed, eta)`` is called about once a second once a run has
+    taken PROGRESS_AFTER seconds.
     """
     if max_step_rate is not None:
         check_positive("max_step_rate", max_step_rate)
@@ -634,7 +633,7 @@ def simulate(scenario: Scenario, meshcat=None,
             integrator.set_maximum_step_size(
                 min(scenario.simulator.max_step_size, stable_step(scenario)))
         watch = _Watch(lift_diagram, scenario, max_wall, progress,
-                       max_step_rate)
+                       max_step_rate, integrator)
         events = []          # RunResult.events, in the order they happen
         interlocks = Interlocks(lift_diagram, scenario, events)
         # A monitor costs a Python call (6 us) per step: the continuous

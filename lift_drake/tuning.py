@@ -357,7 +357,11 @@ def design_scenario(spec: TuningSpec, base, design, payload: float,
 
 
 def _is_valve(scenario) -> bool:
-    return scenario.controller == "valve_tracking"
+    """Whether ``scenario``'s drive takes a valve command (the valve
+    controller's runs, ``design_scenario``)."""
+    from lift_drake.drives import DRIVES
+
+    return DRIVES.get(scenario.drive.type).command_for(scenario) == "valve"
 
 
 def limits_of(scenario) -> tuple:
@@ -675,7 +679,7 @@ def _valve_base(spec: TuningSpec, base) -> bool:
     from lift_drake.drives import DRIVES
 
     command = DRIVES.get(base.drive.type).command_for(base)
-    if command == "valve":
+    if _is_valve(base):
         if spec.nominal_payload is not None:
             raise UserError(
                 f"nominal_payload = {spec.nominal_payload!r} is invalid for "
@@ -711,7 +715,7 @@ def _hydraulic_limits(spec: TuningSpec, base) -> TuningSpec:
 
     supply = base.drive.hydraulic.supply
     pump = supply.type == "pump"
-    highest = supply.relief_cracking if pump else supply.pressure
+    highest = supply.highest_pressure
     pressure = highest if spec.max_pressure is None else spec.max_pressure
     if pressure > highest:
         raise UserError(

@@ -253,6 +253,12 @@ class SupplyConfig:
                 f"{self.relief_cracking!r} Pa")
         check_nonnegative(f"{prefix}.tank_pressure", self.tank_pressure)
 
+    @property
+    def highest_pressure(self) -> float:
+        """Pa: the most the supply holds a load with: the relief's
+        cracking pressure (a pump) or the source's (type 'pressure')."""
+        return self.relief_cracking if self.type == "pump" else self.pressure
+
 
 @dataclass
 class LoadHoldingConfig:
@@ -966,7 +972,7 @@ def node_rates(scenario) -> dict:
     P = dict(zip(PARAMETERS, parameter_values(config, scenario)))
     rates = {"spool": P["omega_s"]}
     c, s, h = config.cylinder, config.supply, config.load_holding
-    high = s.relief_cracking if s.type == "pump" else s.pressure
+    high = s.highest_pressure
     if s.type == "pump" and s.volume > 0:
         beta = float(effective_bulk_modulus(s.relief_cracking, s.volume,
                                             0.0, P))
@@ -1077,8 +1083,7 @@ def check_scenario(scenario) -> None:
             f"drive.hydraulic: the rod starts at {x_0:.4g} m of its "
             f"{stroke:.4g} m stroke: give a longer cylinder.stroke")
     pressure, where = peak_pressure(scenario)
-    limit = config.supply.relief_cracking if config.supply.type == "pump" \
-        else config.supply.pressure
+    limit = config.supply.highest_pressure
     if pressure > limit:
         force = pressure * config.cylinder.area_a
         bore = math.sqrt(4 * force / (math.pi * limit))

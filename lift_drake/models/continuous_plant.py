@@ -557,22 +557,23 @@ class ClosedChain:
         plant, context = self._plant_context(float, q=q)
 
         def step(J, r):
-            """x minimizing |x|_M^2 + a |J x - r|^2 (a: the penalty)."""
+            """x minimizing |x|_M^2 + a |J x - r|^2 (a: the penalty), and
+            M, at the q ``jacobian`` last set in the context."""
             M = plant.CalcMassMatrix(context)
             a = self._penalty(M)
-            return cho_solve(cho_factor(M + a * J.T @ J), a * J.T @ r)
+            return cho_solve(cho_factor(M + a * J.T @ J), a * J.T @ r), M
 
         for _ in range(max_iterations):
             gaps = self.gaps(q)
             if np.abs(gaps).max() <= PROJECTION_TOLERANCE:
                 break
-            q -= step(self.jacobian(q), gaps)
+            q -= step(self.jacobian(q), gaps)[0]
         else:
             gaps = self.gaps(q)
         J = self.jacobian(q)
-        M = plant.CalcMassMatrix(context)
+        correction, M = step(J, J @ v)
         kinetic = v @ M @ v
-        v -= step(J, J @ v)
+        v -= correction
         # The mass-orthogonal correction takes the kinetic energy of the
         # speed it removes, which the integration put into the closures'
         # violation: the speeds are scaled back to the kinetic energy they
