@@ -115,7 +115,8 @@ class LoopAnalysis:
 
     @property
     def stable(self) -> bool:
-        return bool(np.all(self.poles.real < 0))
+        """No pole in the right half-plane (``stable_poles``)."""
+        return stable_poles(self.poles)
 
     def loop_response(self, omega) -> np.ndarray:
         """L(j w) = -C(j w) P(j w) for each w (complex)."""
@@ -355,6 +356,24 @@ def analyze_loop(scenario) -> LoopAnalysis:
         plant=plant, controller_side=control, loop_open=loop_open)
 
 
+POLE_ROUNDOFF = 1e-9
+"""A pole whose real part is within this fraction of the largest pole's
+modulus of 0 lies on the imaginary axis to the eigensolver's round-off
+(B1_hydraulic at rest with the valve centred has one at +3e-15 or -7e-15
+1/s, depending on its gains, beside poles of 1e3 1/s): marginal, not
+unstable."""
+
+
+def stable_poles(poles) -> bool:
+    """True if no pole lies right of the imaginary axis by more than the
+    round-off ``POLE_ROUNDOFF``."""
+    poles = np.asarray(poles, complex)
+    if poles.size == 0:
+        return True
+    bound = POLE_ROUNDOFF * max(1.0, float(np.abs(poles).max()))
+    return bool(np.all(poles.real < bound))
+
+
 def _seen_poles(A) -> tuple[np.ndarray, int]:
     """(sorted eigenvalues of A without its decoupled states, how many
     were left out): a state no derivative depends on (a zero column: an
@@ -379,7 +398,7 @@ def scaled_loop(plant: StateSpace, control: StateSpace,
 
 def _closed_stable(plant, control, gain) -> bool:
     poles, _ = _seen_poles(scaled_loop(plant, control, gain))
-    return bool(np.all(poles.real < 0))
+    return stable_poles(poles)
 
 
 def _loop(plant, control, omega):

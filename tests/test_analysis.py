@@ -121,3 +121,16 @@ def test_a_hydraulic_loop_at_rest_is_open_and_shows_its_resonance():
     frequencies = [2 * math.pi * f for f, _ in loop.oscillations()]
     assert min(frequencies, key=lambda w: abs(w - omega_h)) == \
         pytest.approx(omega_h, rel=1e-5)
+
+
+def test_a_pole_on_the_axis_to_round_off_is_not_unstable():
+    """B1_hydraulic at rest (valve centred, zeta_h = 0.1) has a pole at
+    +3e-15 1/s beside poles of 1e3 1/s: round-off of a pole at 0, which
+    decided 'stable: NO' by its sign. A real part above 1e-9 of the
+    largest pole's modulus is unstable."""
+    from lift_drake.analysis import stable_poles
+
+    assert stable_poles([-1e3 + 200j, -1e3 - 200j, 3e-15])
+    assert not stable_poles([-1e3, 2e-6])          # 2e-9 of 1e3
+    assert not stable_poles([-1.0, 1e-8 + 1j])      # on a unit scale: 1e-9
+    assert stable_poles([])
