@@ -45,8 +45,9 @@ acceleration fraction as above. The force limit becomes the drive's
 limits: the chamber's peak pressure within ``max_pressure`` (default: the
 relief's cracking pressure) and the flow the controller commands within
 ``max_flow`` (default: the pump's flow, beyond which the valve cannot
-follow). The candidates run at the base's own integration (the implicit
-Radau 3 of the hydraulic scenarios), the checks as above.
+follow). The candidates run on the minimal model as above, at the base's
+own integration (the implicit Radau 3 of the hydraulic scenarios), the
+checks as above.
 """
 
 import json
@@ -253,7 +254,8 @@ class ValveDesign(_DesignSpace):
     zeta_h omega_h for any zeta_h the range allows."""
     STEPS = (math.log(0.5), math.log(0.5), 1.0)
     """The initial simplex steps down: a pressure feedback too strong for
-    the spool rings (B1_hydraulic at 0 kg with its own zeta_h = 0.5)."""
+    the spool rings (B1_hydraulic at 0 kg with the controller's default
+    zeta_h = 0.5, docs/drives.md)."""
     LIMITS = VALVE_LIMITS
 
     def describe(self) -> str:
@@ -583,7 +585,7 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
         return simulate(scenario, max_wall=max_wall,
                         max_step_rate=max_step_rate)
 
-    def evaluations(design, model=None, quick=True):
+    def evaluations(design, model="minimal", quick=True):
         runs = []
         for payload in dict.fromkeys(spec.payload_range):   # once if equal
             scenario = design_scenario(spec, base, design, payload, model)

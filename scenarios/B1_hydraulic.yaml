@@ -5,8 +5,10 @@
 # 0.1 m/s plan (the rod's speed is |ds/dh| h' = tan(theta) h', 0.15 m/s at
 # the top). The valve controller (valve_tracking) follows the plan with
 # flow feedforward, position and pressure feedback designed from the
-# drive and the lift linearized at h_e; the pilot-operated check at the
-# cylinder's port holds the load with the valve centred.
+# drive and the lift linearized at h_e, for a damping ratio of 0.1 (0.5,
+# the controller's default, rings against the 35 Hz spool with the lift
+# empty: docs/drives.md); the pilot-operated check at the cylinder's port
+# holds the load with the valve centred.
 name: B1_hydraulic
 description: "Case B1's lift on a hydraulic cylinder, valve controller"
 model: plant
@@ -21,6 +23,7 @@ simulator: {integration_scheme: radau3, accuracy: 1.0e-5,
 tracking:
   plan: s_curve
   limits: {max_speed: 0.1, max_acceleration: 0.2, max_jerk: 1.0}
+valve_tracking: {damping_ratio: 0.1}
 drive:
   type: hydraulic
   hydraulic:

@@ -158,9 +158,9 @@ def hydraulic():
     return spec, folder, load_scenario(spec.base, folder)
 
 
-def test_the_base_valve_design_rings_at_no_payload(hydraulic):
-    """raise_hydraulic's base, B1_hydraulic, designs its pressure feedback
-    for zeta_h = 0.5 at its own payload: at 0 kg that feedback rings
+def test_the_default_valve_design_rings_at_no_payload(hydraulic):
+    """The valve controller's default zeta_h = 0.5 on raise_hydraulic's
+    base (B1_hydraulic, which ships 0.1): at 0 kg that feedback rings
     against the 35 Hz spool, and the candidate's run is cut at the step
     budget (it takes more than CANDIDATE_STEP_RATE steps a simulated
     second) and fails. A softer feedback (zeta_h = 0.1) raises the empty
@@ -202,6 +202,23 @@ def test_a_hydraulic_base_keeps_its_drive_and_tunes_its_valve_controller(
     result = tune(spec, folder)
     assert isinstance(result.design, ValveDesign)
     assert result.feasible and result.verified, result.to_text()
+    # The candidates are minimal-model runs (the base's own model, the SAP
+    # plant, only checks the winner): the winner's tuning run is one. Its
+    # design is read back from the tuner's cache key (12 digits), so the
+    # steps of Radau 3 at 1e-5 fall elsewhere and the sampled peaks move
+    # by up to 5e-4 relative; the SAP plant's run is 10 x off in the peak
+    # acceleration (2.70 against 0.277 m/s^2 for the base's design), 26 %
+    # in the peak flow.
+    from lift_drake.simulation import simulate
+    from lift_drake.tuning import CANDIDATE_STEP_RATE, _quick
+
+    base = load_scenario(spec.base, folder)
+    assert base.model == "plant"
+    again = evaluate(result.spec, _quick(design_scenario(
+        result.spec, base, result.design, 2000.0, "minimal")), simulate,
+        max_step_rate=CANDIDATE_STEP_RATE)
+    for name, value in result.tuned[0].values.items():
+        assert again.values[name] == pytest.approx(value, rel=1e-3), name
     [check] = result.checked["minimal"]
     for name in VALVE_LIMITS:
         assert check.values[name] <= getattr(result.spec, name), name
