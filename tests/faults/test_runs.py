@@ -18,7 +18,8 @@ from lift_drake.errors import RunError, UserError
 from lift_drake.scenario import Scenario, load_scenario
 from lift_drake.simulation import simulate
 
-pytestmark = pytest.mark.timing      # rerun beside a load in .ci/run
+# The tests with a time bound, a wait or concurrent processes are marked
+# 'timing' (rerun beside a load in .ci/run); a bad input's refusal is not.
 
 
 def no_csv_but_partial(out: Path):
@@ -39,6 +40,7 @@ def test_plant_time_step_beyond_the_stability_limit(tmp_path, time_step):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.timing
 @pytest.mark.parametrize("model", ["minimal", "plant", "redundant"])
 def test_no_feedback_collapses_the_lift(tmp_path, model):
     """Both gains 0: open loop the lift falls (e-folding 0.18 s); the run
@@ -58,6 +60,7 @@ def test_no_feedback_collapses_the_lift(tmp_path, model):
     assert "rise time" not in done.stdout   # no metrics as if normal
 
 
+@pytest.mark.timing
 def test_stiff_gains_on_the_redundant_model_are_bounded(tmp_path):
     """Gains x1000: the explicit integrator's stable step becomes 3e-5 s;
     the estimate says so and --max-wall stops the run cleanly."""
@@ -131,6 +134,7 @@ def test_sample_count_is_bounded(tmp_path, text, match):
     assert match in line and "GiB" in line and "at most 1,000,000" in line
 
 
+@pytest.mark.timing
 def test_output_path_errors(tmp_path):
     a_file = tmp_path / "a_file"
     a_file.write_text("not a folder")
@@ -191,6 +195,7 @@ def _alive(pid: int) -> bool:
     return state.split()[0] != "Z"
 
 
+@pytest.mark.timing
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGKILL])
 def test_killed_campaign_leaves_no_worker_and_the_old_result(tmp_path,
                                                              signum):
@@ -227,6 +232,7 @@ def test_killed_campaign_leaves_no_worker_and_the_old_result(tmp_path,
     assert sorted(os.listdir(tmp_path)) == ["campaign"]   # nothing beside
 
 
+@pytest.mark.timing
 def test_concurrent_campaigns_leave_one_complete_result(tmp_path):
     out = tmp_path / "campaign"
     # Without the drive scenarios: the point is the folder, not the runs.
@@ -247,6 +253,7 @@ def test_concurrent_campaigns_leave_one_complete_result(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["campaign"]
 
 
+@pytest.mark.timing
 def test_a_failed_run_in_a_worker_reaches_the_parent_as_a_run_error():
     """simulate_many on 2 processes: a collapsing case's RunError arrives
     with its message (its partial result holds Drake configs that do not
