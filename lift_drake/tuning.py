@@ -66,13 +66,14 @@ MAX_EVALUATIONS = 10_000
 """The most candidates a specification may allow the optimizer."""
 TUNING_PERIOD = 2e-3
 """s: the output period of the candidates' runs (``_quick``)."""
-CANDIDATE_STEP_RATE = 2000.0
+CANDIDATE_STEP_RATE = 1000.0
 """The integrator steps a simulated second a candidate's run may take
 (``simulate``'s ``max_step_rate``): beyond it the run is cut and the
 candidate fails. The force tuner's candidates take 70-450 (the last at
 the corner of ``Design.BOUNDS``: 20 Hz, xi = 5), the hydraulic
 scenarios' about 90; a valve loop that rings against the spool takes
-4,000-6,000 and would cost a minute a run."""
+1,200-6,000 and would cost up to two minutes a run (B1_hydraulic at 2000
+kg with zeta_h = 0.05: 56 s to its end; cut at 0.85 s, after 6 s)."""
 MAX_RUN_SAMPLES = 1_000_000
 """The samples of a candidate's run at most (``scenario.MAX_SAMPLES``)."""
 LIMITS = ("max_force", "max_overshoot", "max_settling_time",
