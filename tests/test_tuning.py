@@ -206,9 +206,9 @@ def test_a_hydraulic_base_keeps_its_drive_and_tunes_its_valve_controller(
     # plant, only checks the winner): the winner's tuning run is one. Its
     # design is read back from the tuner's cache key (12 digits), so the
     # steps of Radau 3 at 1e-5 fall elsewhere and the sampled peaks move
-    # by up to 5e-4 relative; the SAP plant's run is 10 x off in the peak
-    # acceleration (2.70 against 0.277 m/s^2 for the base's design), 26 %
-    # in the peak flow.
+    # by up to 5e-4 relative; the SAP plant's check of raise_hydraulic's
+    # winner at 2000 kg is 17 % off the minimal model's in the peak
+    # acceleration (0.348 against 0.299 m/s^2) and 2.3 % in the peak flow.
     from lift_drake.simulation import simulate
     from lift_drake.tuning import CANDIDATE_STEP_RATE, _quick
 
