@@ -17,6 +17,7 @@ import io
 import math
 import multiprocessing
 import os
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
@@ -775,16 +776,35 @@ PARENT_POLL = 0.2
 still there."""
 
 
+PR_SET_PDEATHSIG = 1
+"""Linux's prctl option: a signal the kernel sends this process when the
+thread that started it ends (prctl(2))."""
+
+
 def _watch_parent(parent: int) -> None:
     """Worker initializer: end this worker as soon as its parent is gone,
     however the parent died (SIGKILL included), so no worker outlives it.
-    Ctrl-C, which the terminal sends to the whole process group, is the
-    parent's to handle (it stops the workers): ignored here, so no worker
-    prints a traceback of its own."""
+    On Linux the kernel kills it (``PR_SET_PDEATHSIG``; the pools are
+    started and used by one thread); elsewhere a thread polls the
+    parent's id, which needs the interpreter's lock: a long call into
+    Drake that holds it (a chunk of simulation with no Python system in
+    the diagram) delays that check, and under a CPU load a worker
+    outlived its killed parent by more than 5 s. Ctrl-C, which the
+    terminal sends to the whole process group, is the parent's to handle
+    (it stops the workers): ignored here, so no worker prints a traceback
+    of its own."""
     import signal
     import threading
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != parent:             # gone before the line above
+        os._exit(1)
+
     def watch():
         while True:
             if os.getppid() != parent:
