@@ -62,15 +62,15 @@ def test_tuned_scenario_runs(example, tmp_path):
 
 
 def test_infeasible_specification_is_reported(tmp_path, capsys):
-    """The shipped too_fast, on 3 candidates instead of its 30: no design
-    moves 0.7 m in 1 s within 0.6 m/s^2 (2.2 s at least), so the motion
-    time binds from the first candidate on."""
+    """The shipped too_fast, on 5 candidates (the fewest allowed) instead
+    of its 30: no design moves 0.7 m in 1 s within 0.6 m/s^2 (2.2 s at
+    least), so the motion time binds from the first candidate on."""
     from lift_drake.paths import SCENARIO_DIR
 
     text = (SCENARIO_DIR / "specs" / "too_fast.yaml").read_text()
     assert "max_evaluations: 30" in text
     spec = tmp_path / "too_fast.yaml"
-    spec.write_text(text.replace("max_evaluations: 30", "max_evaluations: 3"))
+    spec.write_text(text.replace("max_evaluations: 30", "max_evaluations: 5"))
     status = main(["tune", str(spec), "--out", str(tmp_path / "out")])
     assert status == 1
     text = capsys.readouterr().out
