@@ -785,11 +785,12 @@ def _watch_parent(parent: int) -> None:
     """Worker initializer: end this worker as soon as its parent is gone,
     however the parent died (SIGKILL included), so no worker outlives it.
     On Linux the kernel kills it (``PR_SET_PDEATHSIG``; the pools are
-    started and used by one thread); elsewhere a thread polls the
-    parent's id, which needs the interpreter's lock: a long call into
-    Drake that holds it (a chunk of simulation with no Python system in
-    the diagram) delays that check, and under a CPU load a worker
-    outlived its killed parent by more than 5 s. Ctrl-C, which the
+    started and used by one thread); everywhere a thread also polls the
+    parent's id, the only check elsewhere. That thread needs the
+    interpreter's lock, which a long call into Drake may hold (a chunk of
+    simulation with no Python system in the diagram): under a CPU load,
+    with the thread alone, a worker outlived its killed parent by more
+    than 5 s. Ctrl-C, which the
     terminal sends to the whole process group, is the parent's to handle
     (it stops the workers): ignored here, so no worker prints a traceback
     of its own."""
