@@ -483,10 +483,13 @@ def _cmd_loads(args) -> None:
     from lift_drake.parameters import check_height
     from lift_drake.simulation import simulate
 
+    if not MODELS.get(args.model).gives_loads:
+        raise UserError(
+            f"--model {args.model!r} is invalid: it gives no joint forces; "
+            "use one of " + ", ".join(MODELS.names(
+                where=lambda model: model.gives_loads)))
     scenario = _scenario_from(args, record_loads=True)
     if scenario.mechanism is not None:
-        from lift_drake.errors import UserError
-
         raise UserError("lift-drake loads takes the paper's lift (the "
                         "scenario's lift parameters), not a mechanism file")
     lift = scenario.lift
@@ -656,10 +659,12 @@ def build_parser() -> argparse.ArgumentParser:
         "height range (eq. 39 held) and along the scenario's run")
     loads.add_argument("scenario", help="a named scenario or a scenario "
                        "YAML file (its lift, heights and run)")
-    loads.add_argument("--model", choices=MODELS.names(
-        where=lambda model: model.gives_loads),
-        default="redundant", help="the model of the run (default: "
-        "redundant, Section 5, whose multipliers give every joint)")
+    # Which models give joint forces is known once they are imported:
+    # _cmd_loads checks it, so that building the parser imports none.
+    loads.add_argument("--model", choices=MODELS_CHOICES,
+                       default="redundant", help="the model of the run, one "
+                       "that gives joint forces (default: redundant, "
+                       "Section 5, whose multipliers give every joint)")
     loads.add_argument("--heights", type=_finite_float, nargs="+",
                        help="static heights (m; default: --points from "
                        "h_0 to h_e)")

@@ -3,9 +3,14 @@ AutoDiffXd, symbolic Expression), for laws written once and used by
 LeafSystems, symbolic systems and numpy alike."""
 
 import contextlib
+import inspect
 import math
+import sys
 
 import pydrake.math
+import pydrake.common.cpp_template as _cpp_template
+import pydrake.systems.scalar_conversion as _scalar_conversion
+from pydrake.systems.scalar_conversion import TemplateSystem
 from pydrake.symbolic import (Expression, Formula, Variable, if_then_else,
                               max as sym_max, min as sym_min)
 
@@ -22,6 +27,30 @@ def clamp(x, low, high):
     if isinstance(x, Expression):
         return sym_min(sym_max(x, low), high)
     return min(max(x, low), high)
+
+
+def _module_from_stack(frame=2):
+    """pydrake's ``_get_module_from_stack`` (the module whose code is
+    ``frame`` calls up), read from the frame's globals instead of through
+    ``inspect.stack()``, which reads the source of every frame on the
+    stack and searched ``sys.modules`` for each: 0.1-0.2 s a call, six
+    calls a template system defined, 0.6 s of a command line's start
+    (measured with cProfile). The same module is returned; a frame whose
+    module is not in ``sys.modules`` is looked up as pydrake does."""
+    caller = sys._getframe(frame)
+    module = sys.modules.get(caller.f_globals.get("__name__"))
+    return module if module is not None else inspect.getmodule(caller)
+
+
+def template_system(name: str):
+    """``TemplateSystem.define(name)``, the decorator of a LeafSystem that
+    converts between float, AutoDiffXd and Expression, with pydrake's
+    stack walk replaced by ``_module_from_stack`` (in pydrake's two modules
+    that call it, once: it returns what theirs would)."""
+    for module in (_cpp_template, _scalar_conversion):
+        if hasattr(module, "_get_module_from_stack"):
+            module._get_module_from_stack = _module_from_stack
+    return TemplateSystem.define(name, scope=_module_from_stack(2))
 
 
 _PERIOD = [None]

@@ -173,6 +173,17 @@ def test_loads_command(tmp_path):
                  str(tmp_path)]) == 2
 
 
+def test_loads_on_a_model_without_joint_forces_is_refused(tmp_path, capsys):
+    from lift_drake.cli import main
+
+    assert main(["loads", "B1", "--model", "minimal", "--out",
+                 str(tmp_path / "out")]) == 2
+    assert capsys.readouterr().err.strip().splitlines()[-1] == (
+        "lift-drake: error: --model 'minimal' is invalid: it gives no joint "
+        "forces; use one of plant, redundant, continuous_plant")
+    assert not (tmp_path / "out").exists()
+
+
 TWINS = {"continuous_plant": (("E", "E'"), ("B", "B'")),
          "plant": (("O", "O'"), ("A", "A'"), ("A_guide", "A'_guide"),
                    ("B_guide", "B'_guide"))}

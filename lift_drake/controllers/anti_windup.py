@@ -17,14 +17,13 @@ the plant's are): no integrator runs between the plant's steps.
 import math
 
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.parameters import LiftParameterError
 from lift_drake.scalars import (SteppedOrContinuousState, discrete_period,
-                                value_of)
+                                template_system, value_of)
 
 
-@TemplateSystem.define("AntiWindupIntegrator_")
+@template_system("AntiWindupIntegrator_")
 def AntiWindupIntegrator_(T):
 
     class Impl(LeafSystem_[T], SteppedOrContinuousState):

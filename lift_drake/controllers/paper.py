@@ -41,7 +41,6 @@ from pydrake.systems.framework import (BasicVector_, Diagram, DiagramBuilder,
 from pydrake.systems.primitives import (Adder, MultilayerPerceptron,
                                         PerceptronActivationType,
                                         TrajectorySource)
-from pydrake.systems.scalar_conversion import TemplateSystem
 from pydrake.trajectories import PiecewisePolynomial
 
 from lift_drake.controllers import LiftController
@@ -49,7 +48,8 @@ from lift_drake.design import feedback_gains, final_force, initial_force
 from lift_drake.errors import check_choice
 from lift_drake.parameters import LiftParameters, check_nonnegative, \
     check_positive
-from lift_drake.scalars import laws_are_stateless, symbolic_function
+from lift_drake.scalars import (laws_are_stateless, symbolic_function,
+                                template_system)
 
 
 def smoothstep(tau):
@@ -113,7 +113,7 @@ class _ParameterizedBlock:
         return self._parameter_vector(context).CopyToVector()
 
 
-@TemplateSystem.define("SmoothstepFeedforward_")
+@template_system("SmoothstepFeedforward_")
 def SmoothstepFeedforward_(T):
 
     class Impl(LeafSystem_[T], _ParameterizedBlock):
@@ -141,7 +141,7 @@ def SmoothstepFeedforward_(T):
     return Impl
 
 
-@TemplateSystem.define("PdFeedback_")
+@template_system("PdFeedback_")
 def PdFeedback_(T):
 
     class Impl(LeafSystem_[T], _ParameterizedBlock):

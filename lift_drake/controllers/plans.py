@@ -21,11 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 from pydrake.trajectories import PiecewisePolynomial
 
 from lift_drake.errors import UserError
 from lift_drake.parameters import LiftParameters, check_positive
+from lift_drake.scalars import template_system
 
 
 def smoothstep_plan(h_0: float, h_e: float,
@@ -157,7 +157,7 @@ def _inverse_dynamics(p: LiftParameters, theta, theta_dot, theta_ddot,
         p, theta)[1]
 
 
-@TemplateSystem.define("PlanReference_")
+@template_system("PlanReference_")
 def PlanReference_(T):
 
     class Impl(LeafSystem_[T]):

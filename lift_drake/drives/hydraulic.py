@@ -82,13 +82,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.drives import LiftDrive, fault_times
 from lift_drake.errors import UserError, check_choice
 from lift_drake.parameters import check_nonnegative, check_positive
 from lift_drake.scalars import (SteppedOrContinuousState, clamp, select,
-                                smax, smin, spow, tanh, value_of)
+                                smax, smin, spow, tanh, template_system,
+                                value_of)
 
 P_REF = 1e7
 """Pa: the unit of the pressure states (the integrator's error control
@@ -755,7 +755,7 @@ def _values(vector) -> list:
     return vector.tolist()
 
 
-@TemplateSystem.define("HydraulicDrive_")
+@template_system("HydraulicDrive_")
 def HydraulicDrive_(T):
 
     class Impl(LeafSystem_[T], LiftDrive, SteppedOrContinuousState):

@@ -26,11 +26,11 @@ from dataclasses import dataclass
 
 from pydrake.math import exp as drake_exp
 from pydrake.systems.framework import BasicVector_, LeafSystem_
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.drives import LiftDrive
 from lift_drake.parameters import LiftParameterError, check_positive
-from lift_drake.scalars import SteppedOrContinuousState, clamp
+from lift_drake.scalars import (SteppedOrContinuousState, clamp,
+                                template_system)
 
 
 @dataclass
@@ -58,7 +58,7 @@ CONFIG = ServoConfig
 """The settings of the drive (``drives.DriveConfig``'s field ``servo``)."""
 
 
-@TemplateSystem.define("ServoModel_")
+@template_system("ServoModel_")
 def ServoModel_(T):
 
     class Impl(LeafSystem_[T], LiftDrive, SteppedOrContinuousState):

@@ -51,7 +51,6 @@ from pydrake.multibody.tree import BodyIndex, ForceElementIndex, \
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import (BasicVector_, Diagram, DiagramBuilder,
                                        EventStatus, LeafSystem_)
-from pydrake.systems.scalar_conversion import TemplateSystem
 
 from lift_drake.errors import UserError
 from lift_drake.linalg import (Band, lu_factor, lu_solve, partition,
@@ -59,6 +58,7 @@ from lift_drake.linalg import (Band, lu_factor, lu_solve, partition,
 from lift_drake.models.plant import (LOAD, LiftPlant, PlantOutputsModel,
                                      guide_friction, guide_velocity_indices)
 from lift_drake.parameters import LiftParameters
+from lift_drake.scalars import template_system
 from lift_drake.sdf_model import closures, lift_sdf_text, mount_damping
 from lift_drake.tree_kinematics import PointKinematics, moved_bodies, supports
 
@@ -641,7 +641,7 @@ class ClosedChain:
         return q, distances
 
 
-@TemplateSystem.define("ClosedChainSystem_")
+@template_system("ClosedChainSystem_")
 def ClosedChainSystem_(T):
 
     class Impl(LeafSystem_[T]):
