@@ -13,8 +13,8 @@ turned into a valve opening through the valve's own flow characteristic
 at the present pressure drop (the flow feedforward): raising, a = Q /
 (K_v dp / (dp^2 + p_l^2)^(1/4)) with dp = p_s - p_L; lowering a single-
 acting lift, a = |Q| / Q_lower (its pressure-compensated flow control);
-the spool's overlap is added, u = sign(Q) (o + (1 - o) a), clamped to
-[-1, 1].
+the spool's overlap is added, u = sign(Q) (o + (1 - o) a) (ramped
+through the dead band within 1 % of an opening), clamped to [-1, 1].
 
 The gains come from the drive and lift linearized at h_e
 (``drives.hydraulic.operating_point``: the hydraulic resonance omega_h
@@ -31,8 +31,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.symbolic import (Variable, abs as sabs, max as smax,
-                              min as smin, pow as spow, tanh)
+from pydrake.symbolic import (Variable, max as smax, min as smin,
+                              pow as spow, sqrt)
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, Multiplexer
 
@@ -92,6 +92,21 @@ def parameter_values(scenario) -> np.ndarray:
     return np.array([values[name] for name in PARAMETERS])
 
 
+FLOW_SMOOTHING = 1e-9
+"""m^3/s: the raising and lowering flows are the smooth positive parts
+(Q + sqrt(Q^2 + d^2) - d) / 2 of the flow the motion needs: 0 at Q = 0,
+within d / 2 = 5e-10 m^3/s of max(Q, 0) (3e-7 of B1_hydraulic's 1.6e-3
+m^3/s valve), the raising one less the lowering one exactly Q. The law
+then has a derivative at rest (Q = 0), where Drake's symbolic derivative
+of a max is NaN and ``Linearize`` of the loop failed (B1_hydraulic at any
+payload but 2000 kg, where round-off kept Q off 0)."""
+
+
+def _positive_part(flow):
+    return 0.5 * (flow + sqrt(flow * flow + FLOW_SMOOTHING**2)
+                  - FLOW_SMOOTHING)
+
+
 def valve_law():
     """(inputs, parameters, outputs) of the law: inputs [q_ref, q_ref',
     F_ff, q, q', p_s, p_L, p_A], the PARAMETERS; outputs [u, Q, x_ref]."""
@@ -108,16 +123,15 @@ def valve_law():
             - P["k_p"] * (p_a - p_ref))
     drop = smax(p_s - p_l, P["p_lam"])
     per_opening = P["K_v"] * drop / spow(drop * drop + P["p_lam"]**2, 0.25)
-    raising = smax(flow, 0.0) / per_opening
-    lowering = smax(-flow, 0.0) * (
+    raising = _positive_part(flow) / per_opening
+    lowering = _positive_part(-flow) * (
         P["single"] / P["lowering_flow"]
         + (1 - P["single"]) / per_opening)
     opening = raising - lowering
     # The overlap added, continuously: within 1 % of an opening the
-    # command ramps through the dead band.
-    ramp = smin(sabs(opening) / 0.01, 1.0)
-    u = tanh(opening / 1e-6) * (P["overlap"] * ramp
-                                + (1 - P["overlap"]) * sabs(opening))
+    # command ramps through the dead band (sign(a) min(|a| / 0.01, 1)).
+    u = (P["overlap"] * smin(smax(opening / 0.01, -1.0), 1.0)
+         + (1 - P["overlap"]) * opening)
     u = smin(smax(u, -1.0), 1.0)
     inputs = [q_ref, dq_ref, force, q, dq, p_s, p_l, p_a]
     return inputs, params, [u, flow, x_ref]
