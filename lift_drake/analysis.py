@@ -42,6 +42,7 @@ from pydrake.systems.primitives import Linearize
 
 from lift_drake.drives import DRIVES
 from lift_drake.errors import UserError
+from lift_drake.models import LIFT_STATE_NAMES
 
 FREQUENCIES = np.logspace(-3, 5, 3201)
 """rad/s: the grid on which crossings are located (then refined)."""
@@ -75,6 +76,32 @@ class StateSpace:
                 out[k] = self.C @ np.linalg.solve(
                     1j * w * np.eye(n) - self.A, self.B) + self.D
         return out
+
+
+ALONG_POINTS = 24
+"""Instants of the motion at which ``modes_along_run`` freezes the loop."""
+
+
+@dataclass
+class FrozenModes:
+    """The closed loop linearized about its state at one instant of a run
+    (``modes_along_run``)."""
+
+    time: float
+    """s."""
+    height: float
+    """m: the platform's height h there."""
+    growth: float
+    """1/s: the largest real part of its poles."""
+    grows: bool
+    """``growth`` is more than 1 / the run's duration: a mode that grows
+    e-fold within the run. A slower one is a drift, not a ringing: at the
+    end of B1_hydraulic's raise, its valve entering the dead band, a real
+    pole sits at +8e-6 1/s."""
+    frequency: float
+    """Hz of the least damped oscillatory mode (nan: none)."""
+    damping_ratio: float
+    """Its damping ratio (negative: it grows about this state)."""
 
 
 @dataclass
@@ -112,6 +139,26 @@ class LoopAnalysis:
     centred within its overlap, where a small command passes no flow. The
     loop then has no margins; its poles are those of the plant and the
     controller apart."""
+    along_run: list = field(default_factory=list)
+    """``FrozenModes`` at the instants of the motion ``modes_along_run``
+    keeps, up to the first that grows (empty: not computed): where the
+    loop, frozen about the run's
+    state, is least damped. At rest a centred valve opens the loop;
+    moving, its flow gain closes it, and a design made at h_e can ring
+    lower in the stroke."""
+    along_left_out: int = 0
+    """Instants of ``ALONG_POINTS`` left out: the command in the drive's
+    dead band."""
+
+    @property
+    def least_damped(self) -> "FrozenModes | None":
+        """The instant of ``along_run`` with the least damped mode (an
+        unstable one first)."""
+        if not self.along_run:
+            return None
+        return min(self.along_run, key=lambda m: (
+            not m.grows, m.damping_ratio if math.isfinite(m.damping_ratio)
+            else math.inf))
 
     @property
     def stable(self) -> bool:
@@ -130,6 +177,10 @@ class LoopAnalysis:
         data["stable"] = self.stable
         data["oscillations"] = [{"frequency": f, "damping_ratio": zeta}
                                 for f, zeta in self.oscillations()]
+        data["along_run"] = [
+            {k: (None if isinstance(v, float) and not math.isfinite(v)
+                 else v) for k, v in asdict(m).items()}
+            for m in self.along_run]
         return {k: (None if isinstance(v, float) and not math.isfinite(v)
                     else v) for k, v in data.items()}
 
@@ -175,7 +226,43 @@ class LoopAnalysis:
             lines.append("  oscillatory modes: " + ", ".join(
                 f"{f:.4g} Hz (damping ratio {zeta:.3g})"
                 for f, zeta in modes))
+        worst = self.least_damped
+        if worst is not None:
+            where = f"at t = {worst.time:.3g} s, h = {worst.height:.4g} m"
+            mode = ("no oscillatory mode" if not math.isfinite(
+                worst.frequency) else f"{worst.frequency:.4g} Hz, damping "
+                f"ratio {worst.damping_ratio:.3g}")
+            left_out = (f", {self.along_left_out} left out: the command "
+                        "in the drive's dead band"
+                        if self.along_left_out else "")
+            lines.append(
+                f"  along the run (frozen at {len(self.along_run)} instants "
+                f"of the motion{left_out}): least damped {where}: {mode}"
+                + (f": the loop grows there ({worst.growth:+.3g} 1/s; "
+                   "the motion after it is not analysed)"
+                   if worst.grows else ""))
         return "\n".join(lines)
+
+    def warnings(self) -> list[str]:
+        """What a designer must see: the loop unstable at rest, or growing
+        about some state of its run."""
+        out = []
+        if not self.stable:
+            out.append(f"{self.scenario}: the closed loop is unstable at "
+                       "rest at h_e")
+        worst = self.least_damped
+        if worst is not None and worst.grows:
+            mode = (f"a {worst.frequency:.4g} Hz mode of damping ratio "
+                    f"{worst.damping_ratio:.3g}"
+                    if math.isfinite(worst.damping_ratio)
+                    and worst.damping_ratio < 0 else
+                    f"a pole at {worst.growth:+.3g} 1/s")
+            out.append(
+                f"{self.scenario}: the loop frozen about its run's state at "
+                f"t = {worst.time:.3g} s (h = {worst.height:.4g} m) has "
+                f"{mode}: expect it to ring or drift there (lower the "
+                "controller's gains or its damping target; docs/drives.md)")
+        return out
 
 
 def _db(factor: float) -> float:
@@ -284,9 +371,11 @@ def _sides(scenario):
     return controller_side, controller, plant_side, model, drive
 
 
-def analyze_loop(scenario) -> LoopAnalysis:
+def analyze_loop(scenario, along_run: bool = True) -> LoopAnalysis:
     """The closed loop of ``scenario`` linearized at rest at h_e after its
-    reference has stopped (see the module docstring)."""
+    reference has stopped (see the module docstring) and, with
+    ``along_run``, frozen about its run's state through the motion
+    (``modes_along_run``)."""
     from lift_drake.design import equilibrium_force_at_height
     from lift_drake.diagram import build_diagram
 
@@ -340,6 +429,9 @@ def analyze_loop(scenario) -> LoopAnalysis:
         output_port_index=OutputPortSelection.kNoOutput).A()
     poles, decoupled = _seen_poles(whole)
 
+    along, left_out = (modes_along_run(scenario, built, t_op - 1.0)
+                       if along_run else ([], 0))
+
     loop_open = not np.any(_loop(plant, control, FREQUENCIES))
     low, high = ((math.nan, math.nan) if loop_open
                  else _gain_margins(plant, control))
@@ -353,7 +445,67 @@ def analyze_loop(scenario) -> LoopAnalysis:
         crossover_frequency=crossover,
         delay_margin=(math.radians(margin) / crossover
                       if math.isfinite(margin) and margin > 0 else math.nan),
-        plant=plant, controller_side=control, loop_open=loop_open)
+        plant=plant, controller_side=control, loop_open=loop_open,
+        along_run=along, along_left_out=left_out)
+
+
+def modes_along_run(scenario, built, reference_end: float,
+                    points: int = ALONG_POINTS) -> tuple[list, int]:
+    """The closed loop ``built`` (``build_diagram(scenario)``) run as
+    ``simulate`` runs it and, at ``points`` instants evenly spread over the
+    motion (0, ``reference_end``], linearized about its state there by
+    Drake's ``Linearize`` with time frozen: the least damped oscillatory
+    mode and the fastest growth of each (``FrozenModes``), up to the
+    first that grows (the run rings from there, and a ringing run is slow
+    to integrate: 43,000 steps instead of 900 below), and how many
+    instants were left out because the drive's command lay in its dead
+    band (``LiftDrive.dead_band``: the spool within its overlap, which the
+    valve controller's command ramps through at a slope of overlap / 0.01,
+    5 for B1_hydraulic against 0.95 outside: a gain the loop sees only
+    while passing through; at t = 0.32 s of the run for 0.2 below, the
+    only instant that grew, 91 1/s, before it was left out).
+
+    A frozen linearization of a moving, time-varying loop is a guide, not
+    a proof: it shows a mode that grows about the states the run passes
+    through. On B1_hydraulic, empty, on the minimal model
+    (tests/test_analysis.py): the valve controller designed for a damping
+    ratio of 0.1 or 0.2 grows at no instant and its run peaks at 0.51 or
+    0.76 m/s^2; for 0.5 it grows at most instants (35-42 Hz, damping
+    ratios to -0.49) and its run rings (30 m/s^2, 43,000 steps).
+    """
+    from lift_drake.simulation import make_simulator
+
+    context = built.create_context(scenario)
+    simulator = make_simulator(built, context, scenario)
+    simulator.Initialize()
+    band = DRIVES.get(scenario.drive.type).dead_band(scenario)
+    drive_context = built.drive.GetMyContextFromRoot(context)
+    modes, left_out = [], 0
+    for t in np.linspace(0.0, reference_end, points + 1)[1:]:
+        simulator.AdvanceTo(float(t))
+        if band > 0 and abs(built.drive.GetInputPort("command").Eval(
+                drive_context)[0]) <= band:
+            left_out += 1
+            continue
+        A = np.array(Linearize(
+            built.diagram, context,
+            input_port_index=InputPortSelection.kNoInput,
+            output_port_index=OutputPortSelection.kNoOutput,
+            equilibrium_check_tolerance=math.inf).A())    # no rest here
+        poles, _ = _seen_poles(A)
+        pairs = [(-p.real / abs(p), abs(p) / (2 * math.pi))
+                 for p in poles if p.imag > 1e-9]
+        zeta, frequency = min(pairs) if pairs else (math.nan, math.nan)
+        state = built.model.GetOutputPort("lift_state").Eval(
+            built.model.GetMyContextFromRoot(context))
+        growth = float(poles.real.max()) if poles.size else -math.inf
+        modes.append(FrozenModes(
+            time=float(t), height=float(state[LIFT_STATE_NAMES.index("h")]),
+            growth=growth, grows=growth > 1.0 / scenario.duration,
+            frequency=frequency, damping_ratio=zeta))
+        if modes[-1].grows:
+            break           # its run rings from here on, slowly to follow
+    return modes, left_out
 
 
 POLE_ROUNDOFF = 1e-9

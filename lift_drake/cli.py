@@ -439,6 +439,8 @@ def _cmd_analyze(args) -> None:
         print(analysis.to_text())
         for path in write_analysis(analysis, args.out):
             print(f"wrote {path}")
+    for warning in analysis.warnings():
+        _warn(warning)
 
 
 def _cmd_tune(args) -> int:

@@ -585,6 +585,20 @@ class _Watch:
         return None
 
 
+def make_simulator(lift_diagram: LiftDiagram, context,
+                   scenario: Scenario) -> Simulator:
+    """Drake's Simulator of ``lift_diagram`` from ``context`` as
+    ``simulate`` runs it: the scenario's simulator settings when there are
+    continuous states (the continuous models, a discrete plant's actuator
+    lag), the step bounded by ``stable_step``."""
+    simulator = Simulator(lift_diagram.diagram, context)
+    if context.num_continuous_states() > 0:
+        ApplySimulatorConfig(scenario.simulator, simulator)
+        simulator.get_mutable_integrator().set_maximum_step_size(
+            min(scenario.simulator.max_step_size, stable_step(scenario)))
+    return simulator
+
+
 def simulate(scenario: Scenario, meshcat=None,
              lift_diagram: LiftDiagram | None = None,
              max_wall: float | None = None, progress=None,
@@ -623,16 +637,9 @@ def simulate(scenario: Scenario, meshcat=None,
         lift_diagram = lift_diagram or build_diagram(scenario, meshcat)
         build_time = time.perf_counter() - start if built_here else 0.0
         context = lift_diagram.create_context(scenario)
-        simulator = Simulator(lift_diagram.diagram, context)
+        simulator = make_simulator(lift_diagram, context, scenario)
         continuous = not lift_diagram.is_discrete
-        integrated = context.num_continuous_states() > 0
-        if integrated:
-            # The continuous models, and a discrete plant's actuator lag.
-            ApplySimulatorConfig(scenario.simulator, simulator)
-        integrator = simulator.get_mutable_integrator()   # after: replaced
-        if integrated:
-            integrator.set_maximum_step_size(
-                min(scenario.simulator.max_step_size, stable_step(scenario)))
+        integrator = simulator.get_mutable_integrator()
         watch = _Watch(lift_diagram, scenario, max_wall, progress,
                        max_step_rate, integrator)
         events = []          # RunResult.events, in the order they happen

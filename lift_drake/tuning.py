@@ -660,7 +660,7 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
         ideal = scenario.replace(model="minimal")
         if not valve:
             ideal.drive.type = "force"
-        loop = analyze_loop(ideal)
+        loop = analyze_loop(ideal, along_run=False)
         result.linear = {"phase_margin": loop.phase_margin,
                          "gain_margin_low": loop.gain_margin_low,
                          "delay_margin": loop.delay_margin,

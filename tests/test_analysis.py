@@ -134,3 +134,44 @@ def test_a_pole_on_the_axis_to_round_off_is_not_unstable():
     assert not stable_poles([-1e3, 2e-6])          # 2e-9 of 1e3
     assert not stable_poles([-1.0, 1e-8 + 1j])      # on a unit scale: 1e-9
     assert stable_poles([])
+
+
+@pytest.mark.parametrize("damping_ratio, rings", [(0.1, False), (0.5, True)])
+def test_the_loop_frozen_along_the_run_predicts_its_ringing(damping_ratio,
+                                                            rings):
+    """B1_hydraulic empty on the minimal model: its valve controller,
+    designed at h_e for a damping ratio of 0.5, rings early in the raise,
+    where the chamber is small and the mass at the rod large; at 0.1 (the
+    shipped design) it does not. The loop frozen about the run's state
+    must say so, and the run must show it: a quiet one peaks below 1
+    m/s^2 (0.51 measured, the plan's 0.2 m/s^2 and the valve's start), a
+    ringing one takes more than the tuner's 1,000 steps a simulated second
+    (at t = 0.25 s; the quiet one takes 463 for its 10 s)."""
+    from lift_drake.errors import RunError
+    from lift_drake.metrics import peak_acceleration
+    from lift_drake.simulation import simulate
+    from lift_drake.tuning import CANDIDATE_STEP_RATE
+
+    scenario = load_scenario("B1_hydraulic").replace(model="minimal")
+    scenario.lift.inertia.load_mass = 0.0
+    scenario.valve_tracking.damping_ratio = damping_ratio
+    loop = analyze_loop(scenario)
+    assert len(loop.along_run) + loop.along_left_out <= 24
+    worst = loop.least_damped
+    if rings:
+        assert worst is loop.along_run[-1] and worst.grows
+        assert not any(m.grows for m in loop.along_run[:-1])
+        assert worst.damping_ratio < 0
+        assert "expect it to ring" in loop.warnings()[0]
+        assert "the loop grows there" in loop.to_text()
+        with pytest.raises(RunError, match="more than its budget"):
+            simulate(scenario, max_step_rate=CANDIDATE_STEP_RATE)
+    else:
+        assert len(loop.along_run) + loop.along_left_out == 24
+        assert not any(m.grows for m in loop.along_run)
+        assert worst.damping_ratio > 0
+        assert loop.warnings() == []
+        run = simulate(scenario, max_step_rate=CANDIDATE_STEP_RATE)
+        assert peak_acceleration(run.time, run["h_dot"]) < 1.0
+    summary = loop.summary()["along_run"]
+    assert [m["time"] for m in summary] == [m.time for m in loop.along_run]

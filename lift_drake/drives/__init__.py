@@ -144,6 +144,13 @@ class LiftDrive:
         return force if cls.command_for(scenario) == "force" else 0.0
 
     @classmethod
+    def dead_band(cls, scenario) -> float:
+        """The commands of magnitude up to this move nothing (a valve's
+        spool within its overlap); 0: none. ``analysis.modes_along_run``
+        leaves out the instants whose command lies there."""
+        return 0.0
+
+    @classmethod
     def operating_problem(cls, scenario, force: float) -> str:
         """Why the drive cannot hold ``force`` at rest as a linearization's
         operating point ('' if it can)."""

@@ -935,6 +935,10 @@ def HydraulicDrive_(T):
             return sizing(scenario, height, force)
 
         @classmethod
+        def dead_band(cls, scenario) -> float:
+            return scenario.drive.hydraulic.valve.overlap
+
+        @classmethod
         def force_axis(cls, scenario):
             area = scenario.drive.hydraulic.cylinder.area_a
             return (f"chamber pressure, {1e3 * scenario.drive.hydraulic.cylinder.bore:g} mm bore (MPa)",
