@@ -11,14 +11,28 @@ SHARED_GROUPS = {"test_campaign": "campaign", "test_report": "campaign"}
 one worker: with pytest-xdist each worker computes its own."""
 
 
+LONGEST_FIRST = ("test_drive_contract", "test_tuning", "campaign",
+                 "test_stages_3d", "test_runs", "test_loads")
+"""The groups that take longest (160, 120, 60, 60, 55 and 45 s of one
+core in a run of 1060 s), handed out first: pytest-xdist gives the
+workers groups in the order of the tests, and a long one started last
+leaves the other cores idle until it ends. Only the order changes."""
+
+
+def _group(item) -> str:
+    module = item.module.__name__.rsplit(".", 1)[-1]
+    return SHARED_GROUPS.get(module, module)
+
+
 def pytest_collection_modifyitems(config, items):
     """A pytest-xdist group per test module (``--dist loadgroup``): a
     module's fixtures are computed once, in the worker that runs it, and
-    the modules of ``SHARED_GROUPS`` share one worker."""
+    the modules of ``SHARED_GROUPS`` share one worker; the groups of
+    ``LONGEST_FIRST`` come first, each in its own order."""
+    rank = {group: k for k, group in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(_group(item), len(rank)))
     for item in items:
-        module = item.module.__name__.rsplit(".", 1)[-1]
-        item.add_marker(pytest.mark.xdist_group(
-            SHARED_GROUPS.get(module, module)))
+        item.add_marker(pytest.mark.xdist_group(_group(item)))
 
 
 @pytest.fixture
