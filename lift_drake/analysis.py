@@ -142,18 +142,17 @@ class LoopAnalysis:
     along_run: list = field(default_factory=list)
     """``FrozenModes`` at the instants of the motion ``modes_along_run``
     keeps, up to the first that grows (empty: not computed): where the
-    loop, frozen about the run's
-    state, is least damped. At rest a centred valve opens the loop;
-    moving, its flow gain closes it, and a design made at h_e can ring
-    lower in the stroke."""
+    loop, frozen about the run's state, is least damped. At rest a centred
+    valve opens the loop; moving, its flow gain closes it, and a design
+    made at h_e can ring lower in the stroke."""
     along_left_out: int = 0
     """Instants of ``ALONG_POINTS`` left out: the command in the drive's
     dead band."""
 
     @property
     def least_damped(self) -> "FrozenModes | None":
-        """The instant of ``along_run`` with the least damped mode (an
-        unstable one first)."""
+        """The instant of ``along_run`` with the least damped mode (one
+        that grows first)."""
         if not self.along_run:
             return None
         return min(self.along_run, key=lambda m: (
@@ -177,12 +176,9 @@ class LoopAnalysis:
         data["stable"] = self.stable
         data["oscillations"] = [{"frequency": f, "damping_ratio": zeta}
                                 for f, zeta in self.oscillations()]
-        data["along_run"] = [
-            {k: (None if isinstance(v, float) and not math.isfinite(v)
-                 else v) for k, v in asdict(m).items()}
-            for m in self.along_run]
-        return {k: (None if isinstance(v, float) and not math.isfinite(v)
-                    else v) for k, v in data.items()}
+        data["along_run"] = [_json_numbers(asdict(m))
+                             for m in self.along_run]
+        return _json_numbers(data)
 
     def oscillations(self) -> list[tuple[float, float]]:
         """(frequency Hz, damping ratio) of each oscillatory mode (a pole
@@ -263,6 +259,12 @@ class LoopAnalysis:
                 f"{mode}: expect it to ring or drift there (lower the "
                 "controller's gains or its damping target; docs/drives.md)")
         return out
+
+
+def _json_numbers(data: dict) -> dict:
+    """``data`` with its non-finite floats as None (JSON has no nan)."""
+    return {k: (None if isinstance(v, float) and not math.isfinite(v)
+                else v) for k, v in data.items()}
 
 
 def _db(factor: float) -> float:
@@ -457,7 +459,7 @@ def modes_along_run(scenario, built, reference_end: float,
     Drake's ``Linearize`` with time frozen: the least damped oscillatory
     mode and the fastest growth of each (``FrozenModes``), up to the
     first that grows (the run rings from there, and a ringing run is slow
-    to integrate: 43,000 steps instead of 900 below), and how many
+    to integrate: 42,945 steps instead of 943 below), and how many
     instants were left out because the drive's command lay in its dead
     band (``LiftDrive.dead_band``: the spool within its overlap, which the
     valve controller's command ramps through at a slope of overlap / 0.01,
@@ -470,8 +472,9 @@ def modes_along_run(scenario, built, reference_end: float,
     through. On B1_hydraulic, empty, on the minimal model
     (tests/test_analysis.py): the valve controller designed for a damping
     ratio of 0.1 or 0.2 grows at no instant and its run peaks at 0.51 or
-    0.76 m/s^2; for 0.5 it grows at most instants (35-42 Hz, damping
-    ratios to -0.49) and its run rings (30 m/s^2, 43,000 steps).
+    0.76 m/s^2; for 0.5 it grows at the first (t = 0.32 s: 42 Hz, damping
+    ratio -0.10; 13 of the 24, analysed to the end) and its run rings
+    (30.5 m/s^2, 42,945 steps).
     """
     from lift_drake.simulation import make_simulator
 
