@@ -148,6 +148,9 @@ class LoopAnalysis:
     along_left_out: int = 0
     """Instants of ``ALONG_POINTS`` left out: the command in the drive's
     dead band."""
+    along_failure: str = ""
+    """Why the run stopped before the motion's end (Drake's integrator
+    failed), '' if it did not."""
 
     @property
     def least_damped(self) -> "FrozenModes | None":
@@ -246,6 +249,9 @@ class LoopAnalysis:
         if not self.stable:
             out.append(f"{self.scenario}: the closed loop is unstable at "
                        "rest at h_e")
+        if self.along_failure:
+            out.append(f"{self.scenario}: the run stopped before the end of "
+                       f"its motion: {self.along_failure}")
         worst = self.least_damped
         if worst is not None and worst.grows:
             mode = (f"a {worst.frequency:.4g} Hz mode of damping ratio "
@@ -431,8 +437,9 @@ def analyze_loop(scenario, along_run: bool = True) -> LoopAnalysis:
         output_port_index=OutputPortSelection.kNoOutput).A()
     poles, decoupled = _seen_poles(whole)
 
-    along, left_out = (modes_along_run(scenario, built, t_op - 1.0)
-                       if along_run else ([], 0))
+    along, left_out, failure = (
+        modes_along_run(scenario, built, t_op - 1.0) if along_run
+        else ([], 0, ""))
 
     loop_open = not np.any(_loop(plant, control, FREQUENCIES))
     low, high = ((math.nan, math.nan) if loop_open
@@ -448,24 +455,30 @@ def analyze_loop(scenario, along_run: bool = True) -> LoopAnalysis:
         delay_margin=(math.radians(margin) / crossover
                       if math.isfinite(margin) and margin > 0 else math.nan),
         plant=plant, controller_side=control, loop_open=loop_open,
-        along_run=along, along_left_out=left_out)
+        along_run=along, along_left_out=left_out, along_failure=failure)
 
 
 def modes_along_run(scenario, built, reference_end: float,
-                    points: int = ALONG_POINTS) -> tuple[list, int]:
+                    points: int = ALONG_POINTS) -> tuple[list, int, str]:
     """The closed loop ``built`` (``build_diagram(scenario)``) run as
     ``simulate`` runs it and, at ``points`` instants evenly spread over the
     motion (0, ``reference_end``], linearized about its state there by
-    Drake's ``Linearize`` with time frozen: the least damped oscillatory
-    mode and the fastest growth of each (``FrozenModes``), up to the
-    first that grows (the run rings from there, and a ringing run is slow
-    to integrate: 42,945 steps instead of 943 below), and how many
-    instants were left out because the drive's command lay in its dead
-    band (``LiftDrive.dead_band``: the spool within its overlap, which the
-    valve controller's command ramps through at a slope of overlap / 0.01,
-    5 for B1_hydraulic against 0.95 outside: a gain the loop sees only
-    while passing through; at t = 0.32 s of the run for 0.2 below, the
-    only instant that grew, 91 1/s, before it was left out).
+    Drake's ``Linearize`` with time frozen. Returns:
+
+    * the least damped oscillatory mode and the fastest growth of each
+      instant (``FrozenModes``), up to the first that grows (the run rings
+      from there, and a ringing run is slow to integrate: 42,945 steps
+      instead of 943 below);
+    * how many instants were left out because the drive's command lay in
+      its dead band (``LiftDrive.dead_band``: the spool within its
+      overlap, which the valve controller's command ramps through at a
+      slope of overlap / 0.01, 5 for B1_hydraulic against 0.95 outside, a
+      gain the loop sees only while passing through; at t = 0.32 s of the
+      run for 0.2 below, the only instant that grew, 91 1/s, before it was
+      left out);
+    * why the run stopped before the motion's end ('' if it did not):
+      Drake's integrator failing ends the analysis there, as ``simulate``
+      reports it, not with a traceback.
 
     A frozen linearization of a moving, time-varying loop is a guide, not
     a proof: it shows a mode that grows about the states the run passes
@@ -485,7 +498,14 @@ def modes_along_run(scenario, built, reference_end: float,
     drive_context = built.drive.GetMyContextFromRoot(context)
     modes, left_out = [], 0
     for t in np.linspace(0.0, reference_end, points + 1)[1:]:
-        simulator.AdvanceTo(float(t))
+        try:
+            simulator.AdvanceTo(float(t))
+        except (RuntimeError, SystemExit) as e:
+            # As simulate() reports it: Drake's solvers fail a step so.
+            lines = str(e).strip().splitlines() or [type(e).__name__]
+            return modes, left_out, (
+                f"t = {context.get_time():.4f} s: Drake's solver failed: "
+                f"{lines[0][:300]}")
         if band > 0 and abs(built.drive.GetInputPort("command").Eval(
                 drive_context)[0]) <= band:
             left_out += 1
@@ -508,7 +528,7 @@ def modes_along_run(scenario, built, reference_end: float,
             frequency=frequency, damping_ratio=zeta))
         if modes[-1].grows:
             break           # its run rings from here on, slowly to follow
-    return modes, left_out
+    return modes, left_out, ""
 
 
 POLE_ROUNDOFF = 1e-9

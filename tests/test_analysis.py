@@ -175,3 +175,35 @@ def test_the_loop_frozen_along_the_run_predicts_its_ringing(damping_ratio,
         assert peak_acceleration(run.time, run["h_dot"]) < 1.0
     summary = loop.summary()["along_run"]
     assert [m["time"] for m in summary] == [m.time for m in loop.along_run]
+
+
+def test_a_run_that_fails_ends_the_frozen_analysis_in_one_line(monkeypatch):
+    """Drake's integrator failing on the way (as a diverging loop can) ends
+    the analysis along the run there, reported as simulate() reports it,
+    instead of a traceback out of Drake."""
+    import lift_drake.simulation as simulation
+
+    real = simulation.make_simulator
+
+    def failing(*args):
+        simulator = real(*args)
+
+        class Failing:
+            def Initialize(self):
+                simulator.Initialize()
+
+            def AdvanceTo(self, t):
+                if t > 1.0:
+                    raise RuntimeError("Error control wants to select step "
+                                       "smaller than minimum allowed\nmore")
+                simulator.AdvanceTo(t)
+        return Failing()
+
+    monkeypatch.setattr(simulation, "make_simulator", failing)
+    loop = analyze_loop(load_scenario("A1"))
+    assert loop.along_run and all(m.time <= 1.0 for m in loop.along_run)
+    assert loop.along_failure.endswith(
+        "Drake's solver failed: Error control wants to select step smaller "
+        "than minimum allowed")
+    assert any("stopped before the end of its motion" in w
+               for w in loop.warnings())
