@@ -262,8 +262,8 @@ class LoopAnalysis:
             out.append(
                 f"{self.scenario}: the loop frozen about its run's state at "
                 f"t = {worst.time:.3g} s (h = {worst.height:.4g} m) has "
-                f"{mode}: expect it to ring or drift there (lower the "
-                "controller's gains or its damping target; docs/drives.md)")
+                f"{mode}: expect it to ring or drift there (the design "
+                "made at h_e does not hold there; docs/guide/analyze.md)")
         return out
 
 

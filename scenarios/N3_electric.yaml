@@ -7,11 +7,17 @@
 # screw's 0.40 m stroke lifts it
 # 2.1 m), so the plan asks for 0.18 m/s. The speed controller commands
 # the motor's speed loop; the holding brake engages while the command is
-# zero.
+# zero. Its position gain is a quarter of the default (a tenth of the
+# speed loop's bandwidth at h_e, 27.7 1/s), with which the lift rang at
+# 8 Hz from t = 0.5 s, peaks of 8.6 m/s^2 on the minimal model:
+# `lift-drake analyze N3_electric --model minimal` finds the 7.9 Hz mode
+# growing there (docs/guide/analyze.md); at 6.9 1/s it does not, and the
+# run peaks at 0.24 m/s^2.
 name: N3_electric
 description: "Three stages, electric ball screw, 3D plant"
 model: plant
 controller: speed_tracking
+speed_tracking: {position_gain: 6.9}
 duration: 14.0
 simulator: {integration_scheme: runge_kutta5, accuracy: 1.0e-6,
             max_step_size: 0.05}
