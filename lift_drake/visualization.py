@@ -9,6 +9,9 @@ run's platform height h(t); so a meshcat recording
 cylinders has them drawn between their pins (``CylinderDrawing``).
 """
 
+import gc
+import threading
+
 import numpy as np
 from pydrake.geometry import (Cylinder, MeshcatVisualizer,
                               MeshcatVisualizerParams, Rgba)
@@ -18,21 +21,47 @@ from pydrake.systems.framework import DiagramBuilder
 from lift_drake.models.plant import AddLiftPlant
 
 
+_KEPT: list = []
+"""(thread, Meshcat) for each Meshcat ``quiet_meshcat`` made, kept until
+its next call in that thread or the process's end. Drake aborts the
+process when a Meshcat is destroyed in another thread than its own
+(meshcat.cc: ``IsThread(main_thread_id_)``), and the diagrams that hold
+one are reference cycles, freed by the garbage collector in whichever
+thread it runs: once, in a test worker, Dask's event-loop thread, which
+killed the worker."""
+
+
+def _release_kept() -> None:
+    """Frees the Meshcats this thread made before: first the cycles that
+    hold them, collected here, then the last references."""
+    mine = [k for k, (thread, _) in enumerate(_KEPT)
+            if thread is threading.current_thread()]
+    if not mine:
+        return
+    gc.collect()
+    for k in reversed(mine):
+        del _KEPT[k]
+
+
 def quiet_meshcat():
     """A new Meshcat server, without Drake's "listening at" log line (its
     URL dies with the process; the command line prints it when it is of
-    use, for --meshcat)."""
+    use, for --meshcat). It lives until the next call in this thread
+    (``_KEPT``)."""
     import logging
 
     from pydrake.geometry import Meshcat
 
+    _release_kept()
     logger = logging.getLogger("drake")
     level = logger.level
     logger.setLevel(logging.WARNING)
     try:
-        return Meshcat()
+        meshcat = Meshcat()
     finally:
         logger.setLevel(level)
+    _KEPT.append((threading.current_thread(), meshcat))
+    return meshcat
 
 
 CAMERA_FIELD_OF_VIEW = 75.0

@@ -85,3 +85,29 @@ def test_the_cylinders_are_drawn_between_their_pins():
     # A roller lift has none.
     roller = AddLiftPlant(DiagramBuilder(), load_scenario("B1").lift)
     assert CylinderDrawing(SceneProbe(), roller).cylinders == []
+
+
+def test_a_meshcat_freed_by_another_threads_collector_does_not_abort():
+    """Drake aborts the process when a Meshcat is destroyed in another
+    thread than its own, and the cycles that hold one are freed by the
+    garbage collector in whichever thread runs it (once, Dask's event
+    loop in a test worker). quiet_meshcat keeps each until its next call
+    in its own thread. In a subprocess: without that, it aborts."""
+    import subprocess
+    import sys
+
+    code = "\n".join([
+        "import gc, threading",
+        "from lift_drake.visualization import quiet_meshcat",
+        "class Cycle: pass",
+        "cycle = Cycle(); cycle.itself = cycle; cycle.meshcat = quiet_meshcat()",
+        "del cycle",
+        "collector = threading.Thread(target=gc.collect)",
+        "collector.start(); collector.join()",
+        "quiet_meshcat()   # frees the first, in this thread",
+        "print('survived')",
+    ])
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-500:]
+    assert done.stdout.strip() == "survived"
