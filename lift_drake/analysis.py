@@ -186,10 +186,7 @@ class LoopAnalysis:
     def oscillations(self) -> list[tuple[float, float]]:
         """(frequency Hz, damping ratio) of each oscillatory mode (a pole
         pair), slowest first: a hydraulic drive's oil spring shows here."""
-        pairs = sorted({(abs(p), -p.real / abs(p)) for p in self.poles
-                        if p.imag > 1e-9})
-        return [(magnitude / (2 * math.pi), zeta)
-                for magnitude, zeta in pairs]
+        return oscillations(self.poles)
 
     def to_text(self) -> str:
         poles = ", ".join(f"{p.real:.4g}" if abs(p.imag) < 1e-9 else
@@ -265,6 +262,14 @@ class LoopAnalysis:
                 f"{mode}: expect it to ring or drift there (the design "
                 "made at h_e does not hold there; docs/guide/analyze.md)")
         return out
+
+
+def oscillations(poles) -> list[tuple[float, float]]:
+    """(frequency Hz, damping ratio) of each oscillatory mode (a pole pair
+    of ``poles``), slowest first."""
+    pairs = sorted({(abs(p), -p.real / abs(p)) for p in poles
+                    if p.imag > 1e-9})
+    return [(magnitude / (2 * math.pi), zeta) for magnitude, zeta in pairs]
 
 
 def _json_numbers(data: dict) -> dict:
@@ -489,7 +494,7 @@ def modes_along_run(scenario, built, reference_end: float,
     ratio -0.10; 13 of the 24, analysed to the end) and its run rings
     (30.5 m/s^2, 42,945 steps).
     """
-    from lift_drake.simulation import make_simulator
+    from lift_drake.simulation import make_simulator, solver_failure
 
     context = built.create_context(scenario)
     simulator = make_simulator(built, context, scenario)
@@ -502,10 +507,7 @@ def modes_along_run(scenario, built, reference_end: float,
             simulator.AdvanceTo(float(t))
         except (RuntimeError, SystemExit) as e:
             # As simulate() reports it: Drake's solvers fail a step so.
-            lines = str(e).strip().splitlines() or [type(e).__name__]
-            return modes, left_out, (
-                f"t = {context.get_time():.4f} s: Drake's solver failed: "
-                f"{lines[0][:300]}")
+            return modes, left_out, solver_failure(context, e)
         if band > 0 and abs(built.drive.GetInputPort("command").Eval(
                 drive_context)[0]) <= band:
             left_out += 1
@@ -516,9 +518,8 @@ def modes_along_run(scenario, built, reference_end: float,
             output_port_index=OutputPortSelection.kNoOutput,
             equilibrium_check_tolerance=math.inf).A())    # no rest here
         poles, _ = _seen_poles(A)
-        pairs = [(-p.real / abs(p), abs(p) / (2 * math.pi))
-                 for p in poles if p.imag > 1e-9]
-        zeta, frequency = min(pairs) if pairs else (math.nan, math.nan)
+        frequency, zeta = min(oscillations(poles), key=lambda m: m[1],
+                              default=(math.nan, math.nan))
         state = built.model.GetOutputPort("lift_state").Eval(
             built.model.GetMyContextFromRoot(context))
         growth = float(poles.real.max()) if poles.size else -math.inf

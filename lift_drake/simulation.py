@@ -585,6 +585,14 @@ class _Watch:
         return None
 
 
+def solver_failure(context, error: BaseException) -> str:
+    """One line for Drake's solver failing a step at ``context``'s time
+    (a RuntimeError, or SystemExit from a failed C++ condition)."""
+    lines = str(error).strip().splitlines() or [type(error).__name__]
+    return (f"t = {context.get_time():.4f} s: Drake's solver failed: "
+            f"{lines[0][:300]}")
+
+
 def make_simulator(lift_diagram: LiftDiagram, context,
                    scenario: Scenario) -> Simulator:
     """Drake's Simulator of ``lift_diagram`` from ``context`` as
@@ -690,9 +698,7 @@ def simulate(scenario: Scenario, meshcat=None,
         except (RuntimeError, SystemExit) as e:
             # Drake's solvers report a failed step as RuntimeError, and a
             # failed C++ condition as SystemExit: both end this run.
-            lines = str(e).strip().splitlines() or [type(e).__name__]
-            failure = (f"t = {context.get_time():.4f} s: Drake's solver "
-                       f"failed: {lines[0][:300]}")
+            failure = solver_failure(context, e)
         wall_time = time.perf_counter() - start
         start = time.perf_counter()
         reached = context.get_time()

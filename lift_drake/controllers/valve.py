@@ -31,7 +31,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.symbolic import (Variable, max as smax, min as smin,
+from pydrake.symbolic import (Variable, max as smax,
                               pow as spow, sqrt)
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import MatrixGain, Multiplexer
@@ -41,7 +41,7 @@ from lift_drake.controllers.tracking import (DrivePlanController,
                                           platform_plan)
 from lift_drake.errors import UserError
 from lift_drake.parameters import check_positive
-from lift_drake.scalars import symbolic_function
+from lift_drake.scalars import clamp, symbolic_function
 
 PARAMETERS = ("sigma", "x_0", "q_0", "area", "K_v", "p_lam", "overlap",
               "lowering_flow", "k_x", "k_p", "single")
@@ -130,9 +130,8 @@ def valve_law():
     opening = raising - lowering
     # The overlap added, continuously: within 1 % of an opening the
     # command ramps through the dead band (sign(a) min(|a| / 0.01, 1)).
-    u = (P["overlap"] * smin(smax(opening / 0.01, -1.0), 1.0)
-         + (1 - P["overlap"]) * opening)
-    u = smin(smax(u, -1.0), 1.0)
+    u = clamp(P["overlap"] * clamp(opening / 0.01, -1.0, 1.0)
+              + (1 - P["overlap"]) * opening, -1.0, 1.0)
     inputs = [q_ref, dq_ref, force, q, dq, p_s, p_l, p_a]
     return inputs, params, [u, flow, x_ref]
 
