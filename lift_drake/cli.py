@@ -642,11 +642,12 @@ def build_parser() -> argparse.ArgumentParser:
     analyze.set_defaults(func=_cmd_analyze)
 
     tune = sub.add_parser(
-        "tune", help="tune the tracking controller (force drives) or the "
-        "valve controller (hydraulic drives) and its plan to a "
+        "tune", help="tune the tracking controller (force drives), the "
+        "valve controller (hydraulic drives) or the speed controller "
+        "(electric drives) and its plan to a "
         "specification (exit status 1 if it cannot be met)")
     tune.add_argument("spec", help="a specification YAML file, or a shipped "
-                      "one: raise_2000kg, raise_hydraulic, too_fast")
+                      "one: raise_2000kg, raise_hydraulic, raise_electric, too_fast")
     tune.add_argument("--out", default="output/tuning",
                       help="folder of <name>_tuned.yaml (a scenario for "
                       "'lift-drake run'), <name>_tuning.json and .txt "

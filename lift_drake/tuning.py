@@ -48,6 +48,17 @@ relief's cracking pressure) and the flow the controller commands within
 follow). The candidates run on the minimal model as above, at the base's
 own integration (the implicit Radau 3 of the hydraulic scenarios), the
 checks as above.
+
+A base on an **electric drive** with a speed command keeps its drive and
+is tuned with its speed controller (``controllers.speed``,
+``SpeedDesign``): two variables, the position gain as a fraction of the
+speed loop's bandwidth at h_e and the plan's acceleration fraction. The
+force limit becomes the motor's: its current within ``max_current``
+(default: the drive's I_max, where the inverter clamps it, so a margin
+of 0 says the current saturated) and the speed the controller commands
+within ``max_motor_speed`` (default: the no-load speed V_max / K_t,
+beyond which the motor cannot follow). The candidates run on the minimal
+model at the base's own integration, the checks as above.
 """
 
 import json
@@ -83,7 +94,14 @@ reported."""
 VALVE_LIMITS = ("max_pressure", "max_flow") + LIMITS[1:]
 """The limits on a hydraulic drive (the force's becomes the drive's
 pressure and flow)."""
+SPEED_LIMITS = ("max_current", "max_motor_speed") + LIMITS[1:]
+"""The limits on an electric drive's speed command (the force's becomes
+the motor's current and commanded speed)."""
+DRIVE_LIMITS = {"force": LIMITS, "valve": VALVE_LIMITS,
+                "speed": SPEED_LIMITS}
+"""The limits by the command the tuned controller gives its drive."""
 UNITS = {"max_force": "N", "max_pressure": "Pa", "max_flow": "m^3/s",
+         "max_current": "A", "max_motor_speed": "rad/s",
          "max_overshoot": "%", "max_settling_time": "s",
          "max_acceleration": "m/s^2", "motion_time": "s"}
 
@@ -111,6 +129,12 @@ class TuningSpec:
     """m^3/s: hydraulic drives: the largest flow the valve controller may
     command; None: the pump's flow (or, for an ideal supply, the valve's
     nominal flow)."""
+    max_current: typing.Optional[float] = None
+    """A: electric drives: the largest motor current; None: the drive's
+    ``max_current``."""
+    max_motor_speed: typing.Optional[float] = None
+    """rad/s: electric drives: the largest motor speed the speed
+    controller may command; None: the no-load speed V_max / K_t."""
     max_overshoot: float = 0.5
     """%: (max h - h_e) / h_e, the paper's convention (Tables 8-9)."""
     max_settling_time: float = 1.0
@@ -139,7 +163,7 @@ class TuningSpec:
         from lift_drake.outputs import check_name
 
         check_name("name", self.name)
-        for name in ("max_pressure", "max_flow"):
+        for name in DRIVE_ONLY:
             if getattr(self, name) is not None:
                 check_positive(name, getattr(self, name))
         for name in ("motion_time", "max_force", "max_overshoot",
@@ -266,6 +290,43 @@ class ValveDesign(_DesignSpace):
 
 
 @dataclass
+class SpeedDesign(_DesignSpace):
+    """One point of the design space of the speed controller (electric
+    drives' speed command; ``controllers.speed``)."""
+
+    bandwidth_fraction: float
+    """k_x over the speed loop's bandwidth at h_e
+    (``speed_tracking.bandwidth_fraction``)."""
+    acceleration_fraction: float
+    """alpha: the plan's acceleration over the spec's limit."""
+
+    BOUNDS = ((0.005, 0.5), (0.05, 1.0))
+    """The range of each variable, in field order: below 0.005 of the
+    speed loop the position loop is slower than any plan the tuner would
+    accept (N3_electric: 1.4 1/s), above half of it the cascade's loops
+    are no longer apart."""
+    STEPS = (math.log(0.5), 1.0)
+    """The initial simplex steps down: N3_electric's position loop at the
+    default tenth of the speed loop rings at 8 Hz (docs/drives.md)."""
+    LIMITS = SPEED_LIMITS
+
+    def describe(self) -> str:
+        return (f"position gain {self.bandwidth_fraction:.4g} x the speed "
+                f"loop's bandwidth, plan acceleration "
+                f"{self.acceleration_fraction:.3f} x the limit")
+
+
+DESIGNS = {"force": Design, "valve": ValveDesign, "speed": SpeedDesign}
+"""The design space by the command the tuned controller gives its
+drive."""
+CONTROLLERS = {"force": "tracking", "valve": "valve_tracking",
+               "speed": "speed_tracking"}
+DRIVE_ONLY = {"max_pressure": "valve", "max_flow": "valve",
+              "max_current": "speed", "max_motor_speed": "speed"}
+"""The limits that bound one kind of drive only, and its command."""
+
+
+@dataclass
 class Evaluation:
     """A design's values against the limits at one payload."""
 
@@ -325,12 +386,12 @@ def design_scenario(spec: TuningSpec, base, design, payload: float,
                     model: str | None = None):
     """The scenario that runs ``design`` (a ``Design``: the tracking
     controller through a servo of the spec's force limit and lag; a
-    ``ValveDesign``: the valve controller on the base's hydraulic drive)
+    ``ValveDesign``: the valve controller on the base's hydraulic drive;
+    a ``SpeedDesign``: the speed controller on the base's electric drive)
     with ``payload`` on the lift."""
-    valve = isinstance(design, ValveDesign)
+    kind = next(k for k, cls in DESIGNS.items() if isinstance(design, cls))
     scenario = base.replace(
-        name=f"{spec.name}_{payload:g}kg",
-        controller="valve_tracking" if valve else "tracking",
+        name=f"{spec.name}_{payload:g}kg", controller=CONTROLLERS[kind],
         model=model or base.model)
     lift = scenario.lift
     lift.inertia.load_mass = float(payload)
@@ -339,9 +400,14 @@ def design_scenario(spec: TuningSpec, base, design, payload: float,
     tracking.limits = plan_limits(spec, scenario,
                                   design.acceleration_fraction)
     scenario.duration = spec.motion_time + spec.max_settling_time + 1.0
-    if valve:
+    if kind == "valve":
         scenario.valve_tracking.damping_ratio = design.damping_ratio
         scenario.valve_tracking.bandwidth_fraction = \
+            design.bandwidth_fraction
+        return scenario.validate()
+    if kind == "speed":
+        scenario.speed_tracking.position_gain = None
+        scenario.speed_tracking.bandwidth_fraction = \
             design.bandwidth_fraction
         return scenario.validate()
     scenario.drive.type = "servo"
@@ -359,18 +425,19 @@ def design_scenario(spec: TuningSpec, base, design, payload: float,
     return scenario.validate()
 
 
-def _is_valve(scenario) -> bool:
-    """Whether ``scenario``'s drive takes a valve command (the valve
-    controller's runs, ``design_scenario``)."""
+def _command(scenario) -> str:
+    """The command ``scenario``'s drive takes: 'force', 'valve' or
+    'speed' (``design_scenario``'s runs: the tracking, valve or speed
+    controller)."""
     from lift_drake.drives import DRIVES
 
-    return DRIVES.get(scenario.drive.type).command_for(scenario) == "valve"
+    return DRIVES.get(scenario.drive.type).command_for(scenario)
 
 
 def limits_of(scenario) -> tuple:
-    """The limits that bound a run of ``scenario`` (``LIMITS`` or, for
-    the valve controller, ``VALVE_LIMITS``)."""
-    return VALVE_LIMITS if _is_valve(scenario) else LIMITS
+    """The limits that bound a run of ``scenario`` (``DRIVE_LIMITS`` of
+    its drive's command)."""
+    return DRIVE_LIMITS[_command(scenario)]
 
 
 def run_values(spec: TuningSpec, result) -> dict:
@@ -391,9 +458,14 @@ def run_values(spec: TuningSpec, result) -> dict:
         "max_acceleration": peak_acceleration(t, result["h_dot"]),
         "motion_time": motion_end,
     }
-    if _is_valve(scenario):
+    kind = _command(scenario)
+    if kind == "valve":
         values["max_pressure"] = float(np.max(result["chamber_a_pressure"]))
         values["max_flow"] = float(np.max(np.abs(result["flow_command"])))
+    elif kind == "speed":
+        values["max_current"] = float(np.max(np.abs(result["current"])))
+        values["max_motor_speed"] = float(np.max(np.abs(
+            result["control_force"])))
     else:
         values["max_force"] = float(np.max(np.abs(result["control_force"])))
     return {name: values[name] for name in limits_of(scenario)}
@@ -425,12 +497,13 @@ def evaluate(spec: TuningSpec, scenario, simulate_fn,
 def _quick(scenario):
     """The tuner's runs: accuracy 1e-6 and 2 ms output (the margins are
     read to 1e-3; the winner is re-run at the scenario's accuracy). The
-    valve controller's keep the base's integration: the hydraulic
-    scenarios' Radau 3 at 1e-5 follows the height as closely as Runge-Kutta
-    5 at 1e-6 in half the time (docs/drives.md)."""
+    valve and speed controllers' keep the base's integration: the
+    hydraulic scenarios' Radau 3 at 1e-5 follows the height as closely as
+    Runge-Kutta 5 at 1e-6 in half the time (docs/drives.md), the electric
+    one's is Runge-Kutta 5 at 1e-6 already."""
     from pydrake.systems.analysis import SimulatorConfig
 
-    if _is_valve(scenario):
+    if _command(scenario) != "force":
         return scenario.replace(output_period=TUNING_PERIOD)
     return scenario.replace(
         output_period=TUNING_PERIOD, simulator=SimulatorConfig(
@@ -557,8 +630,9 @@ class TuningResult:
 
 def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
          max_wall: float | None = None) -> TuningResult:
-    """Tunes the tracking controller (force drives) or the valve
-    controller (hydraulic drives) and its plan to ``spec`` (see the module
+    """Tunes the tracking controller (force drives), the valve
+    controller (hydraulic drives) or the speed controller (electric
+    drives) and its plan to ``spec`` (see the module
     docstring); ``folder`` resolves a relative ``spec.base``. ``log(count,
     budget, margin, best)`` is told of each candidate: its number, the
     most there can be, its smallest margin and the best so far.
@@ -573,9 +647,11 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
     spec.validate()
     start = time.perf_counter()
     base = load_scenario(spec.base, folder)
-    valve = _valve_base(spec, base)
-    if valve:
+    kind = _base_command(spec, base)
+    if kind == "valve":
         spec = _hydraulic_limits(spec, base)
+    elif kind == "speed":
+        spec = _electric_limits(spec, base)
     # The check model must take this lift before any tuning is spent.
     base.replace(model=spec.verify_model).validate()
     counters = {"simulations": 0, "seconds": 0.0}
@@ -599,24 +675,41 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
                 runs.append(evaluate(spec, scenario, counted, max_wall))
         return runs
 
-    if valve:
+    if kind == "valve":
         start_design = ValveDesign(base.valve_tracking.damping_ratio,
                                    base.valve_tracking.bandwidth_fraction,
                                    0.5)
+    elif kind == "speed":
+        from lift_drake.controllers.speed import (position_gain,
+                                                  speed_bandwidth)
+
+        start_design = SpeedDesign(
+            position_gain(base) / speed_bandwidth(base), 0.5)
     else:
         start_design = Design(base.lift.control.natural_frequency,
                               base.lift.control.damping_ratio, 1.0, 0.5)
     holding, where = _holding_force(spec, base)
     limit, name, unit = spec.max_force, "max_force", "N"
-    if valve:
+    through = ""
+    if kind == "valve":
         area = base.drive.hydraulic.cylinder.area_a
         holding, limit, name, unit = (holding / area, spec.max_pressure,
                                       "max_pressure", "Pa")
+        through = " over the bore's area"
+    elif kind == "speed":
+        # The current that raises it: F r / (eta_f K_t), the stall force's
+        # inverse (drives.electric).
+        electric = base.drive.electric
+        holding, limit, name, unit = (
+            holding * electric.screw_ratio / (electric.forward_efficiency
+                                              * electric.torque_constant),
+            spec.max_current, "max_current", "A")
+        through = " through the screw and the motor"
     if holding >= limit:
         return TuningResult(
             spec=spec, design=start_design, feasible=False, tuned=[],
             binding=f"{name}: {holding:.6g} {unit} (eq. 39"
-            + (" over the bore's area" if valve else "") + ") holds the "
+            + through + ") holds the "
             f"heaviest payload at h = {where:g} m, more than the "
             f"{limit:g} {unit} allowed",
             wall_time=time.perf_counter() - start)
@@ -658,7 +751,7 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
         from lift_drake.analysis import analyze_loop
 
         ideal = scenario.replace(model="minimal")
-        if not valve:
+        if kind == "force":
             ideal.drive.type = "force"
         loop = analyze_loop(ideal, along_run=False)
         result.linear = {"phase_margin": loop.phase_margin,
@@ -675,38 +768,40 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
     return result
 
 
-def _valve_base(spec: TuningSpec, base) -> bool:
-    """Whether ``base`` is tuned with the valve controller on its
-    hydraulic drive (else the tracking controller through a servo in the
-    place of its force drive); any other drive is refused in one line."""
+def _base_command(spec: TuningSpec, base) -> str:
+    """The command of ``base``'s drive that the tuned controller gives:
+    'valve' (the valve controller on its hydraulic drive), 'speed' (the
+    speed controller on its electric drive) or 'force' (the tracking
+    controller through a servo in the place of its force drive); an
+    electric drive's current command, and a limit or a setting the drive
+    does not have, are refused in one line."""
     from lift_drake.drives import DRIVES
 
-    command = DRIVES.get(base.drive.type).command_for(base)
-    if _is_valve(base):
-        if spec.nominal_payload is not None:
-            raise UserError(
-                f"nominal_payload = {spec.nominal_payload!r} is invalid for "
-                f"base = {spec.base!r} (a hydraulic drive): the valve "
-                "controller's feedforward takes the payload the lift "
-                "carries; leave it out")
-        return True
-    if command != "force":
-        force_drives = DRIVES.names(
-            where=lambda d: d.command_for(base) == "force")
+    kind = _command(base)
+    if kind not in DESIGNS:
         raise UserError(
             f"base = {spec.base!r} has drive {base.drive.type!r} "
-            f"(command: {command}): tune designs the tracking controller "
-            "on a force drive (" + ", ".join(force_drives) + ") or the "
-            "valve controller on a hydraulic drive; the speed "
-            "controller designs its gains from the linearized drive "
-            "(docs/drives.md)")
-    for name in ("max_pressure", "max_flow"):
-        if getattr(spec, name) is not None:
+            f"(command: {kind}): tune designs the tracking controller on a "
+            "force drive, the valve controller on a hydraulic drive or the "
+            "speed controller on an electric drive's speed command "
+            "(drive.electric.command: speed)")
+    if kind != "force" and spec.nominal_payload is not None:
+        raise UserError(
+            f"nominal_payload = {spec.nominal_payload!r} is invalid for "
+            f"base = {spec.base!r} (drive {base.drive.type!r}): the "
+            f"{CONTROLLERS[kind]} controller has no force feedforward of a "
+            "payload; leave it out")
+    for name, command in DRIVE_ONLY.items():
+        if getattr(spec, name) is not None and command != kind:
+            bounded = ", ".join(DRIVES.names(
+                where=lambda d: d.command_kind == command))
             raise UserError(
                 f"{name} = {getattr(spec, name)!r} is invalid for base = "
-                f"{spec.base!r} (drive {base.drive.type!r}): it bounds a "
-                "hydraulic drive; a force drive is bounded by max_force")
-    return False
+                f"{spec.base!r} (drive {base.drive.type!r}): it bounds the "
+                f"{bounded} drive"
+                + ("; a force drive is bounded by max_force"
+                   if kind == "force" else ""))
+    return kind
 
 
 def _hydraulic_limits(spec: TuningSpec, base) -> TuningSpec:
@@ -731,6 +826,26 @@ def _hydraulic_limits(spec: TuningSpec, base) -> TuningSpec:
     return replace(spec, max_pressure=pressure, max_flow=flow)
 
 
+def _electric_limits(spec: TuningSpec, base) -> TuningSpec:
+    """``spec`` with its current and speed limits resolved for the base's
+    electric drive (their defaults: its I_max, its no-load speed V_max /
+    K_t); a current limit above I_max is refused (the inverter clamps
+    there)."""
+    from dataclasses import replace
+
+    electric = base.drive.electric
+    current = (electric.max_current if spec.max_current is None
+               else spec.max_current)
+    if current > electric.max_current:
+        raise UserError(
+            f"max_current = {current!r} A is invalid for base = "
+            f"{spec.base!r}: its drive gives at most {electric.max_current:g}"
+            " A (drive.electric.max_current)")
+    speed = (electric.max_voltage / electric.torque_constant
+             if spec.max_motor_speed is None else spec.max_motor_speed)
+    return replace(spec, max_current=current, max_motor_speed=speed)
+
+
 def _gains(scenario) -> dict:
     """The tuned controller's gains and the plan's limits (``scenario``
     at the heaviest payload)."""
@@ -738,11 +853,16 @@ def _gains(scenario) -> dict:
     plan = {"plan_speed": limits.max_speed,
             "plan_acceleration": limits.max_acceleration,
             "plan_jerk": limits.max_jerk}
-    if _is_valve(scenario):
+    kind = _command(scenario)
+    if kind == "valve":
         from lift_drake.controllers.valve import valve_gains
 
         k_x, k_p = valve_gains(scenario)
         return {"k_x": k_x, "k_p": k_p, **plan}
+    if kind == "speed":
+        from lift_drake.controllers.speed import position_gain
+
+        return {"k_x": position_gain(scenario), **plan}
     from lift_drake.design import feedback_gains
 
     k_c, sigma_c = feedback_gains(scenario.lift)

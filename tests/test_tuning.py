@@ -125,16 +125,6 @@ def test_a_check_model_that_cannot_take_the_lift_is_refused_first(
         tune(TuningSpec(base="A1_cylinder", verify_model="plant"))
 
 
-def test_a_base_on_an_electric_drive_is_refused_before_any_run():
-    """The speed controller's gains come from the linearized drive: the
-    tuner refuses an electric base in one line rather than tune it as
-    another machine."""
-    with pytest.raises(UserError, match="base = 'N3_electric' has drive "
-                       "'electric' \\(command: speed\\): tune designs the "
-                       "tracking controller on a force drive"):
-        tune(TuningSpec(base="N3_electric"))
-
-
 @pytest.mark.parametrize("changes, match", [
     ({"base": "B1_hydraulic", "nominal_payload": 1000.0},
      "nominal_payload = 1000.0 is invalid for base = 'B1_hydraulic'"),
@@ -143,8 +133,23 @@ def test_a_base_on_an_electric_drive_is_refused_before_any_run():
      "its supply gives at most 2e\\+07 Pa"),
     ({"base": "A1", "max_flow": 1e-3},
      "max_flow = 0.001 is invalid for base = 'A1' \\(drive 'force'\\): it "
-     "bounds a hydraulic drive"),
+     "bounds the hydraulic drive"),
     ({"base": "B1_hydraulic", "max_pressure": -1.0}, "max_pressure = -1.0"),
+    ({"base": "A1", "max_current": 30.0},
+     "max_current = 30.0 is invalid for base = 'A1' \\(drive 'force'\\): it "
+     "bounds the electric drive; a force drive is bounded by max_force"),
+    ({"base": "N3_electric", "max_flow": 1e-3},
+     "max_flow = 0.001 is invalid for base = 'N3_electric' \\(drive "
+     "'electric'\\): it bounds the hydraulic drive$"),
+    ({"base": "N3_electric", "max_current": 50.0},
+     "max_current = 50.0 A is invalid for base = 'N3_electric': its drive "
+     "gives at most 40 A"),
+    ({"base": "N3_electric", "nominal_payload": 500.0},
+     "nominal_payload = 500.0 is invalid for base = 'N3_electric' \\(drive "
+     "'electric'\\): the speed_tracking controller has no force "
+     "feedforward"),
+    ({"base": "N3_electric", "max_motor_speed": 0.0},
+     "max_motor_speed = 0.0"),
 ])
 def test_limits_that_do_not_fit_the_drive_are_refused(changes, match):
     with pytest.raises(UserError, match=match):
@@ -242,3 +247,88 @@ def test_a_hydraulic_base_keeps_its_drive_and_tunes_its_valve_controller(
         result.design.damping_ratio)
     assert scenario.valve_tracking.bandwidth_fraction == pytest.approx(
         result.design.bandwidth_fraction)
+
+
+def test_current_below_raising_is_infeasible_without_running():
+    """N3_electric raises 2000 kg from h_0 against 2.62e5 N (eq. 39) with
+    F r / (eta_f K_t) = 30.9 A (r = 0.02 m / (2 pi 20)): a 25 A limit
+    cannot be met, and no run is spent to say so."""
+    result = tune(TuningSpec(base="N3_electric", max_current=25.0))
+    assert not result.feasible and result.simulations == 0
+    assert result.binding.startswith("max_current: 30.89")
+    assert "through the screw and the motor" in result.binding
+
+
+@pytest.fixture(scope="module")
+def electric():
+    spec, folder = load_spec("raise_electric")
+    return spec, folder, load_scenario(spec.base, folder)
+
+
+def test_the_default_speed_design_rings_with_the_rated_payload(electric):
+    """raise_electric's base (N3_electric) with the speed controller's
+    default position gain, a tenth of the speed loop's bandwidth, at 2000
+    kg: the 8 Hz mode the frozen analysis finds (docs/guide/analyze.md)
+    rings, the platform peaks far beyond the spec's 0.6 m/s^2 (8.57
+    measured) and the motor's current saturates at the drive's 40 A. The
+    base's own quarter of it (0.0249) raises the lift within every limit;
+    the motor's current then peaks at 31.8 A."""
+    from lift_drake.simulation import simulate
+    from lift_drake.tuning import (CANDIDATE_STEP_RATE, SPEED_LIMITS,
+                                   SpeedDesign, _electric_limits, _quick)
+
+    spec, _, base = electric
+    spec = _electric_limits(spec, base)
+    assert spec.max_current == 40.0
+    assert spec.max_motor_speed == pytest.approx(560.0 / 1.5, rel=1e-12)
+    runs = {}
+    for fraction in (0.1, 0.0249):
+        scenario = design_scenario(spec, base, SpeedDesign(fraction, 0.5),
+                                   2000.0, "minimal")
+        runs[fraction] = evaluate(spec, _quick(scenario), simulate,
+                                  max_step_rate=CANDIDATE_STEP_RATE)
+    ringing, good = runs[0.1], runs[0.0249]
+    assert ringing.smallest[0] == "max_acceleration"
+    assert ringing.values["max_acceleration"] > 2 * spec.max_acceleration
+    # The inverter clamps the current at I_max: the margin is 0, never
+    # below (to round-off of the clamp's smooth edges: none, it is a min).
+    assert ringing.margins["max_current"] == pytest.approx(0.0, abs=1e-12)
+    assert not good.failure and set(good.values) == set(SPEED_LIMITS)
+    assert good.smallest[1] > 0, good.margins
+
+
+def test_an_electric_base_keeps_its_drive_and_tunes_its_speed_controller(
+        electric, tmp_path):
+    """A short tuning (5 candidates, the heaviest payload only, checked on
+    the minimal model): the winner meets the spec in its checks within
+    the current and speed limits, and the tuned scenario keeps the
+    electric drive with the speed controller's tuned fraction (no fixed
+    position gain)."""
+    from dataclasses import replace
+
+    from lift_drake.controllers.speed import position_gain, speed_bandwidth
+    from lift_drake.tuning import SPEED_LIMITS, SpeedDesign, write_tuning
+
+    spec, folder, _ = electric
+    spec = replace(spec, payload_range=[2000.0, 2000.0], max_evaluations=5,
+                   verify_model="minimal")
+    result = tune(spec, folder)
+    assert isinstance(result.design, SpeedDesign)
+    assert result.feasible and result.verified, result.to_text()
+    [check] = result.checked["minimal"]
+    for name in SPEED_LIMITS:
+        assert check.values[name] <= getattr(result.spec, name), name
+    text = result.to_text()
+    assert "max_current" in text and "max_motor_speed" in text
+    scenario = load_scenario(write_tuning(result, tmp_path, folder)[0])
+    assert (scenario.controller, scenario.drive.type) == (
+        "speed_tracking", "electric")
+    assert scenario.speed_tracking.position_gain is None
+    assert scenario.speed_tracking.bandwidth_fraction == pytest.approx(
+        result.design.bandwidth_fraction)
+    # The gain the result reports is the one the scenario runs with.
+    assert result.gains["k_x"] == pytest.approx(
+        position_gain(scenario), rel=1e-12)
+    assert position_gain(scenario) == pytest.approx(
+        result.design.bandwidth_fraction * speed_bandwidth(scenario),
+        rel=1e-12)

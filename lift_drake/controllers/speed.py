@@ -38,27 +38,39 @@ class SpeedTrackingConfig:
     """The speed controller's design (scenario field ``speed_tracking``)."""
 
     position_gain: typing.Optional[float] = None
-    """k_x (1/s); None: a tenth of the speed loop's bandwidth at h_e."""
+    """k_x (1/s); None: ``bandwidth_fraction`` of the speed loop's
+    bandwidth at h_e."""
+    bandwidth_fraction: float = 0.1
+    """k_x over the speed loop's bandwidth at h_e, when ``position_gain``
+    is None."""
 
     def validate(self, prefix: str = "speed_tracking") -> None:
         if self.position_gain is not None:
             check_positive(f"{prefix}.position_gain", self.position_gain)
+        check_positive(f"{prefix}.bandwidth_fraction",
+                       self.bandwidth_fraction)
 
 
-def position_gain(scenario) -> float:
-    """k_x (the module docstring)."""
+def speed_bandwidth(scenario) -> float:
+    """1/s: the speed loop's bandwidth k_p K_t / J_e at h_e (the module
+    docstring)."""
     from lift_drake.design import equivalent_inertia
 
-    if scenario.speed_tracking.position_gain is not None:
-        return scenario.speed_tracking.position_gain
     electric, lift = scenario.drive.electric, scenario.lift
     theta = lift.theta_e
     lever = lift.actuator.kinematics(lift, theta)[1]
     reflected = electric.screw_ratio**2 * equivalent_inertia(lift, theta) \
         / lever**2
-    bandwidth = electric.speed_gain * electric.torque_constant / (
+    return electric.speed_gain * electric.torque_constant / (
         electric.rotor_inertia + reflected)
-    return 0.1 * bandwidth
+
+
+def position_gain(scenario) -> float:
+    """k_x (the module docstring)."""
+    config = scenario.speed_tracking
+    if config.position_gain is not None:
+        return config.position_gain
+    return config.bandwidth_fraction * speed_bandwidth(scenario)
 
 
 def parameter_values(scenario) -> np.ndarray:
