@@ -26,14 +26,18 @@ def scenario_of(drive: str, model: str = "minimal"):
     scenario = load_scenario("B1_hydraulic").replace(
         model=model, controller=CONTROLLER_OF[drive])
     scenario.drive.type = drive
-    # Runge-Kutta 5, tighter than the scenario's Radau 3 at 1e-5, so that
-    # the models' differences are theirs, not the integrator's (Radau 3 at
-    # 1e-8 takes thousands of steps through the electric drive's
-    # oscillatory screw mode). Hydraulic: 1e-8 (the redundant model is
-    # 4.3e-7 m off at 1e-8, 2.0e-6 at 1e-7); electric: 1e-7 (1.2e-10 m off
-    # at 1e-7, against the 1e-6 m the force-driven models agree to).
-    scenario.simulator.integration_scheme = "runge_kutta5"
-    scenario.simulator.accuracy = 1e-8 if drive == "hydraulic" else 1e-7
+    # Tighter than the scenario's Radau 3 at 1e-5, so that the models'
+    # differences are theirs, not the integrator's, against the 1e-6 m the
+    # force-driven models agree to. Hydraulic: Radau 3 at 1e-7 (the
+    # redundant and continuous models 3.2e-9 and 3.3e-9 m off the minimal
+    # one; Runge-Kutta 5 at 1e-8 left them 3.8e-7 m off, in 1.8 and 2.1
+    # times the time); electric: Runge-Kutta 5 at 1e-7 (1.2e-10 m off;
+    # Radau 3 at 1e-8 takes thousands of steps through its oscillatory
+    # screw mode).
+    hydraulic = drive == "hydraulic"
+    scenario.simulator.integration_scheme = ("radau3" if hydraulic
+                                             else "runge_kutta5")
+    scenario.simulator.accuracy = 1e-7
     return scenario.validate()
 
 
