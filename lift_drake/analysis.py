@@ -551,12 +551,16 @@ def stable_poles(poles) -> bool:
 
 
 def _seen_poles(A) -> tuple[np.ndarray, int]:
-    """(sorted eigenvalues of A without its decoupled states, how many
-    were left out): a state no derivative depends on (a zero column: an
-    integrator whose gain is 0) adds a pole at 0 that nothing sees."""
+    """(sorted eigenvalues of A without its decoupled states, how many of
+    them are left out): a state no derivative depends on (a zero column:
+    an integrator whose gain is 0) adds a pole at 0 that nothing sees. A
+    state that is also constant (a zero row as well: the one a stateless
+    law carries in a continuous diagram, ``scalars.symbolic_function``)
+    is no dynamics at all and is not counted."""
     kept = np.any(A, axis=0)
+    constant = ~kept & ~np.any(A, axis=1)
     poles = np.linalg.eigvals(A[np.ix_(kept, kept)]).astype(complex)
-    return np.sort_complex(poles), int(np.sum(~kept))
+    return np.sort_complex(poles), int(np.sum(~kept & ~constant))
 
 
 def scaled_loop(plant: StateSpace, control: StateSpace,

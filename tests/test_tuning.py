@@ -108,8 +108,8 @@ def test_bad_specifications(changes, match):
 
 def test_unknown_spec_name():
     with pytest.raises(UserError, match="unknown specification 'nope': the "
-                       "shipped ones are raise_2000kg, raise_hydraulic, "
-                       "too_fast"):
+                       "shipped ones are raise_2000kg, raise_electric, "
+                       "raise_hydraulic, too_fast"):
         load_spec("nope")
 
 

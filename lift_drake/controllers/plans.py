@@ -13,19 +13,18 @@ A plan is the platform height h(t) from h_0 to h_e as a Drake
 theta = asin(h / L), s = L cos(theta)) to the actuator coordinate and
 speed [s, s'] and to the minimal model's inverse dynamics along it (the
 force eqs. 47-59 need to follow it), exactly, at any time;
-``PlanReference_`` is it as a Drake System.
+``PlanReference`` is it as a Drake System evaluated in C++.
 """
 
 import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.framework import Diagram
 from pydrake.trajectories import PiecewisePolynomial
 
 from lift_drake.errors import UserError
 from lift_drake.parameters import LiftParameters, check_positive
-from lift_drake.scalars import template_system
 
 
 def smoothstep_plan(h_0: float, h_e: float,
@@ -115,13 +114,9 @@ def plan_reference(params: LiftParameters, platform: PiecewisePolynomial,
                    ) -> tuple:
     """(s_ref, s_ref', F_ff) at time ``t`` (clamped to the plan): the
     plan through the kinematics and the minimal model's inverse dynamics,
-    exactly (no sampling): what ``PlanReference_`` outputs. From ``hold``
-    on the platform is held at rest where the plan had it then (a safety
-    cutout: ``lift_drake.interlocks``).
-
-    With theta = asin(h / (N L)): theta' = h' / (N L cos theta) and
-    theta'' = (h'' + N L sin(theta) theta'^2) / (N L cos theta); then
-    F_c = (f_b(theta, theta') - I_e(theta) theta'') / (L sin theta)."""
+    exactly (no sampling): what ``PlanReference`` outputs (there in
+    Drake's C++). From ``hold`` on the platform is held at rest where the
+    plan had it then (a safety cutout: ``lift_drake.interlocks``)."""
     held = not platform.start_time() <= t < min(platform.end_time(), hold)
     t = min(max(t, platform.start_time()), platform.end_time(), hold)
     h = platform.value(t)[0, 0]
@@ -130,15 +125,25 @@ def plan_reference(params: LiftParameters, platform: PiecewisePolynomial,
     # carry on.
     h_dot = 0.0 if held else platform.EvalDerivative(t, 1)[0, 0]
     h_ddot = 0.0 if held else platform.EvalDerivative(t, 2)[0, 0]
+    return tuple(float(x) for x in actuator_reference(
+        params, h, h_dot, h_ddot, load_mass, math.asin, math.cos))
+
+
+def actuator_reference(params: LiftParameters, h, h_dot, h_ddot,
+                       load_mass, asin, cos) -> tuple:
+    """(s, s', F) for the platform's h, h', h'' (any scalar type; ``asin``
+    and ``cos`` for it): with theta = asin(h / (N L)), theta' = h' / (N L
+    cos theta) and theta'' = (h'' + N L sin(theta) theta'^2) / (N L cos
+    theta); then F_c = (f_b(theta, theta') - I_e(theta) theta'') / (L sin
+    theta) (eqs. 48, 58-59)."""
     H = params.top_height                          # N L, N stages
-    theta = math.asin(h / H)
-    theta_dot = h_dot / (H * math.cos(theta))
-    theta_ddot = (h_ddot + H * math.sin(theta) * theta_dot**2) / (
-        H * math.cos(theta))
+    theta = asin(h / H)
+    theta_dot = h_dot / (H * cos(theta))
+    theta_ddot = (h_ddot + h * theta_dot**2) / (H * cos(theta))
     force = _inverse_dynamics(params, theta, theta_dot, theta_ddot,
                               load_mass)
     q, dq = params.actuator.kinematics(params, theta)    # s, -L sin
-    return (float(q), float(dq * theta_dot), float(force))
+    return q, dq * theta_dot, force
 
 
 def _inverse_dynamics(p: LiftParameters, theta, theta_dot, theta_ddot,
@@ -157,71 +162,88 @@ def _inverse_dynamics(p: LiftParameters, theta, theta_dot, theta_ddot,
         p, theta)[1]
 
 
-@template_system("PlanReference_")
-def PlanReference_(T):
+class PlanReference(Diagram):
+    """The plan's reference for the actuator, in Drake's C++ (no Python
+    per evaluation; float, AutoDiffXd, Expression): ``plan_reference``'s
+    (s_ref, s_ref', F_ff). A ``TrajectorySource`` gives the plan's h, h',
+    h'' at the time (its rates zero outside the plan, its height held at
+    the ends), and a ``SymbolicVectorSystem`` maps them through the
+    kinematics and the inverse dynamics (``actuator_reference``) and holds
+    the platform still from the time a cutout holds it (``hold_plan``).
+    The trajectory lives in the system (``set_plan`` replaces it); the
+    load mass the feedforward assumes and the time and height of the hold
+    are numeric parameters of the context, which the controller's
+    ``SetParameters`` sets (``set_plan``). The plan depends on time only:
+    under AutoDiffXd or Expression its outputs are constants (no
+    derivative with respect to state or inputs). Outputs ``plan`` [s_ref,
+    s_ref', F_ff], ``reference_state`` [s_ref, s_ref'],
+    ``feedforward_force`` F_ff."""
 
-    class Impl(LeafSystem_[T]):
-        """Outputs ``reference_state`` [s_ref, s_ref'] and
-        ``feedforward_force`` F_ff of a platform plan, computed at each
-        evaluation from the plan's h, h', h'' (``plan_reference``); the
-        load mass the feedforward assumes and the time from which the plan
-        is held (``HOLD``, infinite unless a cutout acts) are numeric
-        parameters. The plan
-        depends on time only: under AutoDiffXd or Expression its outputs
-        are constants (no derivative with respect to state or inputs)."""
+    def __init__(self, params: LiftParameters,
+                 platform: PiecewisePolynomial):
+        from pydrake.symbolic import Variable, asin, cos, if_then_else
+        from pydrake.systems.framework import DiagramBuilder
+        from pydrake.systems.primitives import MatrixGain, TrajectorySource
 
-        def _construct(self, params: LiftParameters,
-                       platform: PiecewisePolynomial, converter=None):
-            LeafSystem_[T].__init__(self, converter)
-            self.params, self.platform = params, platform
-            self.DeclareNumericParameter(BasicVector_[T](
-                [params.inertia.load_mass]))
-            self.DeclareNumericParameter(BasicVector_[T]([math.inf]))
-            # One evaluation of the plan serves both outputs: they read
-            # the cached ``plan`` port [s_ref, s_ref', F_ff].
-            self._plan = self.DeclareVectorOutputPort(
-                "plan", 3, self._values,
-                {self.time_ticket(), self.all_parameters_ticket()})
-            self.DeclareVectorOutputPort("reference_state", 2,
-                                         self._reference)
-            self.DeclareVectorOutputPort("feedforward_force", 1,
-                                         self._feedforward)
+        from lift_drake.scalars import symbolic_function
 
-        def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other.params, other.platform,
-                            converter=converter)
+        Diagram.__init__(self)
+        self.platform = platform
+        builder = DiagramBuilder()
+        self._heights = builder.AddNamedSystem("height", TrajectorySource(
+            platform, output_derivative_order=2,
+            zero_derivatives_beyond_limits=True))
+        t = Variable("t")
+        h, h_dot, h_ddot = (Variable(n) for n in ("h", "h_dot", "h_ddot"))
+        load, stop, h_stop = (Variable(n) for n in ("load_mass", "stop",
+                                                    "h_stop"))
+        # Still from the end of the plan, or from a hold, on.
+        moving = if_then_else(t < stop, 1.0, 0.0)
+        # numpy's sin and cos of an Expression (an object) raise its
+        # invalid-value flag, though no number is computed here.
+        with np.errstate(invalid="ignore"):
+            law = list(actuator_reference(
+                params, if_then_else(t < stop, h, h_stop), moving * h_dot,
+                moving * h_ddot, load, asin, cos))
+        self._reference = builder.AddNamedSystem(
+            "reference", symbolic_function([h, h_dot, h_ddot], law,
+                                           [load, stop, h_stop], time=t))
+        builder.Connect(self._heights.get_output_port(),
+                        self._reference.get_input_port())
+        builder.ExportOutput(self._reference.get_output_port(), "plan")
+        for name, rows in (("reference_state", [0, 1]),
+                           ("feedforward_force", [2])):
+            select = builder.AddNamedSystem(name, MatrixGain(
+                np.eye(3)[rows]))
+            builder.Connect(self._reference.get_output_port(),
+                            select.get_input_port())
+            builder.ExportOutput(select.get_output_port(), name)
+        builder.BuildInto(self)
+        self.set_name("plan")
 
-        def _values(self, context, output):
-            t = context.get_time()
-            load = context.get_numeric_parameter(0).GetAtIndex(0)
-            hold = context.get_numeric_parameter(HOLD).GetAtIndex(0)
-            value = (lambda x: x) if T is float else (
-                lambda x: x.value() if hasattr(x, "value") else
-                x.Evaluate())
-            output.SetFromVector(plan_reference(
-                self.params, self.platform, value(t), value(load),
-                value(hold)))
+    def set_plan(self, context, platform: PiecewisePolynomial,
+                 load_mass: float) -> None:
+        """Sets ``platform`` (not held) and the load mass the feedforward
+        assumes (into ``context``, a root context)."""
+        self.platform = platform
+        self._heights.UpdateTrajectory(platform)
+        end = platform.end_time()
+        self._reference.GetMyMutableContextFromRoot(context) \
+            .get_mutable_numeric_parameter(0).SetFromVector(
+                [load_mass, end, platform.value(end)[0, 0]])
 
-        def _reference(self, context, output):
-            output.SetFromVector(self._plan.Eval(context)[:2])
-
-        def _feedforward(self, context, output):
-            output.SetAtIndex(0, self._plan.Eval(context)[2])
-
-    return Impl
-
-
-PlanReference = PlanReference_[None]
-
-HOLD = 1
-"""The index of ``PlanReference_``'s numeric parameter holding the time
-from which the plan holds still."""
+    def hold(self, context, time: float) -> None:
+        """``hold_plan``."""
+        parameter = self._reference.GetMyMutableContextFromRoot(context) \
+            .get_mutable_numeric_parameter(0)
+        if time < parameter.GetAtIndex(1):
+            time = max(time, self.platform.start_time())
+            parameter.SetAtIndex(1, time)
+            parameter.SetAtIndex(2, self.platform.value(time)[0, 0])
 
 
 def hold_plan(plan, context, time: float) -> None:
     """Holds ``plan`` (a ``PlanReference``) still from ``time`` on in
     ``context`` (a root context), where it had the platform then; an
     earlier hold stays."""
-    own = plan.GetMyMutableContextFromRoot(context)
-    parameter = own.get_mutable_numeric_parameter(HOLD)
-    parameter.SetAtIndex(0, min(parameter.GetAtIndex(0), time))
+    plan.hold(context, time)

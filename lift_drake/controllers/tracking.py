@@ -5,7 +5,7 @@ error from the plan, plus the minimal model's inverse dynamics along it.
 
 F_ff is the force the minimal model (eqs. 47-59) needs to follow the plan
 exactly, s_ref the plan through the kinematics, both computed from the
-plan's h, h', h'' at each evaluation (``plans.PlanReference_``).
+plan's h, h', h'' at each evaluation (``plans.PlanReference``).
 Unlike the paper's PD on the error from the *final* position, the feedback
 only corrects deviations from the motion, so the force stays near what
 the motion itself needs. The gains default to the paper's pole placement
@@ -13,9 +13,9 @@ the motion itself needs. The gains default to the paper's pole placement
 anti-windup (``anti_windup.AntiWindupIntegrator_``) against the drive's
 limits.
 
-Blocks: the plan a LeafSystem (its trajectory lives in the system, which
-``SetParameters`` replaces; the feedforward's load mass is in the
-context), the PD a one-layer linear ``MultilayerPerceptron`` (gains in the
+Blocks: the plan two of Drake's C++ SymbolicVectorSystems (its segments
+and the feedforward's load mass in the context, set by
+``SetParameters``), the PD a one-layer linear ``MultilayerPerceptron`` (gains in the
 context), the integrator a LeafSystem with its gains in the context.
 """
 
@@ -172,13 +172,12 @@ class TrackingController(Diagram, PlanFollower):
 
     def SetParameters(self, context, lift: LiftParameters,
                       scenario=None) -> None:
-        # The plan (a trajectory of the system) follows the lift's heights
-        # and T_a; the feedforward's load mass is in the context.
-        self._plan.platform = platform_plan(lift, self.config)
+        # The plan follows the lift's heights and T_a, the feedforward's
+        # load mass the lift's (or the one it assumes).
         assumed = self.config.model_load_mass
-        self._plan.GetMyMutableContextFromRoot(context) \
-            .get_mutable_numeric_parameter(0).SetFromVector(
-                [lift.inertia.load_mass if assumed is None else assumed])
+        self._plan.set_plan(context, platform_plan(lift, self.config),
+                            lift.inertia.load_mass if assumed is None
+                            else assumed)
         k_p, k_d = self.linear_gains(lift)
         own = self._pd.GetMyMutableContextFromRoot(context)
         self._pd.SetWeights(own, 0, np.array([[-k_p, -k_d]]))
@@ -217,10 +216,8 @@ class DrivePlanController(PlanFollower):
 
     def SetParameters(self, context, lift: LiftParameters,
                       scenario=None) -> None:
-        self._plan.platform = platform_plan(lift, self._tracking)
-        self._plan.GetMyMutableContextFromRoot(context) \
-            .get_mutable_numeric_parameter(0).SetFromVector(
-                [lift.inertia.load_mass])
+        self._plan.set_plan(context, platform_plan(lift, self._tracking),
+                            lift.inertia.load_mass)
         if scenario is not None:
             self._law.GetMyMutableContextFromRoot(context) \
                 .get_mutable_numeric_parameter(0).SetFromVector(
