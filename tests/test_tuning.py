@@ -156,14 +156,22 @@ def test_limits_that_do_not_fit_the_drive_are_refused(changes, match):
         tune(TuningSpec(**changes))
 
 
-def test_pressure_below_holding_is_infeasible_without_running():
+@pytest.mark.parametrize("limit, binding, through", [
+    ({"base": "B1_hydraulic", "max_pressure": 1e7}, "max_pressure: 1.15",
+     "over the bore's area"),
+    ({"base": "N3_electric", "max_current": 25.0}, "max_current: 30.89",
+     "through the screw and the motor")])
+def test_a_drive_limit_below_holding_is_infeasible_without_running(
+        limit, binding, through):
     """B1_hydraulic holds the lift at h_0 with 2000 kg at 11.5 MPa (eq. 39
-    over the 110 mm bore): a 10 MPa limit cannot be met, and no run is
-    spent to say so."""
-    result = tune(TuningSpec(base="B1_hydraulic", max_pressure=1e7))
+    over the 110 mm bore): a 10 MPa limit cannot be met. N3_electric
+    raises 2000 kg from h_0 against 2.62e5 N (eq. 39) with F r / (eta_f
+    K_t) = 30.9 A (r = 0.02 m / (2 pi 20)): a 25 A limit cannot be met.
+    No run is spent to say so."""
+    result = tune(TuningSpec(**limit))
     assert not result.feasible and result.simulations == 0
-    assert result.binding.startswith("max_pressure: 1.15")
-    assert "over the bore's area" in result.binding
+    assert result.binding.startswith(binding)
+    assert through in result.binding
 
 
 @pytest.fixture(scope="module")
@@ -247,16 +255,6 @@ def test_a_hydraulic_base_keeps_its_drive_and_tunes_its_valve_controller(
         result.design.damping_ratio)
     assert scenario.valve_tracking.bandwidth_fraction == pytest.approx(
         result.design.bandwidth_fraction)
-
-
-def test_current_below_raising_is_infeasible_without_running():
-    """N3_electric raises 2000 kg from h_0 against 2.62e5 N (eq. 39) with
-    F r / (eta_f K_t) = 30.9 A (r = 0.02 m / (2 pi 20)): a 25 A limit
-    cannot be met, and no run is spent to say so."""
-    result = tune(TuningSpec(base="N3_electric", max_current=25.0))
-    assert not result.feasible and result.simulations == 0
-    assert result.binding.startswith("max_current: 30.89")
-    assert "through the screw and the motor" in result.binding
 
 
 @pytest.fixture(scope="module")

@@ -16,6 +16,7 @@ force eqs. 47-59 need to follow it), exactly, at any time;
 ``PlanReference`` is it as a Drake System evaluated in C++.
 """
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -162,14 +163,31 @@ def _inverse_dynamics(p: LiftParameters, theta, theta_dot, theta_ddot,
         p, theta)[1]
 
 
+HELD_FOR = 1e9
+"""s: how long ``held_at_the_end`` holds a plan's end (beyond it the
+trajectory's height stays and its rates are zero all the same)."""
+
+
+def held_at_the_end(platform: PiecewisePolynomial) -> PiecewisePolynomial:
+    """``platform`` and a constant segment at its final height after it:
+    at its end exactly (a break, where Drake evaluates the next segment)
+    the rates are already zero, as ``plan_reference`` has them (the
+    smoothstep's h'' is not zero there)."""
+    end = platform.end_time()
+    padded = copy.copy(platform)
+    padded.ConcatenateInTime(PiecewisePolynomial.ZeroOrderHold(
+        [end, end + HELD_FOR], np.full((1, 2), platform.value(end)[0, 0])))
+    return padded
+
+
 class PlanReference(Diagram):
     """The plan's reference for the actuator, in Drake's C++ (no Python
     per evaluation; float, AutoDiffXd, Expression): ``plan_reference``'s
     (s_ref, s_ref', F_ff). A ``TrajectorySource`` gives the plan's h, h',
-    h'' at the time (its rates zero outside the plan, its height held at
-    the ends), and a ``SymbolicVectorSystem`` maps them through the
-    kinematics and the inverse dynamics (``actuator_reference``) and holds
-    the platform still from the time a cutout holds it (``hold_plan``).
+    h'' at the time (``held_at_the_end``: at rest from the plan's end on),
+    and a ``SymbolicVectorSystem`` maps them through the kinematics and
+    the inverse dynamics (``actuator_reference``) and holds the platform
+    still from the time a cutout holds it (``hold_plan``).
     The trajectory lives in the system (``set_plan`` replaces it); the
     load mass the feedforward assumes and the time and height of the hold
     are numeric parameters of the context, which the controller's
@@ -191,13 +209,15 @@ class PlanReference(Diagram):
         self.platform = platform
         builder = DiagramBuilder()
         self._heights = builder.AddNamedSystem("height", TrajectorySource(
-            platform, output_derivative_order=2,
+            held_at_the_end(platform), output_derivative_order=2,
             zero_derivatives_beyond_limits=True))
         t = Variable("t")
         h, h_dot, h_ddot = (Variable(n) for n in ("h", "h_dot", "h_ddot"))
         load, stop, h_stop = (Variable(n) for n in ("load_mass", "stop",
                                                     "h_stop"))
-        # Still from the end of the plan, or from a hold, on.
+        # Still from a hold on (infinite unless a cutout acts; at t =
+        # stop exactly, Drake's derivative of the condition is NaN, and
+        # the end of the plan is the trajectory's: Linearize runs there).
         moving = if_then_else(t < stop, 1.0, 0.0)
         # numpy's sin and cos of an Expression (an object) raise its
         # invalid-value flag, though no number is computed here.
@@ -226,20 +246,20 @@ class PlanReference(Diagram):
         """Sets ``platform`` (not held) and the load mass the feedforward
         assumes (into ``context``, a root context)."""
         self.platform = platform
-        self._heights.UpdateTrajectory(platform)
-        end = platform.end_time()
+        self._heights.UpdateTrajectory(held_at_the_end(platform))
         self._reference.GetMyMutableContextFromRoot(context) \
             .get_mutable_numeric_parameter(0).SetFromVector(
-                [load_mass, end, platform.value(end)[0, 0]])
+                [load_mass, math.inf, 0.0])
 
     def hold(self, context, time: float) -> None:
         """``hold_plan``."""
         parameter = self._reference.GetMyMutableContextFromRoot(context) \
             .get_mutable_numeric_parameter(0)
         if time < parameter.GetAtIndex(1):
-            time = max(time, self.platform.start_time())
             parameter.SetAtIndex(1, time)
-            parameter.SetAtIndex(2, self.platform.value(time)[0, 0])
+            parameter.SetAtIndex(2, self.platform.value(min(max(
+                time, self.platform.start_time()),
+                self.platform.end_time()))[0, 0])
 
 
 def hold_plan(plan, context, time: float) -> None:
