@@ -35,7 +35,10 @@ time, are not smooth in the design variables), started at the paper's pole
 placement. A smallest margin >= 0 meets the specification; below 0 the
 result is the best compromise and the limit with the smallest margin is the
 one that binds. The winner is then checked again on the minimal model at the
-scenario's own accuracy (Table 7) and on the SAP plant.
+scenario's own accuracy (Table 7) and on the SAP plant; when a check misses
+a limit its own runs met, the next best candidates that met the
+specification are checked in turn (``CHECK_FALLBACKS``) and the first that
+passes is the result.
 
 A base on a **hydraulic drive** keeps its drive and is tuned with its valve
 controller (``controllers.valve``, ``ValveDesign``): three variables, the
@@ -85,6 +88,14 @@ the corner of ``Design.BOUNDS``: 20 Hz, xi = 5), the hydraulic
 scenarios' about 90; a valve loop that rings against the spool takes
 1,200-6,000 and would cost up to two minutes a run (B1_hydraulic at 2000
 kg with zeta_h = 0.05: 56 s to its end; cut at 0.85 s, after 6 s)."""
+CHECK_FALLBACKS = 3
+"""When the best candidate fails a check (the SAP plant's run beyond a
+limit the minimal model's met), the next best candidates that met the
+specification in their runs are checked, this many at most; the first
+that passes is the result. raise_hydraulic's best of one run peaked at
+0.6245 m/s^2 on the SAP plant at 0 kg against its 0.6 (0.3945 on the
+minimal model; docs/drives.md: the SAP plant is the less damped at 0
+kg)."""
 MAX_RUN_SAMPLES = 1_000_000
 """The samples of a candidate's run at most (``scenario.MAX_SAMPLES``)."""
 LIMITS = ("max_force", "max_overshoot", "max_settling_time",
@@ -529,6 +540,9 @@ class TuningResult:
     """k_c (N/m), sigma_c (N s/m), k_i (N/(m s)) and the plan limits."""
     linear: dict = field(default_factory=dict)
     """The tuned loop's linear analysis at the heaviest payload."""
+    passed_over: list = field(default_factory=list)
+    """The better candidates whose checks failed, each with the check
+    that failed (``CHECK_FALLBACKS``): the result is the next best."""
 
     @property
     def verified(self) -> bool:
@@ -562,6 +576,7 @@ class TuningResult:
         return {"spec": asdict(self.spec), "design": asdict(self.design),
                 "gains": self.gains, "feasible": self.feasible,
                 "verified": self.verified, "not_checked": self.unchecked,
+                "passed_over": self.passed_over,
                 "binding": self.binding,
                 "tuning_runs": [evaluation(e) for e in self.tuned],
                 "checks": {m: [evaluation(e) for e in es]
@@ -586,6 +601,9 @@ class TuningResult:
                  *(["  " + ", ".join(f"{k} = {v:.6g}" for k, v in
                                      self.gains.items())] if self.gains
                    else [])]
+        for passed in self.passed_over:
+            lines.append(f"  (a better candidate failed its check, passed "
+                         f"over: {passed})")
         if self.linear.get("loop_open"):
             lines.append(
                 "  linear check at the heaviest payload at rest at h_e: the "
@@ -735,18 +753,37 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
         "initial_simplex": simplex, "maxfev": spec.max_evaluations,
         # Margins are read to 1e-3 (2 ms samples, accuracy 1e-6).
         "xatol": 1e-2, "fatol": 1e-3})
-    winner = min(cache, key=lambda key: cache[key][0])
-    best_value, tuned = cache[winner]
-    best = type(start_design).from_vector(winner)
-
+    ranked = sorted(cache, key=lambda key: cache[key][0])
+    # The best candidate, and while a finished check fails, the next best
+    # that met the specification in its tuning runs.
+    runners_up = [key for key in ranked[1:] if -cache[key][0] >= 0]
+    passed_over, first = [], None
+    for key in [ranked[0]] + runners_up[:CHECK_FALLBACKS]:
+        design = type(start_design).from_vector(key)
+        checked = {model: evaluations(design, model, quick=False)
+                   for model in dict.fromkeys(("minimal",
+                                               spec.verify_model))}
+        failed = [(model, e) for model, es in checked.items() for e in es
+                  if e.checked and e.smallest[1] < 0]
+        first = first or (key, design, checked)
+        if not failed or -cache[key][0] < 0:
+            break
+        model, e = failed[0]
+        passed_over.append(
+            f"{design.describe()}: {e.smallest[0]} on {model} at "
+            f"{e.payload:g} kg ({e.margins[e.smallest[0]]:+.1%})")
+    else:
+        # None of them passes its checks: the best, with its checks.
+        key, design, checked = first
+        passed_over = []
+    best_value, tuned = cache[key]
     worst = min(tuned, key=lambda e: e.smallest[1])
     result = TuningResult(
-        spec=spec, design=best, feasible=-best_value >= 0,
-        binding=f"{worst.smallest[0]} at {worst.payload:g} kg", tuned=tuned)
-    scenario = design_scenario(spec, base, best, spec.payload_range[1])
+        spec=spec, design=design, feasible=-best_value >= 0,
+        binding=f"{worst.smallest[0]} at {worst.payload:g} kg", tuned=tuned,
+        checked=checked, passed_over=passed_over)
+    scenario = design_scenario(spec, base, design, spec.payload_range[1])
     result.gains = _gains(scenario)
-    for model in dict.fromkeys(("minimal", spec.verify_model)):
-        result.checked[model] = evaluations(best, model, quick=False)
     try:
         from lift_drake.analysis import analyze_loop
 

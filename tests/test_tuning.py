@@ -330,3 +330,52 @@ def test_an_electric_base_keeps_its_drive_and_tunes_its_speed_controller(
     assert position_gain(scenario) == pytest.approx(
         result.design.bandwidth_fraction * speed_bandwidth(scenario),
         rel=1e-12)
+
+
+@pytest.mark.parametrize("failing_checks", [1, 100])
+def test_a_best_candidate_that_fails_its_check_is_passed_over(
+        monkeypatch, failing_checks):
+    """The best candidate's check failing (made to fail here: the first
+    ``failing_checks`` check runs miss max_acceleration by half), the next
+    best that met the spec in its runs is checked and becomes the result,
+    the better one named; when every one checked fails, the result is the
+    best with its failing check."""
+    from dataclasses import replace
+
+    import lift_drake.tuning as tuning
+
+    real = tuning.evaluate
+    calls = {"checks": 0}
+
+    def evaluate(spec, scenario, simulate_fn, max_wall=None, **budget):
+        e = real(spec, scenario, simulate_fn, max_wall, **budget)
+        if "max_step_rate" in budget:            # a candidate's run
+            return e
+        calls["checks"] += 1
+        if calls["checks"] <= failing_checks:
+            e.margins["max_acceleration"] = -0.5
+        return e
+
+    monkeypatch.setattr(tuning, "evaluate", evaluate)
+    # Limits wide enough that all 5 candidates meet them (margins of
+    # +0.49 to +0.51; the acceleration's binds).
+    spec, folder = load_spec("raise_2000kg")
+    spec = replace(spec, payload_range=[2000.0, 2000.0], max_evaluations=5,
+                   verify_model="minimal", max_acceleration=5.0,
+                   max_overshoot=5.0)
+    result = tune(spec, folder)
+    assert result.feasible
+    if failing_checks == 1:
+        [passed] = result.passed_over
+        assert passed.endswith("max_acceleration on minimal at 2000 kg "
+                               "(-50.0%)")
+        assert result.verified and calls["checks"] == 2
+        assert "a better candidate failed its check" in result.to_text()
+        assert result.summary()["passed_over"] == [passed]
+    else:
+        # The best and CHECK_FALLBACKS runners-up (all 5 candidates meet
+        # this spec) checked; the best reported, failing.
+        assert calls["checks"] == 1 + tuning.CHECK_FALLBACKS
+        assert result.passed_over == [] and result.fails_a_check
+        assert result.checked["minimal"][0].margins[
+            "max_acceleration"] == -0.5
