@@ -366,12 +366,13 @@ def sweep(progress) -> dict:
 
 def tuning(progress) -> dict:
     """``lift-drake tune`` on the shipped specifications: the tracking
-    controller through a servo (raise_2000kg) and the valve controller on
-    the hydraulic drive (raise_hydraulic)."""
+    controller through a servo (raise_2000kg), the valve controller on
+    the hydraulic drive (raise_hydraulic) and the speed controller on the
+    electric drive (raise_electric)."""
     from lift_drake.tuning import load_spec, tune
 
     out = {}
-    for name in ("raise_2000kg", "raise_hydraulic"):
+    for name in ("raise_2000kg", "raise_hydraulic", "raise_electric"):
         progress(f"  lift-drake tune {name} ...")
         spec, folder = load_spec(name)
         margins = []

@@ -13,10 +13,11 @@ the motion itself needs. The gains default to the paper's pole placement
 anti-windup (``anti_windup.AntiWindupIntegrator_``) against the drive's
 limits.
 
-Blocks: the plan two of Drake's C++ SymbolicVectorSystems (its segments
-and the feedforward's load mass in the context, set by
-``SetParameters``), the PD a one-layer linear ``MultilayerPerceptron`` (gains in the
-context), the integrator a LeafSystem with its gains in the context.
+Blocks: the plan Drake's C++ TrajectorySource and SymbolicVectorSystem
+(``plans.PlanReference``: the trajectory in the system, the feedforward's
+load mass in the context, both set by ``SetParameters``), the PD a
+one-layer linear ``MultilayerPerceptron`` (gains in the context), the
+integrator a LeafSystem with its gains in the context.
 """
 
 import math
