@@ -97,9 +97,7 @@ class LiftController:
         """Holds the platform still from ``time`` on, where the
         controller's plan had it then: a safety function's cutout
         (``lift_drake.interlocks``); for ``follows_plan`` controllers."""
-        from lift_drake.controllers.plans import hold_plan
-
-        hold_plan(self._plan, context, time)
+        self._plan.hold(context, time)
 
     batched_outputs: tuple = ()
     """The outputs that ``batch_outputs`` computes: those that are

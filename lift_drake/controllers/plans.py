@@ -187,7 +187,7 @@ class PlanReference(Diagram):
     h'' at the time (``held_at_the_end``: at rest from the plan's end on),
     and a ``SymbolicVectorSystem`` maps them through the kinematics and
     the inverse dynamics (``actuator_reference``) and holds the platform
-    still from the time a cutout holds it (``hold_plan``).
+    still from the time a cutout holds it (``hold``).
     The trajectory lives in the system (``set_plan`` replaces it); the
     load mass the feedforward assumes and the time and height of the hold
     are numeric parameters of the context, which the controller's
@@ -252,7 +252,9 @@ class PlanReference(Diagram):
                 [load_mass, math.inf, 0.0])
 
     def hold(self, context, time: float) -> None:
-        """``hold_plan``."""
+        """Holds the plan still from ``time`` on in ``context`` (a root
+        context), where it had the platform then (a cutout: ``LiftController
+        .hold_motion``); an earlier hold stays."""
         parameter = self._reference.GetMyMutableContextFromRoot(context) \
             .get_mutable_numeric_parameter(0)
         if time < parameter.GetAtIndex(1):
@@ -260,10 +262,3 @@ class PlanReference(Diagram):
             parameter.SetAtIndex(2, self.platform.value(min(max(
                 time, self.platform.start_time()),
                 self.platform.end_time()))[0, 0])
-
-
-def hold_plan(plan, context, time: float) -> None:
-    """Holds ``plan`` (a ``PlanReference``) still from ``time`` on in
-    ``context`` (a root context), where it had the platform then; an
-    earlier hold stays."""
-    plan.hold(context, time)
