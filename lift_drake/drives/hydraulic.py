@@ -843,32 +843,36 @@ def HydraulicDrive_(T):
                     P, key, pressures(self.structure, state, P))
             return cached[2]
 
-        def _law(self, context, state=None, time=None):
+        def _law_of(self, context):
+            """law(state, time): the drive's derivatives at the context's
+            parameters and inputs (read once, for a step's substeps)."""
             P = self._parameters(context)
             u = _values(self.get_input_port(0).Eval(context))[0]
             q, q_dot = _values(self.get_input_port(1).Eval(context))
-            state = self._states(context) if state is None else state
-            return hydraulic_law(
-                self.structure, context.get_time() if time is None else time,
-                state, u, q, q_dot, P, self._pressures(state, P))
+
+            def law(state, time):
+                return hydraulic_law(self.structure, time, state, u, q,
+                                     q_dot, P, self._pressures(state, P))
+            return law
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             if self.time_step == 0:          # else: discrete, no states
                 derivatives.get_mutable_vector().SetFromVector(
-                    self._law(context))
+                    self._law_of(context)(self._states(context),
+                                          context.get_time()))
 
         def _step(self, context, discrete_state):
             """Heun's steps of the law over one period (``substeps`` of
             them, each stable: ``HEUN_STEP``), the model's state held (the
             drive and the plant are stepped side by side)."""
             dt = self.time_step / self.substeps
-            x = np.array(self._states(context))
+            law = self._law_of(context)
+            x = self._states(context)
             t = context.get_time()
             for _ in range(self.substeps):
-                k1 = np.array(self._law(context, x.tolist(), t))
-                k2 = np.array(self._law(context, (x + dt * k1).tolist(),
-                                        t + dt))
-                x = x + 0.5 * dt * (k1 + k2)
+                k1 = law(x, t)
+                k2 = law([a + dt * b for a, b in zip(x, k1)], t + dt)
+                x = [a + 0.5 * dt * (b + c) for a, b, c in zip(x, k1, k2)]
                 t += dt
             discrete_state.get_mutable_vector().SetFromVector(x)
 
