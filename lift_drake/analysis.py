@@ -139,6 +139,11 @@ class LoopAnalysis:
     centred within its overlap, where a small command passes no flow. The
     loop then has no margins; its poles are those of the plant and the
     controller apart."""
+    held_at_rest: bool = False
+    """The rest command lies within the drive's dead band (the electric
+    drive's brake engaged at a zero command) but the loop is not open:
+    the margins at rest are those of the lift the drive holds, not of the
+    moving loop (``along_run``)."""
     along_run: list = field(default_factory=list)
     """``FrozenModes`` at the instants of the motion ``modes_along_run``
     keeps, up to the first that grows (empty: not computed): where the
@@ -208,6 +213,12 @@ class LoopAnalysis:
                 "no flow for a small command), so it has no gain or phase "
                 "margin")
         else:
+            if self.held_at_rest:
+                lines.append(
+                    "  the rest command lies within the drive's dead band "
+                    "(an electric drive's brake engages there): the "
+                    "margins below are those of the lift the drive holds, "
+                    "not of the moving loop (along the run)")
             lines.append(
                 f"  gain margin: x{self.gain_margin_low:.4g} "
                 f"({_db(self.gain_margin_low):.2f} dB) down, x"
@@ -447,6 +458,8 @@ def analyze_loop(scenario, along_run: bool = True) -> LoopAnalysis:
         else ([], 0, ""))
 
     loop_open = not np.any(_loop(plant, control, FREQUENCIES))
+    held = bool(not loop_open
+                and abs(rest) <= drive_class.dead_band(scenario))
     low, high = ((math.nan, math.nan) if loop_open
                  else _gain_margins(plant, control))
     margin, crossover = ((math.nan, math.nan) if loop_open
@@ -460,6 +473,7 @@ def analyze_loop(scenario, along_run: bool = True) -> LoopAnalysis:
         delay_margin=(math.radians(margin) / crossover
                       if math.isfinite(margin) and margin > 0 else math.nan),
         plant=plant, controller_side=control, loop_open=loop_open,
+        held_at_rest=held,
         along_run=along, along_left_out=left_out, along_failure=failure)
 
 

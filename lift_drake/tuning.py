@@ -614,7 +614,10 @@ class TuningResult:
                 f"  linear check at the heaviest payload: phase margin "
                 f"{self.linear['phase_margin']:.1f} deg, gain margin x"
                 f"{self.linear['gain_margin_low']:.3g} down, delay margin "
-                f"{self.linear['delay_margin'] * 1e3:.2f} ms")
+                f"{self.linear['delay_margin'] * 1e3:.2f} ms"
+                + (" (at rest the drive holds the lift, its brake engaged: "
+                   "the held lift's margins)"
+                   if self.linear.get("held_at_rest") else ""))
         modes = self.linear.get("oscillations") or []
         if modes:
             lines.append("  its oscillatory modes: " + ", ".join(
@@ -796,7 +799,8 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
                          "delay_margin": loop.delay_margin,
                          "poles": loop.summary()["poles"],
                          "oscillations": loop.summary()["oscillations"],
-                         "loop_open": loop.loop_open}
+                         "loop_open": loop.loop_open,
+                         "held_at_rest": loop.held_at_rest}
     except UserError:
         pass
     result.simulations = counters["simulations"]

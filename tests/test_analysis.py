@@ -207,3 +207,24 @@ def test_a_run_that_fails_ends_the_frozen_analysis_in_one_line(monkeypatch):
         "than minimum allowed")
     assert any("stopped before the end of its motion" in w
                for w in loop.warnings())
+
+
+def test_an_electric_drive_held_by_its_brake_at_rest_says_so():
+    """N3_electric at rest at h_e: the zero speed command lies within the
+    'auto' brake's band (the drive's dead band), so the margins at rest
+    are the braked lift's (gain margin x0 down), which the report says; a
+    released brake has no dead band, and a force drive none either."""
+    from lift_drake.drives import DRIVES
+
+    scenario = load_scenario("N3_electric").replace(model="minimal")
+    assert DRIVES.get("electric").dead_band(scenario) == \
+        scenario.drive.electric.brake_band
+    loop = analyze_loop(scenario, along_run=False)
+    assert loop.held_at_rest and not loop.loop_open
+    assert loop.gain_margin_low == 0.0        # the brake holds at any gain
+    assert "the margins below are those of the lift the drive holds" in \
+        loop.to_text()
+    scenario.drive.electric.brake = "released"
+    assert DRIVES.get("electric").dead_band(scenario) == 0.0
+    assert not analyze_loop(load_scenario("A1"),
+                            along_run=False).held_at_rest

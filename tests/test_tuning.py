@@ -318,6 +318,9 @@ def test_an_electric_base_keeps_its_drive_and_tunes_its_speed_controller(
         assert check.values[name] <= getattr(result.spec, name), name
     text = result.to_text()
     assert "max_current" in text and "max_motor_speed" in text
+    # At rest the 'auto' brake holds the lift: the linear check says so.
+    assert result.linear["held_at_rest"]
+    assert "the held lift's margins" in text
     scenario = load_scenario(write_tuning(result, tmp_path, folder)[0])
     assert (scenario.controller, scenario.drive.type) == (
         "speed_tracking", "electric")

@@ -327,6 +327,14 @@ class ElectricDrive(Diagram, LiftDrive):
             .SetContinuousState(state)
 
     @classmethod
+    def dead_band(cls, scenario) -> float:
+        """The 'auto' brake's band: a command within it engages the brake,
+        which holds the motor (the frozen analysis leaves those instants
+        out; at rest, ``analysis.LoopAnalysis.held_at_rest``)."""
+        config = scenario.drive.electric
+        return config.brake_band if config.brake == "auto" else 0.0
+
+    @classmethod
     def check_scenario(cls, scenario) -> None:
         """The load within the motor's stall force (raising at its current
         limit) over the travel."""
