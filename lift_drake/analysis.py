@@ -417,7 +417,8 @@ def analyze_loop(scenario, along_run: bool = True) -> LoopAnalysis:
 
     controller_side, controller, plant_side, model, drive = \
         _sides(scenario)
-    t_op = controller.reference_end(lift) + 1.0
+    motion_end = controller.reference_end(lift)
+    t_op = motion_end + 1.0
 
     plant_context = plant_side.CreateDefaultContext()
     model.SetLiftParameters(plant_context, lift)
@@ -454,7 +455,7 @@ def analyze_loop(scenario, along_run: bool = True) -> LoopAnalysis:
     poles, decoupled = _seen_poles(whole)
 
     along, left_out, failure = (
-        modes_along_run(scenario, built, t_op - 1.0) if along_run
+        modes_along_run(scenario, built, motion_end) if along_run
         else ([], 0, ""))
 
     loop_open = not np.any(_loop(plant, control, FREQUENCIES))

@@ -522,6 +522,14 @@ def _quick(scenario):
             max_step_size=0.05))
 
 
+def failed_checks(checked: dict) -> list:
+    """(model, Evaluation) of each finished check in ``checked`` (model ->
+    Evaluations) that misses the specification (a check the wall-clock
+    budget stopped says nothing either way)."""
+    return [(model, e) for model, evaluations in checked.items()
+            for e in evaluations if e.checked and e.smallest[1] < 0]
+
+
 @dataclass
 class TuningResult:
     spec: TuningSpec
@@ -563,9 +571,7 @@ class TuningResult:
     @property
     def fails_a_check(self) -> bool:
         """A finished check (or the tuning) misses the specification."""
-        return not self.feasible or any(
-            e.checked and e.smallest[1] < 0
-            for evaluations in self.checked.values() for e in evaluations)
+        return not self.feasible or bool(failed_checks(self.checked))
 
     def summary(self) -> dict:
         def evaluation(e):
@@ -766,8 +772,7 @@ def tune(spec: TuningSpec, folder: Path | str = ".", log=None,
         checked = {model: evaluations(design, model, quick=False)
                    for model in dict.fromkeys(("minimal",
                                                spec.verify_model))}
-        failed = [(model, e) for model, es in checked.items() for e in es
-                  if e.checked and e.smallest[1] < 0]
+        failed = failed_checks(checked)
         first = first or (key, design, checked)
         if not failed or -cache[key][0] < 0:
             break
