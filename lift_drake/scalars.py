@@ -14,18 +14,29 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from pydrake.symbolic import (Expression, Formula, Variable, if_then_else,
                               max as sym_max, min as sym_min)
 
+from lift_drake import traced
+from lift_drake.traced import Traced
+
 
 def value_of(x) -> float:
     """The number of a float, AutoDiffXd or constant Expression."""
+    if type(x) is float:
+        return x
     if isinstance(x, Expression):
         return x.Evaluate()
+    if isinstance(x, Traced):
+        x._value()
     return x.value() if hasattr(x, "value") else float(x)
 
 
 def clamp(x, low, high):
     """min(max(x, low), high) for float, AutoDiffXd and Expression."""
+    if type(x) is float:
+        return min(max(x, low), high)
     if isinstance(x, Expression):
         return sym_min(sym_max(x, low), high)
+    if isinstance(x, Traced):
+        return traced.call("min(max({0}, {1}), {2})", x, low, high)
     return min(max(x, low), high)
 
 
@@ -143,21 +154,34 @@ def symbolic_function(input, output, parameter=(), time=None):
 
 # Functions of one law for every scalar type: floats take Python's math
 # (a law's float path is its hot path), AutoDiffXd and Expression take
-# pydrake's overloads.
+# pydrake's overloads, and a law being written out as Python for floats
+# (``lift_drake.traced``) records the float path's operation.
 
 _SYMBOLIC = (Expression, Variable)
+_SPECIAL = (Expression, Variable, Traced)
+# Each function tests for two floats first: isinstance against pybind11's
+# classes costs about 0.3 us a class (their metaclass's instance check),
+# several times the float path's arithmetic.
 
 
 def smax(a, b):
     """max(a, b): symbolic for an Expression, else the larger (its
     derivative, for AutoDiffXd)."""
-    if isinstance(a, _SYMBOLIC) or isinstance(b, _SYMBOLIC):
+    if type(a) is float and type(b) is float:
+        return a if a >= b else b
+    if isinstance(a, _SPECIAL) or isinstance(b, _SPECIAL):
+        if traced.traced(a, b):
+            return traced.call("({0} if {0} >= {1} else {1})", a, b)
         return sym_max(a, b)
     return a if a >= b else b
 
 
 def smin(a, b):
-    if isinstance(a, _SYMBOLIC) or isinstance(b, _SYMBOLIC):
+    if type(a) is float and type(b) is float:
+        return a if a <= b else b
+    if isinstance(a, _SPECIAL) or isinstance(b, _SPECIAL):
+        if traced.traced(a, b):
+            return traced.call("({0} if {0} <= {1} else {1})", a, b)
         return sym_min(a, b)
     return a if a <= b else b
 
@@ -165,23 +189,38 @@ def smin(a, b):
 def select(condition, if_true, if_false):
     """if_true where ``condition`` holds, else if_false (a symbolic
     if_then_else for a Formula)."""
+    if type(condition) is bool:
+        return if_true if condition else if_false
     if isinstance(condition, Formula):
         return if_then_else(condition, if_true, if_false)
+    if isinstance(condition, Traced):
+        return traced.call("({1} if {0} else {2})", condition, if_true,
+                           if_false)
     return if_true if condition else if_false
 
 
 def tanh(x):
-    return math.tanh(x) if type(x) is float else pydrake.math.tanh(x)
+    if type(x) is float:
+        return math.tanh(x)
+    if isinstance(x, Traced):
+        return traced.call("_tanh({0})", x)
+    return pydrake.math.tanh(x)
 
 
 def sqrt(x):
-    return math.sqrt(x) if type(x) is float else pydrake.math.sqrt(x)
+    if type(x) is float:
+        return math.sqrt(x)
+    if isinstance(x, Traced):
+        return traced.call("_sqrt({0})", x)
+    return pydrake.math.sqrt(x)
 
 
 def spow(x, y):
     """x ** y; an AutoDiffXd exponent (a parameter's) through exp and
     log (pydrake's pow takes a float exponent only)."""
     if type(x) is float and type(y) is float:
+        return x ** y
+    if traced.traced(x, y):
         return x ** y
     if isinstance(x, _SYMBOLIC) or isinstance(y, _SYMBOLIC):
         return pydrake.math.pow(x, y)
@@ -191,4 +230,4 @@ def spow(x, y):
 
 
 def sabs(x):
-    return abs(x) if type(x) is float else pydrake.math.abs(x)
+    return abs(x) if type(x) in (float, Traced) else pydrake.math.abs(x)

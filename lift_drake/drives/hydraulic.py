@@ -89,6 +89,7 @@ from lift_drake.parameters import check_nonnegative, check_positive
 from lift_drake.scalars import (SteppedOrContinuousState, clamp, select,
                                 smax, smin, spow, tanh, template_system,
                                 value_of)
+from lift_drake.traced import write_out
 
 P_REF = 1e7
 """Pa: the unit of the pressure states (the integrator's error control
@@ -475,10 +476,11 @@ HOLDING_FLOWS = ("check", "poppet", "seat", "counterbalance", "burst",
                  "piston_leak")
 
 
-def pressures(structure: dict, state, P) -> dict:
+def pressures(structure: dict, state, P, supply=None) -> dict:
     """Node -> gauge pressure (Pa): the supply s, the line L (the chamber
     A's own when there is no load-holding valve), the chambers A and B (0:
-    vented), the tank T."""
+    vented), the tank T. ``supply``: a quasi-static supply's pressure,
+    when the caller has it."""
     single = structure["acting"] == "single"
     zero = 0.0 * state[0]
     p = {"T": P["p_tank"] + zero, "A": state[4] * P_REF,
@@ -488,6 +490,8 @@ def pressures(structure: dict, state, P) -> dict:
         p["s"] = P["p_supply"] + zero
     elif structure["supply_volume"]:
         p["s"] = state[2] * P_REF
+    elif supply is not None:
+        p["s"] = supply
     else:
         p["s"] = quasistatic_supply(structure, p, openings(state[0], P), P)
     return p
@@ -542,11 +546,11 @@ def _float_supply_root(double: bool, p_line: float, p_b: float,
         return f, slope
 
     # A line above the supply flows back through the valve: the root can
-    # lie below the downstream pressures.
+    # lie below the downstream pressures. Above the relief's full-flow
+    # pressure and every downstream one, the relief alone passes more than
+    # the pump and no edge flows back: the balance is negative at high.
     low = min(p_line, p_b, 0.0) - 1.0
     high = max(P["p_full"], p_line, p_b) + 1e6
-    while balance(high)[0] > 0:
-        high = 2 * high + 1e6
     root = min(max(P["p_full"], low), high)
     for _ in range(100):
         f, slope = balance(root)
@@ -559,6 +563,11 @@ def _float_supply_root(double: bool, p_line: float, p_b: float,
         else:
             high = root
         step = root - f / slope if slope < 0 else 0.5 * (low + high)
+        if abs(step - root) < 1e-3:
+            # Converged. (Checked before the bracket: a step that no
+            # longer moves the root lands on the bracket's end, and
+            # bisecting from there took 30 more evaluations.)
+            return step
         if not low < step < high:
             step = 0.5 * (low + high)
         if abs(step - root) < 1e-3 or high - low < 1e-3:
@@ -748,6 +757,45 @@ def hydraulic_law(structure: dict, t, state, u, q, q_dot, P,
     return derivatives + [power / E_REF for power in powers]
 
 
+_FLOAT_LAWS = {}
+
+
+def float_laws(structure: dict, beta_const: float) -> tuple:
+    """(law, outputs): ``hydraulic_law`` and ``drive_outputs`` on floats
+    for ``structure`` and the constant bulk modulus ``beta_const`` (0: the
+    mixture's), written out as Python (``lift_drake.traced``: the same
+    operations, results equal to the bit, in a third of the time).
+    law(t, state, u, q, q_dot, p_s, P) -> the derivatives and outputs(state,
+    p_s, P) -> ``OUTPUT_NAMES``, P the values in ``PARAMETERS``' order and
+    p_s a quasi-static supply's pressure (``pressures``; read by no other
+    supply). Written once for each key in a process."""
+    key = (tuple(sorted(structure.items())), beta_const)
+    if key not in _FLOAT_LAWS:
+        quasistatic = structure["supply"] == "pump" and \
+            not structure["supply_volume"]
+
+        def nodes(state, p_s, P):
+            return pressures(structure, state, P,
+                             p_s if quasistatic else None)
+
+        def law(t, state, u, q, q_dot, p_s, P):
+            return hydraulic_law(structure, t, state, u, q, q_dot, P,
+                                 nodes(state, p_s, P))
+
+        def outputs(state, p_s, P):
+            return drive_outputs(structure, state, P, nodes(state, p_s, P))
+
+        state, static = ("state", len(STATE_NAMES)), {
+            "P": {"beta_const": beta_const}}
+        _FLOAT_LAWS[key] = (
+            write_out("hydraulic_law", law, [
+                ("t", None), state, ("u", None), ("q", None),
+                ("q_dot", None), ("p_s", None), ("P", PARAMETERS)], static),
+            write_out("drive_outputs", outputs, [
+                state, ("p_s", None), ("P", PARAMETERS)], static))
+    return _FLOAT_LAWS[key]
+
+
 def _values(vector) -> list:
     """A Drake vector's entries as a list: Python floats for a double
     vector (the laws' float path uses Python's math, several times faster
@@ -784,6 +832,7 @@ def HydraulicDrive_(T):
             self.structure = dict(structure)
             self.substeps = substeps
             self._cached_parameters = self._cached_pressures = None
+            self._kept_laws = None
             self.defaults = np.asarray(parameters, float)
             self.DeclareNumericParameter(BasicVector_[T](
                 list(self.defaults)))
@@ -843,12 +892,40 @@ def HydraulicDrive_(T):
                     P, key, pressures(self.structure, state, P))
             return cached[2]
 
+        def _float_laws(self, P) -> tuple:
+            """``float_laws`` of this structure at P's bulk modulus (the
+            last pair kept: looking it up costs a fifth of the law)."""
+            kept = self._kept_laws
+            if kept is None or kept[0] != P["beta_const"]:
+                kept = self._kept_laws = (
+                    P["beta_const"],
+                    float_laws(self.structure, P["beta_const"]))
+            return kept[1]
+
+        def _supply(self, state, P) -> float:
+            """A quasi-static supply's pressure at ``state`` (floats; 0
+            for the other supplies, whose laws written out do not read
+            it)."""
+            if self.structure["supply"] != "pump" or \
+                    self.structure["supply_volume"]:
+                return 0.0
+            return self._pressures(state, P)["s"]
+
         def _law_of(self, context):
             """law(state, time): the drive's derivatives at the context's
-            parameters and inputs (read once, for a step's substeps)."""
+            parameters and inputs (read once, for a step's substeps); on
+            floats the law written out (``float_laws``)."""
             P = self._parameters(context)
             u = _values(self.get_input_port(0).Eval(context))[0]
             q, q_dot = _values(self.get_input_port(1).Eval(context))
+            if T is float:
+                values = self._cached_parameters[0]
+                written = self._float_laws(P)[0]
+
+                def law(state, time):
+                    return written(time, state, u, q, q_dot,
+                                   self._supply(state, P), values)
+                return law
 
             def law(state, time):
                 return hydraulic_law(self.structure, time, state, u, q,
@@ -888,6 +965,11 @@ def HydraulicDrive_(T):
 
         def _outputs(self, context, output):
             state, P = self._states(context), self._parameters(context)
+            if T is float:
+                output.SetFromVector(self._float_laws(P)[1](
+                    state, self._supply(state, P),
+                    self._cached_parameters[0]))
+                return
             output.SetFromVector(drive_outputs(
                 self.structure, state, P, self._pressures(state, P)))
 

@@ -292,3 +292,47 @@ def test_the_energy_of_a_raise_balances():
     assert total("pump_work") == pytest.approx(spent, rel=1e-4)
     assert result["h"][-1] - 0.3 > 0.5     # a raise (the pump's flow
     # limits its speed: 0.56 m in 8 s)
+
+
+@pytest.mark.parametrize("acting,holding", [
+    ("single", "check"), ("single", "none"), ("double", "counterbalance"),
+    ("double", "none")])
+@pytest.mark.parametrize("supply,volume", [
+    ("pump", False), ("pump", True), ("pressure", False)])
+@pytest.mark.parametrize("beta_const", [0.0, 1.2e9])
+def test_the_laws_written_out_equal_the_laws_to_the_bit(
+        acting, holding, supply, volume, beta_const):
+    """The float path (``float_laws``, the laws written out as Python)
+    makes the laws' own operations in their order: equal results, to the
+    last bit, at random states, commands and times for every structure
+    (a hose burst included, before and after it)."""
+    import random
+
+    from lift_drake.drives.hydraulic import (
+        PARAMETERS, STATE_NAMES, drive_outputs, float_laws, hydraulic_law,
+        parameter_values, pressures)
+
+    scenario = hydraulic_scenario()
+    # Python floats, as the drive reads them (_values).
+    values = parameter_values(scenario.drive.hydraulic, scenario).tolist()
+    values[PARAMETERS.index("beta_const")] = beta_const
+    values[PARAMETERS.index("burst_time")] = 0.5
+    values[PARAMETERS.index("volume_s")] = 1e-3 if volume else 0.0
+    P = dict(zip(PARAMETERS, values))
+    structure = {"acting": acting, "supply": supply,
+                 "supply_volume": volume, "holding": holding,
+                 "burst": True}
+    law, outputs = float_laws(structure, beta_const)
+    rng = random.Random(3)
+    for _ in range(300):
+        state = [rng.uniform(-1.2, 1.2), rng.uniform(-2, 2)] + [
+            rng.uniform(-0.1, 2.5) for _ in range(4)] + [
+            rng.uniform(0, 5) for _ in STATE_NAMES[6:]]
+        u, q, q_dot = (rng.uniform(-1.5, 1.5), rng.uniform(-0.3, 0.3),
+                       rng.uniform(-0.2, 0.2))
+        t = rng.uniform(0, 1)
+        p = pressures(structure, state, P)
+        assert law(t, state, u, q, q_dot, p["s"], values) == \
+            hydraulic_law(structure, t, state, u, q, q_dot, P, p)
+        assert outputs(state, p["s"], values) == \
+            drive_outputs(structure, state, P, p)

@@ -1,0 +1,147 @@
+"""A law written once for every scalar type (``lift_drake.scalars``),
+written out as straight-line Python for floats: its float path without
+the dispatch on scalar types, the dictionaries and the branches on the
+law's structure, each operation once.
+
+``write_out(name, law, arguments)`` calls ``law`` on ``Traced`` arguments:
+every arithmetic operation, comparison and function of ``scalars`` (smax,
+smin, select, tanh, sqrt, spow, sabs) they meet appends one line to a tape,
+in the order the law makes them, with the same operands. The lines the
+outputs do not need are dropped, and the rest compiled into one Python
+function of floats. That function makes the law's own floating-point
+operations in the law's own order, so its results equal the law's on
+floats bit for bit.
+
+A law whose Python branches on a traced value (``if x > 0``, ``float(x)``)
+cannot be written out: the tape raises ``TypeError`` there. Branches on
+the law's structure (which nodes exist) and on arguments passed as plain
+numbers (``static`` values, fixed in the function written out) are taken
+at tracing time. Both branches of a ``select`` are evaluated, as they are
+on floats (they are the arguments of a call).
+"""
+
+import math
+
+_NAMESPACE = {"_tanh": math.tanh, "_sqrt": math.sqrt, "_float": float}
+
+
+class _Tape:
+    """The lines written so far: (name, code, names it reads)."""
+
+    def __init__(self):
+        self.lines = []
+
+    def new(self, template: str, *operands) -> "Traced":
+        name = f"_t{len(self.lines)}"
+        self.lines.append((name, template.format(*map(_code, operands)),
+                           [o.name for o in operands
+                            if isinstance(o, Traced)]))
+        return Traced(self, name)
+
+
+def _code(x) -> str:
+    if isinstance(x, Traced):
+        return x.name
+    if isinstance(x, bool):
+        return repr(x)
+    if isinstance(x, (int, float)):
+        if not math.isfinite(x):
+            return f"_float({str(float(x))!r})"
+        return f"({x!r})" if x < 0 else repr(x)
+    raise TypeError(f"a traced law met {type(x).__name__} {x!r}: only "
+                    "floats, ints and traced values can be written out")
+
+
+def _binary(symbol: str, reflected: bool = False):
+    template = "{1} %s {0}" % symbol if reflected else "{0} %s {1}" % symbol
+
+    def operation(self, other):
+        if not isinstance(other, (Traced, int, float)):
+            return NotImplemented
+        return self.tape.new(template, self, other)
+    return operation
+
+
+class Traced:
+    """A float the law computes, named on its tape."""
+
+    __slots__ = ("tape", "name")
+
+    def __init__(self, tape: _Tape, name: str):
+        self.tape, self.name = tape, name
+
+    __add__, __radd__ = _binary("+"), _binary("+", True)
+    __sub__, __rsub__ = _binary("-"), _binary("-", True)
+    __mul__, __rmul__ = _binary("*"), _binary("*", True)
+    __truediv__, __rtruediv__ = _binary("/"), _binary("/", True)
+    __pow__, __rpow__ = _binary("**"), _binary("**", True)
+    __lt__, __le__ = _binary("<"), _binary("<=")
+    __gt__, __ge__ = _binary(">"), _binary(">=")
+
+    def __neg__(self):
+        return self.tape.new("-{0}", self)
+
+    def __abs__(self):
+        return self.tape.new("abs({0})", self)
+
+    def _value(self, *_):
+        raise TypeError(
+            "a traced law branches on, or converts, a value it computes: "
+            "it cannot be written out (pass that value as a static number)")
+
+    __bool__ = __float__ = __int__ = __index__ = _value
+
+
+def traced(*values) -> bool:
+    """Whether any of ``values`` is Traced."""
+    return any(isinstance(v, Traced) for v in values)
+
+
+def call(template: str, *operands) -> Traced:
+    """The traced result of ``template`` (a Python expression of {0}, {1},
+    ...; functions from the written-out namespace: _tanh, _sqrt) on
+    ``operands``, at least one of them Traced."""
+    tape = next(o.tape for o in operands if isinstance(o, Traced))
+    return tape.new(template, *operands)
+
+
+def write_out(name: str, law, arguments, static=None):
+    """``law(*traced arguments)`` written out as a Python function of
+    floats ``name(*arguments)`` that returns its outputs as a list.
+
+    ``arguments``: (argument name, size) in order: size None for a number,
+    an int for a sequence indexed 0..size-1, or a tuple of keys for a
+    mapping the law reads by key (the function then takes a sequence in
+    the keys' order). ``static``: argument name -> {key: number}, entries
+    of a mapping fixed at these numbers instead of traced (the law may
+    branch on them). The function's source is its ``source``."""
+    tape = _Tape()
+    static = static or {}
+    params, values = [], []
+    for argument, size in arguments:
+        params.append(argument)
+        if size is None:
+            values.append(Traced(tape, argument))
+        elif isinstance(size, int):
+            values.append([tape.new(f"{argument}[{i}]")
+                           for i in range(size)])
+        else:
+            fixed = static.get(argument, {})
+            values.append({key: fixed[key] if key in fixed
+                           else tape.new(f"{argument}[{i}]")
+                           for i, key in enumerate(size)})
+    outputs = list(law(*values))
+    needed = {o.name for o in outputs if isinstance(o, Traced)}
+    kept = []
+    for line_name, code, reads in reversed(tape.lines):
+        if line_name in needed:
+            kept.append(f"    {line_name} = {code}")
+            needed.update(reads)
+    body = "\n".join(reversed(kept)) or "    pass"
+    source = (f"def {name}({', '.join(params)}):\n{body}\n"
+              f"    return [{', '.join(map(_code, outputs))}]\n")
+    namespace = dict(_NAMESPACE)
+    exec(compile(source, f"<written out: {name}>", "exec"), namespace)
+    function = namespace[name]
+    function.source = source
+    return function
