@@ -81,7 +81,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector_, LeafSystem_, ValueProducer
 
 from lift_drake.drives import LiftDrive, fault_times
 from lift_drake.errors import UserError, check_choice
@@ -761,14 +762,16 @@ _FLOAT_LAWS = {}
 
 
 def float_laws(structure: dict, beta_const: float) -> tuple:
-    """(law, outputs): ``hydraulic_law`` and ``drive_outputs`` on floats
-    for ``structure`` and the constant bulk modulus ``beta_const`` (0: the
-    mixture's), written out as Python (``lift_drake.traced``: the same
-    operations, results equal to the bit, in a third of the time).
-    law(t, state, u, q, q_dot, p_s, P) -> the derivatives and outputs(state,
-    p_s, P) -> ``OUTPUT_NAMES``, P the values in ``PARAMETERS``' order and
-    p_s a quasi-static supply's pressure (``pressures``; read by no other
-    supply). Written once for each key in a process."""
+    """(law, outputs, supply_inputs): ``hydraulic_law``, ``drive_outputs``
+    and the quasi-static supply's arguments on floats for ``structure``
+    and the constant bulk modulus ``beta_const`` (0: the mixture's),
+    written out as Python (``lift_drake.traced``: the same operations,
+    results equal to the bit, in a third of the time). law(t, state, u, q,
+    q_dot, p_s, P) -> the derivatives, outputs(state, p_s, P) ->
+    ``OUTPUT_NAMES`` and supply_inputs(state, P) -> the arguments after
+    the first of ``_float_supply_root`` but P; P the values in
+    ``PARAMETERS``' order and p_s a quasi-static supply's pressure (read
+    by no other supply). Written once for each key in a process."""
     key = (tuple(sorted(structure.items())), beta_const)
     if key not in _FLOAT_LAWS:
         quasistatic = structure["supply"] == "pump" and \
@@ -785,6 +788,13 @@ def float_laws(structure: dict, beta_const: float) -> tuple:
         def outputs(state, p_s, P):
             return drive_outputs(structure, state, P, nodes(state, p_s, P))
 
+        def supply_inputs(state, P):
+            # What quasistatic_supply passes the root (p_s, given, is not
+            # read by them).
+            p = pressures(structure, state, P, 0.0)
+            line = "L" if structure["holding"] != "none" else "A"
+            return [p[line], p["B"], *openings(state[0], P)]
+
         state, static = ("state", len(STATE_NAMES)), {
             "P": {"beta_const": beta_const}}
         _FLOAT_LAWS[key] = (
@@ -792,7 +802,9 @@ def float_laws(structure: dict, beta_const: float) -> tuple:
                 ("t", None), state, ("u", None), ("q", None),
                 ("q_dot", None), ("p_s", None), ("P", PARAMETERS)], static),
             write_out("drive_outputs", outputs, [
-                state, ("p_s", None), ("P", PARAMETERS)], static))
+                state, ("p_s", None), ("P", PARAMETERS)], static),
+            write_out("supply_inputs", supply_inputs, [
+                state, ("P", PARAMETERS)], static))
     return _FLOAT_LAWS[key]
 
 
@@ -831,7 +843,12 @@ def HydraulicDrive_(T):
             LeafSystem_[T].__init__(self, converter)
             self.structure = dict(structure)
             self.substeps = substeps
-            self._cached_parameters = self._cached_pressures = None
+            self._cached_supply = None
+            self._parameter_entry = self.DeclareCacheEntry(
+                "parameters", ValueProducer(
+                    allocate=lambda: AbstractValue.Make((None, None)),
+                    calc=self._calc_parameters),
+                {self.all_parameters_ticket()})
             self._kept_laws = None
             self.defaults = np.asarray(parameters, float)
             self.DeclareNumericParameter(BasicVector_[T](
@@ -864,33 +881,15 @@ def HydraulicDrive_(T):
         def _states(self, context):
             return _values(self.state_vector(context).CopyToVector())
 
-        def _parameters(self, context) -> dict:
+        def _calc_parameters(self, context, value) -> None:
             values = _values(context.get_numeric_parameter(0).CopyToVector())
-            if T is not float:
-                return dict(zip(PARAMETERS, values))
-            # The float path: one dict while the values stay (a tenth of a
-            # run's time went to building it at every call). One
-            # attribute, swapped whole: safe for contexts evaluated in
-            # threads.
-            cached = self._cached_parameters
-            if cached is None or cached[0] != values:
-                cached = self._cached_parameters = (
-                    values, dict(zip(PARAMETERS, values)))
-            return cached[1]
+            value.set_value((values, dict(zip(PARAMETERS, values))))
 
-        def _pressures(self, state, P) -> dict:
-            """``pressures`` of ``state``; on floats, the last state's
-            again if it is the same (the derivatives and the controller's
-            drive_state at one evaluation: one root of the quasi-static
-            supply instead of two)."""
-            if T is not float:
-                return pressures(self.structure, state, P)
-            key = tuple(state[:6])
-            cached = self._cached_pressures
-            if cached is None or cached[0] is not P or cached[1] != key:
-                cached = self._cached_pressures = (
-                    P, key, pressures(self.structure, state, P))
-            return cached[2]
+        def _parameters(self, context) -> dict:
+            """The parameters by name (from a cache entry of the context,
+            computed again when they change: building the dict at every
+            call took a tenth of a run)."""
+            return self._parameter_entry.Eval(context)[1]
 
         def _float_laws(self, P) -> tuple:
             """``float_laws`` of this structure at P's bulk modulus (the
@@ -902,34 +901,42 @@ def HydraulicDrive_(T):
                     float_laws(self.structure, P["beta_const"]))
             return kept[1]
 
-        def _supply(self, state, P) -> float:
+        def _supply(self, state, P, values) -> float:
             """A quasi-static supply's pressure at ``state`` (floats; 0
             for the other supplies, whose laws written out do not read
-            it)."""
+            it); the last state's again if it is the same (the derivatives
+            and the controller's drive_state at one evaluation: one root
+            instead of two)."""
             if self.structure["supply"] != "pump" or \
                     self.structure["supply_volume"]:
                 return 0.0
-            return self._pressures(state, P)["s"]
+            key = tuple(state[:6])
+            cached = self._cached_supply
+            if cached is None or cached[0] is not P or cached[1] != key:
+                inputs = self._float_laws(P)[2](state, values)
+                cached = self._cached_supply = (P, key, _float_supply_root(
+                    self.structure["acting"] == "double", *inputs, P))
+            return cached[2]
 
         def _law_of(self, context):
             """law(state, time): the drive's derivatives at the context's
             parameters and inputs (read once, for a step's substeps); on
             floats the law written out (``float_laws``)."""
-            P = self._parameters(context)
+            values, P = self._parameter_entry.Eval(context)
             u = _values(self.get_input_port(0).Eval(context))[0]
             q, q_dot = _values(self.get_input_port(1).Eval(context))
             if T is float:
-                values = self._cached_parameters[0]
                 written = self._float_laws(P)[0]
 
                 def law(state, time):
                     return written(time, state, u, q, q_dot,
-                                   self._supply(state, P), values)
+                                   self._supply(state, P, values),
+                                   values)
                 return law
 
             def law(state, time):
                 return hydraulic_law(self.structure, time, state, u, q,
-                                     q_dot, P, self._pressures(state, P))
+                                     q_dot, P)
             return law
 
         def DoCalcTimeDerivatives(self, context, derivatives):
@@ -964,14 +971,13 @@ def HydraulicDrive_(T):
                 context)[0], -1.0, 1.0))
 
         def _outputs(self, context, output):
-            state, P = self._states(context), self._parameters(context)
+            state = self._states(context)
+            values, P = self._parameter_entry.Eval(context)
             if T is float:
                 output.SetFromVector(self._float_laws(P)[1](
-                    state, self._supply(state, P),
-                    self._cached_parameters[0]))
+                    state, self._supply(state, P, values), values))
                 return
-            output.SetFromVector(drive_outputs(
-                self.structure, state, P, self._pressures(state, P)))
+            output.SetFromVector(drive_outputs(self.structure, state, P))
 
         @classmethod
         def from_scenario(cls, scenario, time_step: float = 0.0):

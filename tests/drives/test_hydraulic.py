@@ -302,15 +302,15 @@ def test_the_energy_of_a_raise_balances():
 @pytest.mark.parametrize("beta_const", [0.0, 1.2e9])
 def test_the_laws_written_out_equal_the_laws_to_the_bit(
         acting, holding, supply, volume, beta_const):
-    """The float path (``float_laws``, the laws written out as Python)
-    makes the laws' own operations in their order: equal results, to the
-    last bit, at random states, commands and times for every structure
+    """The float path (``float_laws``, the laws and the quasi-static
+    supply's arguments written out as Python) makes the laws' own
+    operations in their order: equal results, to the last bit, at random states, commands and times for every structure
     (a hose burst included, before and after it)."""
     import random
 
     from lift_drake.drives.hydraulic import (
-        PARAMETERS, STATE_NAMES, drive_outputs, float_laws, hydraulic_law,
-        parameter_values, pressures)
+        PARAMETERS, STATE_NAMES, _float_supply_root, drive_outputs,
+        float_laws, hydraulic_law, parameter_values, pressures)
 
     scenario = hydraulic_scenario()
     # Python floats, as the drive reads them (_values).
@@ -322,7 +322,8 @@ def test_the_laws_written_out_equal_the_laws_to_the_bit(
     structure = {"acting": acting, "supply": supply,
                  "supply_volume": volume, "holding": holding,
                  "burst": True}
-    law, outputs = float_laws(structure, beta_const)
+    law, outputs, supply_inputs = float_laws(structure, beta_const)
+    quasistatic = supply == "pump" and not volume
     rng = random.Random(3)
     for _ in range(300):
         state = [rng.uniform(-1.2, 1.2), rng.uniform(-2, 2)] + [
@@ -336,3 +337,6 @@ def test_the_laws_written_out_equal_the_laws_to_the_bit(
             hydraulic_law(structure, t, state, u, q, q_dot, P, p)
         assert outputs(state, p["s"], values) == \
             drive_outputs(structure, state, P, p)
+        if quasistatic:
+            assert _float_supply_root(acting == "double", *supply_inputs(
+                state, values), P) == p["s"]
