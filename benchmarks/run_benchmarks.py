@@ -589,11 +589,21 @@ def _drive_run(model, drive, integration=None) -> dict:
     from lift_drake.diagram import build_diagram
     from lift_drake.simulation import simulate
 
+    if str(HERE) not in sys.path:
+        sys.path.insert(0, str(HERE))
+    from instructions import Counter
+
     scheme, accuracy = integration or (None, None)
     scenario = drive_scenario(model, drive, scheme, accuracy)
     built = build_diagram(scenario)
-    result = simulate(scenario, lift_diagram=built)
+    counter = Counter()
+    if counter is None:
+        result = simulate(scenario, lift_diagram=built)
+    else:
+        with counter:
+            result = simulate(scenario, lift_diagram=built)
     return {"wall_s": result.wall_time, "h": result["h"],
+            "instructions": counter and counter.instructions,
             "time": result.time,
             "statistics": {k: v for k, v in result.statistics.items()
                            if isinstance(v, (int, float))}}
@@ -610,6 +620,7 @@ def drives(progress) -> dict:
         n = min(len(run["h"]), len(ref["h"]))
         rows.append({"configuration": label, "model": model, "drive": drive,
                      "wall_s": run["wall_s"],
+                     "instructions": run["instructions"],
                      "steps": run["statistics"].get("steps"),
                      "derivative_evaluations": run["statistics"].get(
                          "derivative_evaluations"),
@@ -620,6 +631,9 @@ def drives(progress) -> dict:
         force = next(r for r in rows if r["model"] == row["model"]
                      and r["drive"] == "force")
         row["ratio_to_force"] = row["wall_s"] / force["wall_s"]
+        row["instructions_to_force"] = (
+            row["instructions"] / force["instructions"]
+            if row["instructions"] and force["instructions"] else None)
     return {"rows": rows, "targets": DRIVE_TARGETS}
 
 
@@ -809,14 +823,25 @@ def markdown(results: dict) -> str:
                   "abs(dh) against the minimal model with the drive at "
                   "accuracy 1e-10; targets, hydraulic / force: "
                   + ", ".join(f"{m} {t:g} x" for m, t in
-                              results["drives"]["targets"].items()) + ")",
-                  "", "| configuration | wall (s) | x force | steps |"
-                  " evaluations | max abs(dh) (m) |", "|---|---|---|---|---|---|"]
+                              results["drives"]["targets"].items())
+                  + "; instructions: user-space instructions of the "
+                  "simulate() call, run and recording, which unlike the "
+                  "wall clock do not move with the machine's load, "
+                  "benchmarks/instructions.py)",
+                  "", "| configuration | wall (s) | x force | instructions "
+                  "(G) | x force | steps | evaluations | max abs(dh) (m) |",
+                  "|---|---|---|---|---|---|---|---|"]
         for r in results["drives"]["rows"]:
             dh = "-" if r["max_abs_dh"] is None else f"{r['max_abs_dh']:.2e}"
-            lines.append(f"| {r['configuration']} | {r['wall_s']:.2f} | "
-                         f"{r['ratio_to_force']:.1f} | {r['steps'] or '-'} | "
-                         f"{r['derivative_evaluations'] or '-'} | {dh} |")
+            count = r.get("instructions")
+            ratio = r.get("instructions_to_force")
+            lines.append(
+                f"| {r['configuration']} | {r['wall_s']:.2f} | "
+                f"{r['ratio_to_force']:.1f} | "
+                f"{'-' if count is None else f'{count / 1e9:.2f}'} | "
+                f"{'-' if ratio is None else f'{ratio:.2f}'} | "
+                f"{r['steps'] or '-'} | "
+                f"{r['derivative_evaluations'] or '-'} | {dh} |")
     if "stability" in results:
         t = results["stability"]
         lines += ["", f"**Static stability** `lift-drake stability B1`'s "
