@@ -77,6 +77,10 @@ class Traced:
     __pow__, __rpow__ = _binary("**"), _binary("**", True)
     __lt__, __le__ = _binary("<"), _binary("<=")
     __gt__, __ge__ = _binary(">"), _binary(">=")
+    # Traced too, so that ``if x == y`` raises (at __bool__) instead of
+    # comparing the tracers' identities.
+    __eq__, __ne__ = _binary("=="), _binary("!=")
+    __hash__ = None
 
     def __neg__(self):
         return self.tape.new("-{0}", self)

@@ -51,6 +51,9 @@ def test_a_branch_on_a_traced_value_is_refused():
     with pytest.raises(TypeError, match="branches on"):
         write_out("branching", branching, [("x", None)])
     with pytest.raises(TypeError, match="branches on"):
+        write_out("equal", lambda x: [1.0 if x == 0.0 else x],
+                  [("x", None)])
+    with pytest.raises(TypeError, match="branches on"):
         write_out("valued", lambda x: [value_of(x)], [("x", None)])
     with pytest.raises(TypeError, match="branches on"):
         write_out("converted", lambda x: [math.exp(x)], [("x", None)])
