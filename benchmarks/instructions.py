@@ -36,18 +36,16 @@ class _Attributes(ctypes.Structure):
 
 
 class _Counter:
-    def __init__(self, fd: int):
-        self._fd, self.instructions = fd, None
+    def __init__(self, libc, fd: int):
+        self._libc, self._fd, self.instructions = libc, fd, None
 
     def __enter__(self):
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.ioctl(self._fd, _RESET, 0)
-        libc.ioctl(self._fd, _ENABLE, 0)
+        self._libc.ioctl(self._fd, _RESET, 0)
+        self._libc.ioctl(self._fd, _ENABLE, 0)
         return self
 
     def __exit__(self, *exc):
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.ioctl(self._fd, _DISABLE, 0)
+        self._libc.ioctl(self._fd, _DISABLE, 0)
         self.instructions = struct.unpack("q", os.read(self._fd, 8))[0]
         return False
 
@@ -66,4 +64,4 @@ def Counter():
     libc = ctypes.CDLL(None, use_errno=True)
     libc.syscall.restype = ctypes.c_long
     fd = libc.syscall(number, ctypes.byref(attributes), 0, -1, -1, 0)
-    return _Counter(fd) if fd >= 0 else None
+    return _Counter(libc, fd) if fd >= 0 else None

@@ -43,6 +43,7 @@ Writes results.json and results.md (and work_precision.png) into --out.
 """
 
 import argparse
+import contextlib
 import json
 import math
 import resource
@@ -597,11 +598,8 @@ def _drive_run(model, drive, integration=None) -> dict:
     scenario = drive_scenario(model, drive, scheme, accuracy)
     built = build_diagram(scenario)
     counter = Counter()
-    if counter is None:
+    with counter or contextlib.nullcontext():
         result = simulate(scenario, lift_diagram=built)
-    else:
-        with counter:
-            result = simulate(scenario, lift_diagram=built)
     return {"wall_s": result.wall_time, "h": result["h"],
             "instructions": counter and counter.instructions,
             "time": result.time,

@@ -577,6 +577,13 @@ def _float_supply_root(double: bool, p_line: float, p_b: float,
     return root
 
 
+def has_quasistatic_supply(structure: dict) -> bool:
+    """Whether ``structure``'s supply is a pump with no volume of its own,
+    whose pressure is a root (``quasistatic_supply``) rather than a
+    state or a constant."""
+    return structure["supply"] == "pump" and not structure["supply_volume"]
+
+
 def quasistatic_supply(structure: dict, p: dict, openings_, P):
     """The supply pressure of a pump with no volume of its own (``supply
     volume`` 0): where its flow balances the relief's and the valve's (the
@@ -766,7 +773,7 @@ def float_laws(structure: dict, beta_const: float) -> tuple:
     and the quasi-static supply's arguments on floats for ``structure``
     and the constant bulk modulus ``beta_const`` (0: the mixture's),
     written out as Python (``lift_drake.traced``: the same operations,
-    results equal to the bit, in a third of the time). law(t, state, u, q,
+    results equal to the bit, the law in a quarter of the time). law(t, state, u, q,
     q_dot, p_s, P) -> the derivatives, outputs(state, p_s, P) ->
     ``OUTPUT_NAMES`` and supply_inputs(state, P) -> the arguments after
     the first of ``_float_supply_root`` but P; P the values in
@@ -774,8 +781,7 @@ def float_laws(structure: dict, beta_const: float) -> tuple:
     by no other supply). Written once for each key in a process."""
     key = (tuple(sorted(structure.items())), beta_const)
     if key not in _FLOAT_LAWS:
-        quasistatic = structure["supply"] == "pump" and \
-            not structure["supply_volume"]
+        quasistatic = has_quasistatic_supply(structure)
 
         def nodes(state, p_s, P):
             return pressures(structure, state, P,
@@ -907,8 +913,7 @@ def HydraulicDrive_(T):
             it); the last state's again if it is the same (the derivatives
             and the controller's drive_state at one evaluation: one root
             instead of two)."""
-            if self.structure["supply"] != "pump" or \
-                    self.structure["supply_volume"]:
+            if not has_quasistatic_supply(self.structure):
                 return 0.0
             key = tuple(state[:6])
             cached = self._cached_supply
