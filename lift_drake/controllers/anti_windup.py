@@ -44,9 +44,10 @@ def AntiWindupIntegrator_(T):
                     f"back_calculation_time = {tracking_time!r} is invalid: "
                     "must be > 0 (inf for no anti-windup)")
             self.defaults = (float(integral_gain), float(tracking_time))
-            self.DeclareVectorInputPort("error", 1)
-            self.DeclareVectorInputPort("command", 1)
-            self.DeclareVectorInputPort("limited_command", 1)
+            # Kept: looking a port up costs as much as evaluating it.
+            self._error = self.DeclareVectorInputPort("error", 1)
+            self._command = self.DeclareVectorInputPort("command", 1)
+            self._limited = self.DeclareVectorInputPort("limited_command", 1)
             self.declare_state(1, discrete_period() if time_step is None
                                else time_step, self._step)
             self.DeclareNumericParameter(BasicVector_[T](list(
@@ -69,9 +70,9 @@ def AntiWindupIntegrator_(T):
         def _rate(self, context):
             """xi' = e - (F_limited - F_cmd) / (k_i T_t)."""
             k_i, T_t = context.get_numeric_parameter(0).CopyToVector()
-            error = self.GetInputPort("error").Eval(context)[0]
-            excess = (self.GetInputPort("limited_command").Eval(context)[0]
-                      - self.GetInputPort("command").Eval(context)[0])
+            error = self._error.Eval(context)[0]
+            excess = (self._limited.Eval(context)[0]
+                      - self._command.Eval(context)[0])
             unwind = 0.0 * excess
             if value_of(k_i) > 0 and math.isfinite(value_of(T_t)):
                 unwind = excess / (k_i * T_t)

@@ -71,7 +71,8 @@ def ServoModel_(T):
                        converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.config = config.validate()
-            self.DeclareVectorInputPort("command", 1)
+            # Kept: looking a port up costs as much as evaluating it.
+            self._command = self.DeclareVectorInputPort("command", 1)
             self.declare_state(1, time_step, self._step)
             self.DeclareNumericParameter(BasicVector_[T](
                 [config.max_force, config.max_force_rate,
@@ -138,7 +139,7 @@ def ServoModel_(T):
 
         def _limited(self, context, out):
             F_max = context.get_numeric_parameter(0).CopyToVector()[0]
-            out.SetAtIndex(0, clamp(self.get_input_port().Eval(context)[0],
+            out.SetAtIndex(0, clamp(self._command.Eval(context)[0],
                                     -F_max, F_max))
 
         def _construct_copy(self, other, converter=None):
@@ -150,7 +151,7 @@ def ServoModel_(T):
                 return
             F_max, rate_max, tau = \
                 context.get_numeric_parameter(0).CopyToVector()
-            command = self.get_input_port().Eval(context)[0]
+            command = self._command.Eval(context)[0]
             force = F_max * self._state(context)
             rate = clamp((clamp(command, -F_max, F_max) - force) / tau,
                          -rate_max, rate_max)
@@ -160,7 +161,7 @@ def ServoModel_(T):
             F_max, rate_max, tau = \
                 context.get_numeric_parameter(0).CopyToVector()
             h = self.time_step
-            command = clamp(self.get_input_port().Eval(context)[0],
+            command = clamp(self._command.Eval(context)[0],
                             -F_max, F_max)
             force = F_max * self._state(context)
             change = clamp((1.0 - drake_exp(-h / tau)) * (command - force),

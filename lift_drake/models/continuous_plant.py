@@ -658,8 +658,9 @@ def ClosedChainSystem_(T):
             self.chain = chain
             self.statistics = statistics
             n_q, n_v = chain.n_q, chain.n_v
-            self.DeclareVectorInputPort("actuation",
-                                        chain.actuation.shape[1])
+            # Kept: looking a port up costs as much as evaluating it.
+            self._actuation = self.DeclareVectorInputPort(
+                "actuation", chain.actuation.shape[1])
             # The bodies' masses, in the order of plant.GetBodyIndices of
             # the chain's bodies: parameters of this system's context,
             # copied into the chain's plant context when they change.
@@ -693,7 +694,7 @@ def ClosedChainSystem_(T):
             value = (lambda a: a) if T is float else (
                 lambda a: np.array([e.value() for e in a]))
             x = value(context.get_continuous_state_vector().CopyToVector())
-            u = value(self.get_input_port().Eval(context))
+            u = value(self._actuation.Eval(context))
             self.chain.set_masses(value(context.get_numeric_parameter(
                 self._masses).CopyToVector()))
             self.chain.damping = value(context.get_numeric_parameter(
@@ -706,7 +707,7 @@ def ClosedChainSystem_(T):
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             x = context.get_continuous_state_vector().CopyToVector()
-            u = self.get_input_port().Eval(context)
+            u = self._actuation.Eval(context)
             scalar = float if T is float else AutoDiffXd
             self.chain.set_masses(context.get_numeric_parameter(
                 self._masses).CopyToVector(), scalar)

@@ -750,13 +750,14 @@ class CylinderState(LeafSystem):
         super().__init__()
         self._params = lift.params
         self._indices = lift.state_index(THETA_JOINT)
-        self.DeclareVectorInputPort("plant_state",
-                                    lift.plant.num_multibody_states())
+        # Kept: looking a port up costs as much as evaluating it.
+        self._state = self.DeclareVectorInputPort(
+            "plant_state", lift.plant.num_multibody_states())
         self.DeclareVectorOutputPort("actuator_state", 2, self._calc,
                                      {self.all_input_ports_ticket()})
 
     def _calc(self, context, output: BasicVector):
-        x = self.get_input_port().Eval(context)
+        x = self._state.Eval(context)
         i_q, i_v = self._indices
         output.SetFromVector(self._params.actuator_state(
             self._params.theta_0 + x[i_q], x[i_v]))
@@ -786,15 +787,16 @@ class CylinderDrive(LeafSystem):
             for index in plant.GetJointActuatorIndices()]
         self._order = [actuation_order.index(joint.index())
                        for joint in joints]
-        self.DeclareVectorInputPort("control_force", 1)
-        self.DeclareVectorInputPort("plant_state",
-                                    plant.num_multibody_states())
+        # Kept: looking a port up costs as much as evaluating it.
+        self._force = self.DeclareVectorInputPort("control_force", 1)
+        self._state = self.DeclareVectorInputPort(
+            "plant_state", plant.num_multibody_states())
         self.DeclareVectorOutputPort("actuation", len(joints), self._calc,
                                      {self.all_input_ports_ticket()})
 
     def _calc(self, context, output: BasicVector):
-        force = self.get_input_port(0).Eval(context)[0]
-        q = self.get_input_port(1).Eval(context)[:self._n_q]
+        force = self._force.Eval(context)[0]
+        q = self._state.Eval(context)[:self._n_q]
         params = self._params
         torques = np.zeros(len(self._positions))
         for k, i_q in zip(self._order, self._positions):
@@ -891,12 +893,13 @@ class GuideFriction(LeafSystem):
         self._friction = friction
         self._n_q = plant.num_positions()
         self._indices = guide_velocity_indices(plant)
-        self.DeclareVectorInputPort("plant_state",
-                                    plant.num_multibody_states())
+        # Kept: looking a port up costs as much as evaluating it.
+        state = self.DeclareVectorInputPort(
+            "plant_state", plant.num_multibody_states())
         self.DeclareVectorOutputPort(
             "generalized_force", plant.num_velocities(),
             lambda context, out: out.SetFromVector(guide_friction(
-                self.get_input_port().Eval(context)[self._n_q:],
+                state.Eval(context)[self._n_q:],
                 self._indices, self._friction)),
             {self.all_input_ports_ticket()})
 

@@ -613,7 +613,8 @@ class RedundantLiftModel(LeafSystem, LiftModel):
         self.analysis = f.analyse(self.q0)
         self.repartitions = 0
         """How often the partition was chosen again (``_repartition``)."""
-        self.DeclareVectorInputPort("control_force", 1)
+        # Kept: looking a port up costs as much as evaluating it.
+        self._force_port = self.DeclareVectorInputPort("control_force", 1)
         self.DeclareContinuousState(
             BasicVector(np.concatenate([self.q0, np.zeros(f.n_q)])),
             f.n_q, f.n_q, 0)
@@ -762,7 +763,7 @@ class RedundantLiftModel(LeafSystem, LiftModel):
     def DoCalcTimeDerivatives(self, context, derivatives):
         z = self._state(context)
         n = self.formulation.n_q
-        force = self.get_input_port().Eval(context)[0]
+        force = self._force_port.Eval(context)[0]
         qdd = self._partitioned(z[:n], lambda: self.formulation.accelerations(
             z[:n], z[n:], force, self.analysis, self.method,
             self._masses(context)))
@@ -776,7 +777,7 @@ class RedundantLiftModel(LeafSystem, LiftModel):
         z = self._state(context)
         n = self.formulation.n_q
         q, v = z[:n], z[n:]
-        force = self.get_input_port().Eval(context)[0]
+        force = self._force_port.Eval(context)[0]
         masses = self._masses(context)
         # One assembly of eq. (164)'s terms for both solves.
         terms = self.formulation.dynamics_terms(q, v, force, masses)
