@@ -7,10 +7,13 @@ law's structure, each operation once.
 every arithmetic operation, comparison and function of ``scalars`` (smax,
 smin, select, tanh, sqrt, spow, sabs) they meet appends one line to a tape,
 in the order the law makes them, with the same operands. The lines the
-outputs do not need are dropped, and the rest compiled into one Python
-function of floats. That function makes the law's own floating-point
-operations in the law's own order, so its results equal the law's on
-floats bit for bit.
+outputs do not need are dropped, an operation met again on the same
+operands is made once (the hydraulic law reads some parameters' sums at
+every stage of a step), a value read once is written into the
+expression that reads it (Python's cost is per operation and per
+variable), and the rest compiled into one Python function of floats.
+That function makes the law's own floating-point operations on the same
+operands, so its results equal the law's on floats bit for bit.
 
 A law whose Python branches on a traced value (``if x > 0``, ``float(x)``)
 cannot be written out: the tape raises ``TypeError`` there. Branches on
@@ -20,23 +23,30 @@ at tracing time. Both branches of a ``select`` are evaluated, as they are
 on floats (they are the arguments of a call).
 """
 
+import collections
 import math
+import re
 
 _NAMESPACE = {"_tanh": math.tanh, "_sqrt": math.sqrt, "_float": float}
 
 
 class _Tape:
-    """The lines written so far: (name, code, names it reads)."""
+    """The lines written so far: (name, code, names it reads); a code met
+    again is the value it computed (the same operation on the same
+    operands: the same float, so computed once)."""
 
     def __init__(self):
         self.lines = []
+        self._named = {}
 
     def new(self, template: str, *operands) -> "Traced":
-        name = f"_t{len(self.lines)}"
-        self.lines.append((name, template.format(*map(_code, operands)),
-                           [o.name for o in operands
-                            if isinstance(o, Traced)]))
-        return Traced(self, name)
+        code = template.format(*map(_code, operands))
+        if code not in self._named:
+            name = f"_t{len(self.lines)}"
+            self.lines.append((name, code, [o.name for o in operands
+                                            if isinstance(o, Traced)]))
+            self._named[code] = Traced(self, name)
+        return self._named[code]
 
 
 def _code(x) -> str:
@@ -109,7 +119,40 @@ def call(template: str, *operands) -> Traced:
     return tape.new(template, *operands)
 
 
-def write_out(name: str, law, arguments, static=None):
+_NAME = re.compile(r"\b_t\d+\b")
+
+MAX_NESTING = 30
+"""The deepest expression ``_inlined`` writes (Python's parser allows
+200 nested parentheses)."""
+
+
+def _inlined(lines, returned: str) -> dict:
+    """name -> code of ``lines`` (name, code, reads) in order, a value
+    read once, by a later line that is not a conditional expression,
+    written into that line instead of kept in a variable (Python's cost
+    is per operation and per variable stored and loaded: half of a
+    line's). The operations, their operands and so their results are the
+    same; only where a value is computed moves, and the law's values have
+    no side effects."""
+    lines = list(lines)
+    uses = collections.Counter(_NAME.findall(returned))
+    for _, code, _ in lines:
+        uses.update(_NAME.findall(code))
+    written, depth = {}, {}
+    for line_name, code, reads in lines:
+        level = 0
+        if " if " not in code:
+            for read in set(reads):
+                if uses[read] == 1 and read in written and \
+                        depth[read] < MAX_NESTING:
+                    inner = f"({written.pop(read)})"
+                    code = re.sub(rf"\b{read}\b", lambda _: inner, code)
+                    level = max(level, depth[read] + 1)
+        written[line_name], depth[line_name] = code, level
+    return written
+
+
+def write_out(name: str, law, arguments, static=None, namespace=None):
     """``law(*traced arguments)`` written out as a Python function of
     floats ``name(*arguments)`` that returns its outputs as a list.
 
@@ -118,7 +161,9 @@ def write_out(name: str, law, arguments, static=None):
     mapping the law reads by key (the function then takes a sequence in
     the keys' order). ``static``: argument name -> {key: number}, entries
     of a mapping fixed at these numbers instead of traced (the law may
-    branch on them). The function's source is its ``source``."""
+    branch on them). ``namespace``: more names the lines may call (a
+    ``call`` of a function of floats the law cannot be traced through,
+    such as an iteration's). The function's source is its ``source``."""
     tape = _Tape()
     static = static or {}
     params, values = [], []
@@ -135,16 +180,19 @@ def write_out(name: str, law, arguments, static=None):
                            else tape.new(f"{argument}[{i}]")
                            for i, key in enumerate(size)})
     outputs = list(law(*values))
+    returned = ", ".join(map(_code, outputs))
     needed = {o.name for o in outputs if isinstance(o, Traced)}
     kept = []
-    for line_name, code, reads in reversed(tape.lines):
-        if line_name in needed:
-            kept.append(f"    {line_name} = {code}")
-            needed.update(reads)
-    body = "\n".join(reversed(kept)) or "    pass"
+    for line in reversed(tape.lines):
+        if line[0] in needed:
+            kept.append(line)
+            needed.update(line[2])
+    lines = _inlined(reversed(kept), returned)
+    body = "\n".join(f"    {line_name} = {code}"
+                     for line_name, code in lines.items()) or "    pass"
     source = (f"def {name}({', '.join(params)}):\n{body}\n"
-              f"    return [{', '.join(map(_code, outputs))}]\n")
-    namespace = dict(_NAMESPACE)
+              f"    return [{returned}]\n")
+    namespace = {**_NAMESPACE, **(namespace or {})}
     exec(compile(source, f"<written out: {name}>", "exec"), namespace)
     function = namespace[name]
     function.source = source
