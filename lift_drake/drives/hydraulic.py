@@ -77,6 +77,8 @@ hoses (0.3 L each); a lift's designer sets their own (``lift-drake
 statics`` sizes the bore and the pump).
 """
 
+import cmath
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -84,13 +86,14 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector_, LeafSystem_, ValueProducer
 
+from lift_drake import rkc
 from lift_drake.drives import LiftDrive, fault_times
 from lift_drake.errors import UserError, check_choice
 from lift_drake.parameters import check_nonnegative, check_positive
 from lift_drake.scalars import (SteppedOrContinuousState, clamp, select,
                                 smax, smin, spow, tanh, template_system,
                                 value_of)
-from lift_drake.traced import write_out
+from lift_drake.traced import call, write_out
 
 P_REF = 1e7
 """Pa: the unit of the pressure states (the integrator's error control
@@ -529,23 +532,6 @@ def _float_supply_root(double: bool, p_line: float, p_b: float,
     pressure, to 1e-3 Pa."""
     Q, K, c2 = P["pump_flow"], P["K_v"], P["p_lam"] ** 2
     p_crack, band = P["p_crack"], P["p_full"] - P["p_crack"]
-    edges = ((a_plus, p_line), (a_minus, p_b)) if double else \
-        ((a_plus, p_line),)
-
-    def balance(p_s):
-        f, slope = Q, 0.0
-        if p_s > p_crack:
-            f -= Q * (p_s - p_crack) / band
-            slope -= Q / band
-        for opening, downstream in edges:
-            if opening > 0:
-                dp = p_s - downstream
-                r = dp * dp + c2
-                root = r ** 0.25
-                f -= K * opening * dp / root
-                slope -= K * opening * (0.5 * dp * dp + c2) / (r * root)
-        return f, slope
-
     # A line above the supply flows back through the valve: the root can
     # lie below the downstream pressures. Above the relief's full-flow
     # pressure and every downstream one, the relief alone passes more than
@@ -554,7 +540,24 @@ def _float_supply_root(double: bool, p_line: float, p_b: float,
     high = max(P["p_full"], p_line, p_b) + 1e6
     root = min(max(P["p_full"], low), high)
     for _ in range(100):
-        f, slope = balance(root)
+        # The balance (_supply_balance) and its slope, written inline
+        # (a function per evaluation cost a fifth of the root).
+        f, slope = Q, 0.0
+        if root > p_crack:
+            f -= Q * (root - p_crack) / band
+            slope -= Q / band
+        if a_plus > 0:
+            dp = root - p_line
+            r = dp * dp + c2
+            r_4 = r ** 0.25
+            f -= K * a_plus * dp / r_4
+            slope -= K * a_plus * (0.5 * dp * dp + c2) / (r * r_4)
+        if double and a_minus > 0:
+            dp = root - p_b
+            r = dp * dp + c2
+            r_4 = r ** 0.25
+            f -= K * a_minus * dp / r_4
+            slope -= K * a_minus * (0.5 * dp * dp + c2) / (r * r_4)
         if f == 0:
             # Exactly (the relief's full flow with the edge closed): the
             # Newton step would land on the bracket's end and bisect.
@@ -766,6 +769,37 @@ def hydraulic_law(structure: dict, t, state, u, q, q_dot, P,
 
 
 _FLOAT_LAWS = {}
+_FLOAT_STEPS = {}
+"""The laws (``float_laws``) and steps (``float_step``) written out."""
+
+
+def _float_parts(structure: dict) -> tuple:
+    """(law, outputs, supply_inputs) of ``float_laws``, as functions of
+    the scalars ``lift_drake.traced`` writes out."""
+    quasistatic = has_quasistatic_supply(structure)
+
+    def nodes(state, p_s, P):
+        return pressures(structure, state, P, p_s if quasistatic else None)
+
+    def law(t, state, u, q, q_dot, p_s, P):
+        return hydraulic_law(structure, t, state, u, q, q_dot, P,
+                             nodes(state, p_s, P))
+
+    def outputs(state, p_s, P):
+        return drive_outputs(structure, state, P, nodes(state, p_s, P))
+
+    def supply_inputs(state, P):
+        # What quasistatic_supply passes the root (p_s, given, is not
+        # read by them).
+        p = pressures(structure, state, P, 0.0)
+        line = "L" if structure["holding"] != "none" else "A"
+        return [p[line], p["B"], *openings(state[0], P)]
+
+    return law, outputs, supply_inputs
+
+
+def _key(structure: dict, *more) -> tuple:
+    return (tuple(sorted(structure.items())), *more)
 
 
 def float_laws(structure: dict, beta_const: float) -> tuple:
@@ -773,34 +807,16 @@ def float_laws(structure: dict, beta_const: float) -> tuple:
     and the quasi-static supply's arguments on floats for ``structure``
     and the constant bulk modulus ``beta_const`` (0: the mixture's),
     written out as Python (``lift_drake.traced``: the same operations,
-    results equal to the bit, the law in a quarter of the time). law(t, state, u, q,
-    q_dot, p_s, P) -> the derivatives, outputs(state, p_s, P) ->
-    ``OUTPUT_NAMES`` and supply_inputs(state, P) -> the arguments after
-    the first of ``_float_supply_root`` but P; P the values in
-    ``PARAMETERS``' order and p_s a quasi-static supply's pressure (read
-    by no other supply). Written once for each key in a process."""
-    key = (tuple(sorted(structure.items())), beta_const)
+    results equal to the bit, the law in a quarter of the time).
+    law(t, state, u, q, q_dot, p_s, P) -> the derivatives, outputs(state,
+    p_s, P) -> ``OUTPUT_NAMES`` and supply_inputs(state, P) -> the
+    arguments after the first of ``_float_supply_root`` but P; P the
+    values in ``PARAMETERS``' order and p_s a quasi-static supply's
+    pressure (read by no other supply). Written once for each key in a
+    process."""
+    key = _key(structure, beta_const)
     if key not in _FLOAT_LAWS:
-        quasistatic = has_quasistatic_supply(structure)
-
-        def nodes(state, p_s, P):
-            return pressures(structure, state, P,
-                             p_s if quasistatic else None)
-
-        def law(t, state, u, q, q_dot, p_s, P):
-            return hydraulic_law(structure, t, state, u, q, q_dot, P,
-                                 nodes(state, p_s, P))
-
-        def outputs(state, p_s, P):
-            return drive_outputs(structure, state, P, nodes(state, p_s, P))
-
-        def supply_inputs(state, P):
-            # What quasistatic_supply passes the root (p_s, given, is not
-            # read by them).
-            p = pressures(structure, state, P, 0.0)
-            line = "L" if structure["holding"] != "none" else "A"
-            return [p[line], p["B"], *openings(state[0], P)]
-
+        law, outputs, supply_inputs = _float_parts(structure)
         state, static = ("state", len(STATE_NAMES)), {
             "P": {"beta_const": beta_const}}
         _FLOAT_LAWS[key] = (
@@ -812,6 +828,50 @@ def float_laws(structure: dict, beta_const: float) -> tuple:
             write_out("supply_inputs", supply_inputs, [
                 state, ("P", PARAMETERS)], static))
     return _FLOAT_LAWS[key]
+
+
+def float_step(structure: dict, beta_const: float, schedule: tuple):
+    """A discrete drive's step on floats (``schedule``: ``substeps``
+    Runge-Kutta-Chebyshev steps of ``stages`` of ``hydraulic_law``,
+    ``lift_drake.rkc.step``) written out as one Python function
+    (``lift_drake.traced``): step(t, state, u, q, q_dot, h, p_s, P,
+    P_named) -> the state after the substeps of h, p_s a quasi-static
+    supply's pressure at ``state`` and the stages' others
+    ``_float_supply_root``'s (which reads P_named, the parameters by
+    name). The parameters' own arithmetic is made once instead of at each
+    stage; the results equal ``rkc.step`` of the float law to the bit.
+    Written once for each key in a process."""
+    key = _key(structure, beta_const, tuple(schedule))
+    if key not in _FLOAT_STEPS:
+        law, _, supply_inputs = _float_parts(structure)
+        substeps, stages = schedule
+        quasistatic = has_quasistatic_supply(structure)
+        root = "_root({0}, {1}, {2}, {3}, {4})"
+
+        def step(t, state, u, q, q_dot, h, p_s, P, P_named):
+            given = [p_s]
+
+            def derivatives(x, time):
+                supply = given.pop() if given else call(
+                    root, *supply_inputs(x, P), P_named) if quasistatic \
+                    else p_s
+                return law(time, x, u, q, q_dot, supply, P)
+
+            x = state
+            for _ in range(substeps):
+                x = rkc.step(derivatives, x, t, h, stages)
+                t = t + h
+            return x
+
+        _FLOAT_STEPS[key] = write_out(
+            "hydraulic_step", step, [
+                ("t", None), ("state", len(STATE_NAMES)), ("u", None),
+                ("q", None), ("q_dot", None), ("h", None), ("p_s", None),
+                ("P", PARAMETERS), ("P_named", None)],
+            {"P": {"beta_const": beta_const}},
+            {"_root": functools.partial(_float_supply_root,
+                                        structure["acting"] == "double")})
+    return _FLOAT_STEPS[key]
 
 
 def _values(vector) -> list:
@@ -827,9 +887,10 @@ def HydraulicDrive_(T):
     class Impl(LeafSystem_[T], LiftDrive, SteppedOrContinuousState):
         """The hydraulic drive of the module docstring, for any scalar
         type: its laws (``hydraulic_law``) in continuous time, or stepped
-        with a discrete model of ``time_step`` (``substeps`` of Heun's
-        method each, stable: ``HEUN_STEP``; half a step after the
-        model's, so that each takes the other's latest values). Numeric
+        with a discrete model of ``time_step`` (``schedule``: ``substeps``
+        Runge-Kutta-Chebyshev steps of ``stages`` each, stable for its
+        modes; half a step after the model's, so that each takes the
+        other's latest values). Numeric
         parameters ``PARAMETERS``. Ports: inputs ``command`` (the valve's
         opening, [-1, 1]), ``actuator_state``; outputs ``control_force``,
         ``limited_command`` (the command clamped to [-1, 1]),
@@ -844,23 +905,25 @@ def HydraulicDrive_(T):
         cost_factor = 4.0
 
         def _construct(self, structure: dict, parameters,
-                       time_step: float = 0.0, substeps: int = 1,
+                       time_step: float = 0.0, schedule=(1, 2),
                        converter=None):
             LeafSystem_[T].__init__(self, converter)
             self.structure = dict(structure)
-            self.substeps = substeps
+            self.schedule = tuple(schedule)
+            self.substeps, self.stages = self.schedule
             self._cached_supply = None
             self._parameter_entry = self.DeclareCacheEntry(
                 "parameters", ValueProducer(
                     allocate=lambda: AbstractValue.Make((None, None)),
                     calc=self._calc_parameters),
                 {self.all_parameters_ticket()})
-            self._kept_laws = None
+            self._kept_laws = self._kept_step = None
             self.defaults = np.asarray(parameters, float)
             self.DeclareNumericParameter(BasicVector_[T](
                 list(self.defaults)))
-            self.DeclareVectorInputPort("command", 1)
-            self.DeclareVectorInputPort("actuator_state", 2)
+            # The ports kept: looking one up costs as much as evaluating it.
+            self._command = self.DeclareVectorInputPort("command", 1)
+            self._actuator = self.DeclareVectorInputPort("actuator_state", 2)
             # Stepped half a step after the plant's updates: each update
             # of the drive takes the plant's latest motion, and the plant
             # the drive's latest force (leapfrog, stable for the oil
@@ -881,7 +944,7 @@ def HydraulicDrive_(T):
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other.structure, other.defaults,
-                            other.time_step, other.substeps,
+                            other.time_step, other.schedule,
                             converter=converter)
 
         def _states(self, context):
@@ -928,8 +991,8 @@ def HydraulicDrive_(T):
             parameters and inputs (read once, for a step's substeps); on
             floats the law written out (``float_laws``)."""
             values, P = self._parameter_entry.Eval(context)
-            u = _values(self.get_input_port(0).Eval(context))[0]
-            q, q_dot = _values(self.get_input_port(1).Eval(context))
+            u = _values(self._command.Eval(context))[0]
+            q, q_dot = _values(self._actuator.Eval(context))
             if T is float:
                 written = self._float_laws(P)[0]
 
@@ -951,29 +1014,41 @@ def HydraulicDrive_(T):
                                           context.get_time()))
 
         def _step(self, context, discrete_state):
-            """Heun's steps of the law over one period (``substeps`` of
-            them, each stable: ``HEUN_STEP``), the model's state held (the
-            drive and the plant are stepped side by side)."""
-            dt = self.time_step / self.substeps
-            law = self._law_of(context)
+            """The law over one period in ``substeps``
+            Runge-Kutta-Chebyshev steps of ``stages`` each
+            (``lift_drake.rkc``; ``schedule``: stable), the model's state
+            held (the drive and the plant are stepped side by side)."""
+            h = self.time_step / self.substeps
             x = self._states(context)
             t = context.get_time()
-            for _ in range(self.substeps):
-                k1 = law(x, t)
-                k2 = law([a + dt * b for a, b in zip(x, k1)], t + dt)
-                x = [a + 0.5 * dt * (b + c) for a, b, c in zip(x, k1, k2)]
-                t += dt
+            if T is float:
+                # Written out (float_step): the same operations in one
+                # function, the parameters' arithmetic once a step.
+                values, P = self._parameter_entry.Eval(context)
+                kept = self._kept_step
+                if kept is None or kept[0] != P["beta_const"]:
+                    kept = self._kept_step = (P["beta_const"], float_step(
+                        self.structure, P["beta_const"], self.schedule))
+                u = _values(self._command.Eval(context))[0]
+                q, q_dot = _values(self._actuator.Eval(context))
+                x = kept[1](t, x, u, q, q_dot, h,
+                            self._supply(x, P, values), values, P)
+            else:
+                law = self._law_of(context)
+                for _ in range(self.substeps):
+                    x = rkc.step(law, x, t, h, self.stages)
+                    t += h
             discrete_state.get_mutable_vector().SetFromVector(x)
 
         def _force(self, context, output):
-            q_dot = _values(self.get_input_port(1).Eval(context))[1]
+            q_dot = _values(self._actuator.Eval(context))[1]
             output.SetAtIndex(0, rod_force(
                 self.structure, self._states(context), q_dot,
                 self._parameters(context)))
 
         def _limited(self, context, output):
-            output.SetAtIndex(0, clamp(self.get_input_port(0).Eval(
-                context)[0], -1.0, 1.0))
+            output.SetAtIndex(0, clamp(self._command.Eval(context)[0],
+                                       -1.0, 1.0))
 
         def _outputs(self, context, output):
             state = self._states(context)
@@ -989,8 +1064,8 @@ def HydraulicDrive_(T):
             config = scenario.drive.hydraulic.validate()
             return HydraulicDrive(
                 structure_of(scenario), parameter_values(config, scenario),
-                time_step, substeps(scenario, time_step) if time_step > 0
-                else 1)
+                time_step, schedule(scenario, time_step) if time_step > 0
+                else (1, 2))
 
         def SetParameters(self, context, scenario) -> None:
             self.GetMyMutableContextFromRoot(context) \
@@ -1066,8 +1141,9 @@ def structure_of(scenario) -> dict:
 
 def node_rates(scenario) -> dict:
     """1/s: how fast each small volume's pressure relaxes through the
-    steepest orifice it has (at the laminar slope K / sqrt(p_l), the oil
-    as stiff as at the relief's pressure), and the spool's natural
+    orifices it has (each at its laminar slope K / sqrt(p_l), the
+    steepest, the oil as stiff as at the relief's pressure: the diagonal
+    of the pressures' Jacobian at its worst), and the spool's natural
     frequency: the drive's stiff modes."""
     config = scenario.drive.hydraulic
     P = dict(zip(PARAMETERS, parameter_values(config, scenario)))
@@ -1077,8 +1153,9 @@ def node_rates(scenario) -> dict:
     if s.type == "pump" and s.volume > 0:
         beta = float(effective_bulk_modulus(s.relief_cracking, s.volume,
                                             0.0, P))
-        slope = max(s.pump_flow / (s.relief_full_flow - s.relief_cracking),
-                    P["K_v"] / math.sqrt(P["p_lam"]))
+        # The relief's and the valve's, both leaving the supply.
+        slope = (s.pump_flow / (s.relief_full_flow - s.relief_cracking)
+                 + P["K_v"] / math.sqrt(P["p_lam"]))
         rates["supply"] = beta / s.volume * slope
     laminar = 1 / math.sqrt(P["p_lam"])
     # Chamber A at its smallest on the travel (the rod's lowest extension)
@@ -1091,34 +1168,51 @@ def node_rates(scenario) -> dict:
     if h.type != "none":
         beta = float(effective_bulk_modulus(high, c.hose_volume_a,
                                             c.hose_volume_a, P))
+        burst = P["burst_area"] if math.isfinite(P["burst_time"]) else 0.0
         rates["line"] = beta / c.hose_volume_a * (
-            P["K_hold"] + P["K_v"]) * laminar
+            P["K_hold"] + P["K_v"] + burst) * laminar
         volume = c.dead_volume_a + c.area_a * max(lowest, 0.0)
         beta = float(effective_bulk_modulus(high, volume, 0.0, P))
         rates["chamber"] = beta / volume * P["K_hold"] * laminar
     return rates
 
 
-def stiffest_rate(scenario) -> float:
-    """The drive's fastest mode at its worst (``node_rates``), rad/s or
-    1/s: what a fixed step must resolve (``substeps``)."""
-    return max(node_rates(scenario).values())
+def stiffness(scenario) -> tuple:
+    """(real_rate, spool): what a fixed step must keep stable. real_rate
+    (1/s) bounds the pressures' modes: the nodes form an RC network, C p'
+    = -G p + ..., C the volumes' positive diagonal, G the orifices'
+    symmetric positive semidefinite conductances (each orifice's flow a
+    function of the drop across it; a counterbalance valve's pilot adds
+    a term this does not cover: both shipped scenarios hold with a check
+    valve), so the Jacobian -C^-1 G
+    is similar to the symmetric -C^-1/2 G C^-1/2: its eigenvalues are
+    real, <= 0, and at most its trace in size, the sum of the nodes'
+    rates (``node_rates``; on B1_hydraulic 5.5e3 1/s, the largest eigenvalue
+    met on its SAP run 4.8e3; N3_hydraulic 3.3e3 against 2.6e3, where the
+    largest node's rate alone, 1.9e3, fell short). spool: the spool's two
+    eigenvalues (1/s), roots of s^2 + 2 zeta omega s + omega^2."""
+    config = scenario.drive.hydraulic
+    rates = node_rates(scenario)
+    omega = rates.pop("spool")
+    zeta = config.valve.damping_ratio
+    root = cmath.sqrt(zeta * zeta - 1.0)
+    return (sum(rates.values()),
+            (omega * (-zeta + root), omega * (-zeta - root)))
 
 
-HEUN_STEP = 1.5
-"""A discrete drive's fastest rate times its Heun substep stays below this
-(Heun's, RK2's, real stability interval is 2): the plant's step is cut
-into ``substeps``."""
+MAX_EVALUATIONS = 100
+"""The most evaluations of its law a discrete drive makes per plant
+step."""
 
 
-def substeps(scenario, time_step: float) -> int:
-    """How many Heun steps a drive stepped with a discrete plant of
-    ``time_step`` takes per plant step (``HEUN_STEP``)."""
-    return max(1, math.ceil(stiffest_rate(scenario) * time_step / HEUN_STEP))
-
-
-MAX_SUBSTEPS = 50
-"""The most substeps of a discrete drive per plant step."""
+def schedule(scenario, time_step: float):
+    """(substeps, stages): how a drive stepped with a discrete model of
+    ``time_step`` steps its law over each of the model's steps, in
+    Runge-Kutta-Chebyshev steps (``lift_drake.rkc.schedule`` of
+    ``stiffness``: the fewest evaluations that keep its modes stable);
+    None if that takes more than ``MAX_EVALUATIONS``."""
+    real_rate, spool = stiffness(scenario)
+    return rkc.schedule(real_rate, spool, time_step, MAX_EVALUATIONS)
 
 
 def sizing(scenario, height: float, force: float) -> dict:
@@ -1195,15 +1289,18 @@ def check_scenario(scenario) -> None:
             f"supply's {limit / 1e6:.4g} MPa: a bore of at least "
             f"{bore:.4g} m holds it there")
     if MODELS.get(scenario.model).is_discrete and \
-            substeps(scenario, scenario.plant.time_step) > MAX_SUBSTEPS:
-        rates = node_rates(scenario)
-        name = max(rates, key=rates.get)
+            schedule(scenario, scenario.plant.time_step) is None:
+        real_rate, spool = stiffness(scenario)
         raise UserError(
             f"drive.hydraulic is too stiff for plant.time_step = "
-            f"{scenario.plant.time_step:g} s: its {name}'s mode "
-            f"({rates[name]:.4g} 1/s) needs more than {MAX_SUBSTEPS} "
-            "substeps a step: give a larger volume or a softer orifice "
-            "(valve or load holding nominal_flow, laminar_pressure); "
+            f"{scenario.plant.time_step:g} s: its volumes' modes (up to "
+            f"{real_rate:.4g} 1/s) and its spool's ("
+            f"{abs(spool[0]):.4g} rad/s) need more than {MAX_EVALUATIONS} "
+            "evaluations a step (which hold volumes' modes up to "
+            f"{rkc.largest_rate(scenario.plant.time_step, MAX_EVALUATIONS):.4g}"
+            " 1/s): give a larger volume or a softer orifice "
+            "(valve or load holding nominal_flow, laminar_pressure) or a "
+            "smaller plant.time_step; "
             "continuous models have no such limit")
 
 

@@ -303,14 +303,16 @@ def test_the_energy_of_a_raise_balances():
 def test_the_laws_written_out_equal_the_laws_to_the_bit(
         acting, holding, supply, volume, beta_const):
     """The float path (``float_laws``, the laws and the quasi-static
-    supply's arguments written out as Python) makes the laws' own
-    operations in their order: equal results, to the last bit, at random states, commands and times for every structure
-    (a hose burst included, before and after it)."""
+    supply's arguments written out as Python; ``float_step``, a discrete
+    drive's step) makes the laws' own operations in their order: equal
+    results, to the last bit, at random states, commands and times for
+    every structure (a hose burst included, before and after it)."""
     import random
 
+    from lift_drake import rkc
     from lift_drake.drives.hydraulic import (
         PARAMETERS, STATE_NAMES, _float_supply_root, drive_outputs,
-        float_laws, hydraulic_law, parameter_values, pressures)
+        float_laws, float_step, hydraulic_law, parameter_values, pressures)
 
     scenario = hydraulic_scenario()
     # Python floats, as the drive reads them (_values).
@@ -323,6 +325,7 @@ def test_the_laws_written_out_equal_the_laws_to_the_bit(
                  "supply_volume": volume, "holding": holding,
                  "burst": True}
     law, outputs, supply_inputs = float_laws(structure, beta_const)
+    step = float_step(structure, beta_const, (2, 3))
     quasistatic = supply == "pump" and not volume
     rng = random.Random(3)
     for _ in range(300):
@@ -340,3 +343,71 @@ def test_the_laws_written_out_equal_the_laws_to_the_bit(
         if quasistatic:
             assert _float_supply_root(acting == "double", *supply_inputs(
                 state, values), P) == p["s"]
+        # Two steps of 3 stages over 0.1 ms (stable or not: the same
+        # operations either way).
+        x = state
+        for k in range(2):
+            x = rkc.step(lambda y, time: hydraulic_law(
+                structure, time, y, u, q, q_dot, P,
+                pressures(structure, y, P)), x, t + k * 1e-4, 1e-4, 3)
+        assert step(t, state, u, q, q_dot, 1e-4, p["s"], values, P) == x
+
+
+@pytest.mark.parametrize("name", ["B1_hydraulic", "N3_hydraulic"])
+def test_the_stiffness_bounds_the_modes_met_on_a_run(name):
+    """``stiffness``' real rate is at least the largest eigenvalue of the
+    pressures' Jacobian at every state of the scenario's SAP run (sampled
+    every 0.1 s), which the discrete drive's schedule keeps stable; those
+    eigenvalues are real (the pressures form an RC network)."""
+    from lift_drake.diagram import build_diagram
+    from lift_drake.drives.hydraulic import stiffness
+
+    scenario = load_scenario(name).replace(model="plant")
+    real_rate, spool = stiffness(scenario)
+    built = build_diagram(scenario)
+    context = built.create_context(scenario)
+    simulator = Simulator(built.diagram, context)
+    drive = built.drive
+    largest = 0.0
+    for t in np.arange(0.05, scenario.duration, 0.1):
+        simulator.AdvanceTo(t)
+        own = drive.GetMyContextFromRoot(context)
+        law, x = drive._law_of(own), np.array(drive._states(own))
+        # The nodes (spool, its rate, supply, line, chambers A and B):
+        # forward differences of relative step 1e-7 (truncation and
+        # rounding about 1e-7 relative of the entries).
+        n = column("chamber_b_pressure") + 1
+        f_0 = np.array(law(list(x), t))[:n]
+        jacobian = np.empty((n, n))
+        for i in range(n):
+            dx = 1e-7 * max(1.0, abs(x[i]))
+            shifted = x.copy()
+            shifted[i] += dx
+            jacobian[:, i] = (np.array(law(list(shifted), t))[:n]
+                              - f_0) / dx
+        eigenvalues = np.linalg.eigvals(jacobian)
+        spools = np.isclose(eigenvalues[:, None], np.array(spool)[None],
+                            rtol=1e-4).any(axis=1)
+        nodes = eigenvalues[~spools]
+        assert np.all(np.abs(nodes.imag) <= 1e-4 * np.abs(nodes) + 1e-6)
+        largest = max(largest, np.max(np.abs(nodes)))
+    assert real_rate >= largest
+    # and the run met modes close to the bound (B1 0.86 of it, N3 0.78):
+    # it does not waste stages.
+    assert largest >= 0.7 * real_rate
+
+
+def test_a_drive_too_stiff_for_the_plants_step_is_refused():
+    """A hose of 1e-9 m^3 relaxes at 3.3e8 1/s: beyond what 100
+    evaluations a step hold at 1 ms (rkc.largest_rate: 2.9e6 1/s), refused
+    in one line naming both; on a continuous model it runs."""
+    from lift_drake.errors import UserError
+
+    scenario = load_scenario("B1_hydraulic").replace(model="plant")
+    scenario.drive.hydraulic.cylinder.hose_volume_a = 1e-9
+    with pytest.raises(UserError, match=r"too stiff for plant.time_step = "
+                       r"0.001 s: its volumes' modes \(up to 3.297e\+08 "
+                       r"1/s\) .* need more than 100 evaluations a step "
+                       r"\(which hold volumes' modes up to 2.939e\+06"):
+        scenario.validate()
+    scenario.replace(model="minimal").validate()
