@@ -8,7 +8,7 @@ an explicit solver for parabolic PDEs", J. Comput. Appl. Math. 88 (1997)
 315-326, eqs. (2.1)-(2.4) and (2.6), with their damping epsilon = 2/13:
 with w0 = 1 + epsilon / s^2, w1 = T_s'(w0) / T_s''(w0), b_j = T_j''(w0) /
 T_j'(w0)^2 (b_0 = b_1 = b_2) and a_j = 1 - b_j T_j(w0) (T_j Chebyshev's
-polynomials of the first kind),
+polynomials of the first kind)::
 
     Y_0 = y_n,  Y_1 = Y_0 + mu~_1 h F_0,
     Y_j = (1 - mu_j - nu_j) Y_0 + mu_j Y_(j-1) + nu_j Y_(j-2)

@@ -31,9 +31,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.symbolic import (Variable, max as smax,
-                              pow as spow, sqrt)
-from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.symbolic import Variable
+from pydrake.systems.framework import (BasicVector_, Diagram,
+                                       DiagramBuilder, LeafSystem_)
 from pydrake.systems.primitives import MatrixGain, Multiplexer
 
 from lift_drake.controllers.plans import PlanReference
@@ -41,7 +41,8 @@ from lift_drake.controllers.tracking import (DrivePlanController,
                                           platform_plan)
 from lift_drake.errors import UserError
 from lift_drake.parameters import check_positive
-from lift_drake.scalars import clamp, symbolic_function
+from lift_drake.scalars import clamp, smax, spow, sqrt, template_system
+from lift_drake.traced import write_out
 
 PARAMETERS = ("sigma", "x_0", "q_0", "area", "K_v", "p_lam", "overlap",
               "lowering_flow", "k_x", "k_p", "single")
@@ -107,14 +108,16 @@ def _positive_part(flow):
                   - FLOW_SMOOTHING)
 
 
-def valve_law():
-    """(inputs, parameters, outputs) of the law: inputs [q_ref, q_ref',
-    F_ff, q, q', p_s, p_L, p_A], the PARAMETERS; outputs [u, Q, x_ref]."""
-    q_ref, dq_ref, force = (Variable(n) for n in ("q_ref", "dq_ref", "F_ff"))
-    q, dq = Variable("q"), Variable("dq")
-    p_s, p_l, p_a = (Variable(n) for n in ("p_s", "p_l", "p_a"))
-    params = [Variable(name) for name in PARAMETERS]
-    P = dict(zip(PARAMETERS, params))
+INPUT_NAMES = ("q_ref", "dq_ref", "F_ff", "q", "dq", "p_s", "p_l", "p_a")
+"""The law's inputs: the plan's q_ref, q_ref' and F_ff, the actuated
+coordinate q, q', the supply, line and chamber A pressures."""
+
+
+def valve_command(inputs, P) -> list:
+    """[u, Q, x_ref] of the module docstring from ``INPUT_NAMES`` and the
+    ``PARAMETERS`` by name, for every scalar type (``lift_drake.scalars``;
+    written out for floats, ``ValveLaw``)."""
+    q_ref, dq_ref, force, q, _, p_s, p_l, p_a = inputs
     sigma = P["sigma"]
     x_ref = P["x_0"] + sigma * (q_ref - P["q_0"])
     x = P["x_0"] + sigma * (q - P["q_0"])
@@ -132,8 +135,68 @@ def valve_law():
     # command ramps through the dead band (sign(a) min(|a| / 0.01, 1)).
     u = clamp(P["overlap"] * clamp(opening / 0.01, -1.0, 1.0)
               + (1 - P["overlap"]) * opening, -1.0, 1.0)
-    inputs = [q_ref, dq_ref, force, q, dq, p_s, p_l, p_a]
-    return inputs, params, [u, flow, x_ref]
+    return [u, flow, x_ref]
+
+
+def valve_law():
+    """(inputs, parameters, outputs) of ``valve_command`` as symbolic
+    Variables and Expressions."""
+    inputs = [Variable(name) for name in INPUT_NAMES]
+    params = [Variable(name) for name in PARAMETERS]
+    return inputs, params, valve_command(inputs, dict(zip(PARAMETERS,
+                                                           params)))
+
+
+_WRITTEN = []
+
+
+def _written_law():
+    """``valve_command`` on floats written out (``lift_drake.traced``:
+    its operations, 1.5e4 user-space instructions an evaluation where
+    Drake's SymbolicVectorSystem of the same law took 1.0e5)."""
+    if not _WRITTEN:
+        _WRITTEN.append(write_out("valve_command", valve_command, [
+            ("inputs", len(INPUT_NAMES)), ("P", PARAMETERS)]))
+    return _WRITTEN[0]
+
+
+@template_system("ValveLaw_")
+def ValveLaw_(T):
+
+    class Impl(LeafSystem_[T]):
+        """``valve_command``: input ``inputs`` (``INPUT_NAMES``), output
+        ``outputs`` [u, Q, x_ref]; numeric parameters ``PARAMETERS``.
+        Float, AutoDiffXd and Expression (``Linearize`` of the loop);
+        on floats the law written out."""
+
+        def _construct(self, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            # Kept: looking a port up costs as much as evaluating it.
+            self._inputs = self.DeclareVectorInputPort(
+                "inputs", len(INPUT_NAMES))
+            self.DeclareNumericParameter(BasicVector_[T](
+                len(PARAMETERS)))
+            self.DeclareVectorOutputPort(
+                "outputs", 3, self._calc,
+                {self.all_input_ports_ticket(),
+                 self.all_parameters_ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, converter=converter)
+
+        def _calc(self, context, output):
+            inputs = self._inputs.Eval(context).tolist()
+            values = context.get_numeric_parameter(0).CopyToVector().tolist()
+            if T is float:
+                output.SetFromVector(_written_law()(inputs, values))
+                return
+            output.SetFromVector(valve_command(
+                inputs, dict(zip(PARAMETERS, values))))
+
+    return Impl
+
+
+ValveLaw = ValveLaw_[None]
 
 
 class ValveTrackingController(Diagram, DrivePlanController):
@@ -157,9 +220,7 @@ class ValveTrackingController(Diagram, DrivePlanController):
         builder = DiagramBuilder()
         self._plan = builder.AddNamedSystem(
             "plan", PlanReference(lift, self._scenario_plan))
-        inputs, params, outputs = valve_law()
-        self._law = law = builder.AddNamedSystem(
-            "valve_law", symbolic_function(inputs, outputs, params))
+        self._law = law = builder.AddNamedSystem("valve_law", ValveLaw())
         pressures = builder.AddNamedSystem("pressures", MatrixGain(np.eye(
             len(OUTPUT_NAMES))[[OUTPUT_NAMES.index(n) for n in (
                 "supply_pressure", "line_pressure",
