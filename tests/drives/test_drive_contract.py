@@ -28,16 +28,17 @@ def scenario_of(drive: str, model: str = "minimal"):
     scenario.drive.type = drive
     # Tighter than the scenario's Radau 3 at 1e-5, so that the models'
     # differences are theirs, not the integrator's, against the 1e-6 m the
-    # force-driven models agree to. Hydraulic: Radau 3 at 1e-7 (the
-    # redundant and continuous models 3.2e-9 and 3.3e-9 m off the minimal
-    # one; Runge-Kutta 5 at 1e-8 left them 3.8e-7 m off, in 1.8 and 2.1
-    # times the time); electric: Runge-Kutta 5 at 1e-7 (1.2e-10 m off;
+    # force-driven models agree to. Hydraulic: Radau 3 at 1e-6 (the
+    # continuous and redundant models 3.0e-8 and 1.7e-8 m off the minimal
+    # one over 3 s, in 4.5 and 11.9 s; at 1e-7, 3.3e-9 and 3.2e-9 m, but
+    # the continuous plant took 6,000 steps a second of Radau 3 and over
+    # 5 minutes); electric: Runge-Kutta 5 at 1e-7 (1.2e-10 m off;
     # Radau 3 at 1e-8 takes thousands of steps through its oscillatory
     # screw mode).
     hydraulic = drive == "hydraulic"
     scenario.simulator.integration_scheme = ("radau3" if hydraulic
                                              else "runge_kutta5")
-    scenario.simulator.accuracy = 1e-7
+    scenario.simulator.accuracy = 1e-6 if hydraulic else 1e-7
     return scenario.validate()
 
 
