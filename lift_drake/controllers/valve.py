@@ -27,6 +27,7 @@ valve-controlled cylinder's rule k_x < 2 zeta_h omega_h). Each is a
 numeric parameter of the context.
 """
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -147,17 +148,13 @@ def valve_law():
                                                            params)))
 
 
-_WRITTEN = []
-
-
+@functools.cache
 def _written_law():
-    """``valve_command`` on floats written out (``lift_drake.traced``:
-    its operations, 1.5e4 user-space instructions an evaluation where
-    Drake's SymbolicVectorSystem of the same law took 1.0e5)."""
-    if not _WRITTEN:
-        _WRITTEN.append(write_out("valve_command", valve_command, [
-            ("inputs", len(INPUT_NAMES)), ("P", PARAMETERS)]))
-    return _WRITTEN[0]
+    """``valve_command`` on floats written out (``lift_drake.traced``):
+    an evaluation of ``ValveLaw`` costs 23k user-space instructions, one
+    of Drake's SymbolicVectorSystem of the same law 107k."""
+    return write_out("valve_command", valve_command, [
+        ("inputs", len(INPUT_NAMES)), ("P", PARAMETERS)])
 
 
 @template_system("ValveLaw_")
