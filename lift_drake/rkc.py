@@ -55,6 +55,21 @@ def _chebyshev(s: int, x):
 
 
 @functools.lru_cache(maxsize=None)
+def _at_w0(s: int) -> tuple:
+    """(w0, w1, b_s, T, dT, ddT) of the s-stage scheme, the polynomials
+    at w0 for j = 0..s."""
+    w0 = 1.0 + DAMPING / s ** 2
+    T, dT, ddT = _chebyshev(s, w0)
+    return w0, dT[s] / ddT[s], ddT[s] / dT[s] ** 2, T, dT, ddT
+
+
+def _stages_within(substeps: int, max_evaluations: int) -> range:
+    """The stage counts a step of ``substeps`` may take within
+    ``max_evaluations``."""
+    return range(2, min(MAX_STAGES, max_evaluations // substeps) + 1)
+
+
+@functools.lru_cache(maxsize=None)
 def coefficients(s: int) -> tuple:
     """(stages, c, beta) of the s-stage scheme (s >= 2): stages[j - 1] =
     (1 - mu_j - nu_j, mu_j, nu_j, mu~_j, gamma~_j) for j = 1..s (j = 1:
@@ -63,9 +78,7 @@ def coefficients(s: int) -> tuple:
     if not isinstance(s, int) or s < 2:
         raise ValueError(f"s = {s!r} is invalid: an RKC step has >= 2 "
                          "stages")
-    w0 = 1.0 + DAMPING / s ** 2
-    T, dT, ddT = _chebyshev(s, w0)
-    w1 = dT[s] / ddT[s]
+    w0, w1, _, T, dT, ddT = _at_w0(s)
     b = [0.0] * (s + 1)
     for j in range(2, s + 1):
         b[j] = ddT[j] / dT[j] ** 2
@@ -91,9 +104,7 @@ def interval(s: int) -> float:
     module docstring): L_s = (w0 - x) / w1, x < -1 the argument at which
     R_s reaches (-1)^s, T_s(x) = (-1)^s cosh(s arccosh(-x))."""
     coefficients(s)                          # checks s
-    w0 = 1.0 + DAMPING / s ** 2
-    T, dT, ddT = _chebyshev(s, w0)
-    b_s, w1 = ddT[s] / dT[s] ** 2, dT[s] / ddT[s]
+    w0, w1, b_s, T, _, _ = _at_w0(s)
     size = T[s] if s % 2 == 0 else 2.0 / b_s - T[s]
     return (w0 + math.cosh(math.acosh(size) / s)) / w1
 
@@ -101,11 +112,8 @@ def interval(s: int) -> float:
 def amplification(s: int, z: complex) -> complex:
     """R_s(z) = a_s + b_s T_s(w0 + w1 z): one step's factor on y' =
     lambda y, z = lambda h."""
-    w0 = 1.0 + DAMPING / s ** 2
-    T, dT, ddT = _chebyshev(s, w0)
-    b_s = ddT[s] / dT[s] ** 2
-    return 1.0 - b_s * T[s] + b_s * _chebyshev(s, w0 + dT[s] / ddT[s]
-                                               * z)[0][s]
+    w0, w1, b_s, T, _, _ = _at_w0(s)
+    return 1.0 - b_s * T[s] + b_s * _chebyshev(s, w0 + w1 * z)[0][s]
 
 
 def step(law, x: list, t, h, s: int) -> list:
@@ -139,7 +147,7 @@ def schedule(real_rate: float, modes, period: float,
     best = None
     for substeps in range(1, max_evaluations // 2 + 1):
         h = period / substeps
-        for s in range(2, min(MAX_STAGES, max_evaluations // substeps) + 1):
+        for s in _stages_within(substeps, max_evaluations):
             if real_rate * h <= REAL_FRACTION * interval(s) and all(
                     abs(amplification(s, m * h)) <= 1.0 for m in modes):
                 if best is None or substeps * s < best[0] * best[1]:
@@ -155,5 +163,4 @@ def largest_rate(period: float, max_evaluations: int = MAX_STAGES) -> float:
     at most ``max_evaluations``."""
     return max(substeps * REAL_FRACTION * interval(s) / period
                for substeps in range(1, max_evaluations // 2 + 1)
-               for s in range(2, min(MAX_STAGES,
-                                     max_evaluations // substeps) + 1))
+               for s in _stages_within(substeps, max_evaluations))

@@ -917,7 +917,7 @@ def HydraulicDrive_(T):
                     allocate=lambda: AbstractValue.Make((None, None)),
                     calc=self._calc_parameters),
                 {self.all_parameters_ticket()})
-            self._kept_laws = self._kept_step = None
+            self._kept_laws = None
             self.defaults = np.asarray(parameters, float)
             self.DeclareNumericParameter(BasicVector_[T](
                 list(self.defaults)))
@@ -961,14 +961,26 @@ def HydraulicDrive_(T):
             return self._parameter_entry.Eval(context)[1]
 
         def _float_laws(self, P) -> tuple:
-            """``float_laws`` of this structure at P's bulk modulus (the
-            last pair kept: looking it up costs a fifth of the law)."""
+            """``float_laws`` of this structure at P's bulk modulus and,
+            stepped with a discrete model, its ``float_step`` last (the
+            last bulk modulus's kept: looking them up costs a fifth of the
+            law)."""
             kept = self._kept_laws
             if kept is None or kept[0] != P["beta_const"]:
-                kept = self._kept_laws = (
-                    P["beta_const"],
-                    float_laws(self.structure, P["beta_const"]))
+                laws = float_laws(self.structure, P["beta_const"])
+                if self.time_step > 0:
+                    laws += (float_step(self.structure, P["beta_const"],
+                                        self.schedule),)
+                kept = self._kept_laws = (P["beta_const"], laws)
             return kept[1]
+
+        def _inputs(self, context) -> tuple:
+            """(values, P, u, q, q_dot): the parameters (in order and by
+            name) and the inputs, as the float laws read them."""
+            values, P = self._parameter_entry.Eval(context)
+            u = _values(self._command.Eval(context))[0]
+            q, q_dot = _values(self._actuator.Eval(context))
+            return values, P, u, q, q_dot
 
         def _supply(self, state, P, values) -> float:
             """A quasi-static supply's pressure at ``state`` (floats; 0
@@ -990,9 +1002,7 @@ def HydraulicDrive_(T):
             """law(state, time): the drive's derivatives at the context's
             parameters and inputs (read once, for a step's substeps); on
             floats the law written out (``float_laws``)."""
-            values, P = self._parameter_entry.Eval(context)
-            u = _values(self._command.Eval(context))[0]
-            q, q_dot = _values(self._actuator.Eval(context))
+            values, P, u, q, q_dot = self._inputs(context)
             if T is float:
                 written = self._float_laws(P)[0]
 
@@ -1024,15 +1034,10 @@ def HydraulicDrive_(T):
             if T is float:
                 # Written out (float_step): the same operations in one
                 # function, the parameters' arithmetic once a step.
-                values, P = self._parameter_entry.Eval(context)
-                kept = self._kept_step
-                if kept is None or kept[0] != P["beta_const"]:
-                    kept = self._kept_step = (P["beta_const"], float_step(
-                        self.structure, P["beta_const"], self.schedule))
-                u = _values(self._command.Eval(context))[0]
-                q, q_dot = _values(self._actuator.Eval(context))
-                x = kept[1](t, x, u, q, q_dot, h,
-                            self._supply(x, P, values), values, P)
+                values, P, u, q, q_dot = self._inputs(context)
+                x = self._float_laws(P)[3](
+                    t, x, u, q, q_dot, h, self._supply(x, P, values),
+                    values, P)
             else:
                 law = self._law_of(context)
                 for _ in range(self.substeps):
@@ -1184,12 +1189,12 @@ def stiffness(scenario) -> tuple:
     symmetric positive semidefinite conductances (each orifice's flow a
     function of the drop across it; a counterbalance valve's pilot adds
     a term this does not cover: both shipped scenarios hold with a check
-    valve), so the Jacobian -C^-1 G
-    is similar to the symmetric -C^-1/2 G C^-1/2: its eigenvalues are
-    real, <= 0, and at most its trace in size, the sum of the nodes'
-    rates (``node_rates``; on B1_hydraulic 5.5e3 1/s, the largest eigenvalue
-    met on its SAP run 4.8e3; N3_hydraulic 3.3e3 against 2.6e3, where the
-    largest node's rate alone, 1.9e3, fell short). spool: the spool's two
+    valve), so the Jacobian -C^-1 G is similar to the symmetric -C^-1/2 G
+    C^-1/2: its eigenvalues are real, <= 0, and at most its trace in size,
+    the sum of the nodes' rates (``node_rates``; on B1_hydraulic 5.5e3
+    1/s, the largest eigenvalue met on its SAP run 4.8e3; N3_hydraulic
+    3.3e3 against 2.6e3, where the largest node's rate alone, 1.9e3, fell
+    short). spool: the spool's two
     eigenvalues (1/s), roots of s^2 + 2 zeta omega s + omega^2."""
     config = scenario.drive.hydraulic
     rates = node_rates(scenario)
