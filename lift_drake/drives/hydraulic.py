@@ -44,7 +44,10 @@ The circuit (``HydraulicConfig``), gauge pressures, tank at p_T:
   lift's lowering valve; seat leakage otherwise), ``counterbalance``
   (double-acting: free flow L -> A, and A -> L once p_A + r p_B exceeds
   its setting, r the pilot ratio, fully open ``range`` above it), or
-  ``none`` (the line and the chamber are one volume).
+  ``none`` (the line and the chamber are one volume). Either is one
+  poppet of one flow area: into the chamber it passes the larger of its
+  free flow (K_h at the drop less the cracking pressure) and its piloted
+  opening's, out of the chamber the piloted opening's.
 * **Chambers**: V_i p_i' = beta_e(p_i) (Q_i -+ A_i x' - leakage), with V_i
   the dead, hose and swept volumes; the effective bulk modulus combines
   the oil with its entrained air (Simscape's mixture: E = E_l (1 + alpha
@@ -476,8 +479,7 @@ controller may feed back on them): pressures in Pa, flows in m^3/s,
 energies in J. The rod's extension and speed follow from the run's
 actuator_state (``rod_geometry``)."""
 VALVE_FLOWS = ("valve_PA", "valve_AT", "valve_PB", "valve_BT", "lowering")
-HOLDING_FLOWS = ("check", "poppet", "seat", "counterbalance", "burst",
-                 "piston_leak")
+HOLDING_FLOWS = ("holding", "seat", "burst", "piston_leak")
 
 
 def pressures(structure: dict, state, P, supply=None) -> dict:
@@ -696,19 +698,20 @@ def hydraulic_law(structure: dict, t, state, u, q, q_dot, P,
                                 "A", "B")
     if holding != "none":
         drop = p["L"] - p["A"]
-        forward = smax(0.0, drop - P["cracking"])
-        flows["check"] = (orifice(P["K_hold"], forward, p_lam), "L", "A")
-        flows["seat"] = (P["seat_leak"] * drop, "L", "A")
         if holding == "check":
             opening = smin(1.0, a_minus / P["pilot_band"])
-            name = "poppet"
         else:
             opening = smin(1.0, smax(0.0, (p["A"] + P["cb_ratio"] * p["B"]
                                            - P["cb_setting"])
                                      / P["cb_range"]))
-            name = "counterbalance"
-        flows[name] = (orifice(P["K_hold"] * opening, drop, p_lam), "L",
-                       "A")
+        # One poppet, one flow area: into the chamber the larger of the
+        # check's free flow and the piloted opening's, out of it the
+        # piloted opening's.
+        free = orifice(P["K_hold"], smax(0.0, drop - P["cracking"]), p_lam)
+        piloted = orifice(P["K_hold"] * opening, drop, p_lam)
+        flows["holding"] = (piloted + smax(0.0, free - smax(piloted, 0.0)),
+                            "L", "A")
+        flows["seat"] = (P["seat_leak"] * drop, "L", "A")
     if structure["burst"]:
         burst = select(t >= P["burst_time"], 1.0, 0.0)
         flows["burst"] = (orifice(P["burst_area"] * burst, p[line] - p["T"],
@@ -1144,41 +1147,83 @@ def structure_of(scenario) -> dict:
             "burst": bool(fault_times(scenario, "hose_burst"))}
 
 
+def stiffest_bulk_modulus(volume: float, hose: float, P) -> float:
+    """Pa: the most ``effective_bulk_modulus`` a volume reaches at any
+    pressure: the pure oil's in series with the walls (the mixture's
+    stays below the oil's while p < E_l / n, 1 GPa; or the constant)."""
+    if P["beta_const"] > 0:
+        return P["beta_const"]
+    share = hose / volume
+    return 1 / (1 / P["E_l"] + share / P["beta_hose"]
+                + (1 - share) / P["beta_cyl"])
+
+
 def node_rates(scenario) -> dict:
-    """1/s: how fast each small volume's pressure relaxes through the
-    orifices it has (each at its laminar slope K / sqrt(p_l), the
-    steepest, the oil as stiff as at the relief's pressure: the diagonal
-    of the pressures' Jacobian at its worst), and the spool's natural
-    frequency: the drive's stiff modes."""
+    """1/s: the drive's stiff modes' parts. For each node present (the
+    supply volume, the line, chambers A and B), beta / V times the sum of
+    the steepest slopes (m^3/(s Pa)) of the flows it has, at its smallest
+    volume over the travel and the oil at its stiffest
+    (``stiffest_bulk_modulus``): an orifice K a at its laminar K / sqrt(p_l),
+    the lowering flow control at Q_lower / p_c, the relief at Q_p / (p_full
+    - p_crack), the leakages; of a valve's edges on one node only one is
+    open at a time (P -> A or A -> T, the spool on one side), and the load
+    holding's poppet is one flow area. That is the diagonal of the
+    pressures' Jacobian at its worst. For a counterbalance valve,
+    ``pilot``: the norm of the part its pilot adds, which the diagonal
+    does not hold (``stiffness``). And ``spool``: the spool's natural
+    frequency."""
     config = scenario.drive.hydraulic
     P = dict(zip(PARAMETERS, parameter_values(config, scenario)))
-    rates = {"spool": P["omega_s"]}
     c, s, h = config.cylinder, config.supply, config.load_holding
-    high = s.highest_pressure
-    if s.type == "pump" and s.volume > 0:
-        beta = float(effective_bulk_modulus(s.relief_cracking, s.volume,
-                                            0.0, P))
-        # The relief's and the valve's, both leaving the supply.
-        slope = (s.pump_flow / (s.relief_full_flow - s.relief_cracking)
-                 + P["K_v"] / math.sqrt(P["p_lam"]))
-        rates["supply"] = beta / s.volume * slope
     laminar = 1 / math.sqrt(P["p_lam"])
-    # Chamber A at its smallest on the travel (the rod's lowest extension)
-    sigma, x_0, q_0, stroke = rod_geometry(config, scenario.lift,
-                                           scenario.start_height)
+    edge = P["K_v"] * laminar
+    inverse_c = {}      # beta / V (Pa/m^3) of each node present
+
+    def node(name, volume, hose, slope):
+        inverse_c[name] = stiffest_bulk_modulus(volume, hose, P) / volume
+        rates[name] = inverse_c[name] * slope
+
+    rates = {"spool": P["omega_s"]}
+    if s.type == "pump" and s.volume > 0:
+        node("supply", s.volume, 0.0,
+             s.pump_flow / (s.relief_full_flow - s.relief_cracking) + edge)
+    # The rod's shortest and longest extension over the travel.
     lift = scenario.lift
-    lowest = min(x_0 + sigma * (lift.actuator_position(lift.theta_of_height(
-        h_)) - q_0) for h_ in (scenario.start_height,
-                               lift.physical.final_height))
-    if h.type != "none":
-        beta = float(effective_bulk_modulus(high, c.hose_volume_a,
-                                            c.hose_volume_a, P))
-        burst = P["burst_area"] if math.isfinite(P["burst_time"]) else 0.0
-        rates["line"] = beta / c.hose_volume_a * (
-            P["K_hold"] + P["K_v"] + burst) * laminar
-        volume = c.dead_volume_a + c.area_a * max(lowest, 0.0)
-        beta = float(effective_bulk_modulus(high, volume, 0.0, P))
-        rates["chamber"] = beta / volume * P["K_hold"] * laminar
+    extensions = [P["x_0"] + P["sigma"] * (lift.actuator_position(
+        lift.theta_of_height(height)) - P["q_0"])
+        for height in (scenario.start_height, lift.physical.final_height)]
+    shortest, longest = max(min(extensions), 0.0), min(max(extensions),
+                                                       P["stroke"])
+    single = c.acting == "single"
+    burst = P["burst_area"] * laminar if math.isfinite(P["burst_time"]) \
+        else 0.0
+    line = (max(edge, P["lowering_flow"] / P["p_comp"]) if single else edge
+            ) + burst
+    swept_a = c.dead_volume_a + c.area_a * shortest
+    if h.type == "none":
+        node("chamber_a", swept_a + c.hose_volume_a, c.hose_volume_a,
+             line + c.leakage)
+    else:
+        holding = P["K_hold"] * laminar + h.seat_leakage
+        node("line", c.hose_volume_a, c.hose_volume_a, line + holding)
+        node("chamber_a", swept_a, 0.0, holding + c.leakage)
+    if not single:
+        node("chamber_b", c.dead_volume_b + c.hose_volume_b + c.area_b * (
+            P["stroke"] - longest), c.hose_volume_b, edge + c.leakage)
+    if h.type == "counterbalance":
+        # The piloted flow K_h o(p_A + r p_B) g(drop): its opening's ramp
+        # adds K_h g / range (r times it for p_B) to the flow's
+        # dependence on the pressures, |g| <= sqrt(|drop|), the drop at
+        # most the setting and range or the supply's highest: a rank-one
+        # term u v^T of norm |C^-1/2 u| |C^-1/2 v| once made symmetric.
+        drop = max(h.setting + h.range, s.relief_full_flow
+                   if s.type == "pump" else s.pressure)
+        k = P["K_hold"] * math.sqrt(drop) / h.range
+        pilot_b = 0.0 if single else h.pilot_ratio**2 * inverse_c[
+            "chamber_b"]
+        rates["pilot"] = k * math.sqrt(
+            (inverse_c["line"] + inverse_c["chamber_a"])
+            * (inverse_c["chamber_a"] + pilot_b))
     return rates
 
 
@@ -1187,15 +1232,17 @@ def stiffness(scenario) -> tuple:
     (1/s) bounds the pressures' modes: the nodes form an RC network, C p'
     = -G p + ..., C the volumes' positive diagonal, G the orifices'
     symmetric positive semidefinite conductances (each orifice's flow a
-    function of the drop across it; a counterbalance valve's pilot adds
-    a term this does not cover: both shipped scenarios hold with a check
-    valve), so the Jacobian -C^-1 G is similar to the symmetric -C^-1/2 G
-    C^-1/2: its eigenvalues are real, <= 0, and at most its trace in size,
-    the sum of the nodes' rates (``node_rates``; on B1_hydraulic 5.5e3
-    1/s, the largest eigenvalue met on its SAP run 4.8e3; N3_hydraulic
-    3.3e3 against 2.6e3, where the largest node's rate alone, 1.9e3, fell
-    short). spool: the spool's two
-    eigenvalues (1/s), roots of s^2 + 2 zeta omega s + omega^2."""
+    function of the drop across it), so the Jacobian -C^-1 G is similar
+    to the symmetric -C^-1/2 G C^-1/2: its eigenvalues are real, <= 0,
+    and at most its trace in size, the sum of the nodes' rates
+    (``node_rates``; on B1_hydraulic 5.5e3 1/s, the largest eigenvalue
+    met on its SAP run 4.9e3; N3_hydraulic 3.3e3 against 2.6e3, where the
+    largest node's rate alone, 1.9e3, fell short). A counterbalance
+    valve's pilot adds a term E that is not symmetric: the eigenvalues
+    then lie within |E| of real ones (Bauer-Fike), and the bound adds
+    |E| (``node_rates``' ``pilot``); they stayed real on a lowering run
+    (tests/drives/test_hydraulic.py). spool: the spool's two eigenvalues
+    (1/s), roots of s^2 + 2 zeta omega s + omega^2."""
     config = scenario.drive.hydraulic
     rates = node_rates(scenario)
     omega = rates.pop("spool")

@@ -353,23 +353,19 @@ def test_the_laws_written_out_equal_the_laws_to_the_bit(
         assert step(t, state, u, q, q_dot, 1e-4, p["s"], values, P) == x
 
 
-@pytest.mark.parametrize("name", ["B1_hydraulic", "N3_hydraulic"])
-def test_the_stiffness_bounds_the_modes_met_on_a_run(name):
-    """``stiffness``' real rate is at least the largest eigenvalue of the
-    pressures' Jacobian at every state of the scenario's SAP run (sampled
-    every 0.1 s), which the discrete drive's schedule keeps stable; those
-    eigenvalues are real (the pressures form an RC network)."""
+def _pressure_modes(scenario, times) -> np.ndarray:
+    """The eigenvalues of the pressures' Jacobian, the spool's two left
+    out, at each of ``times`` of ``scenario``'s run (one row each)."""
     from lift_drake.diagram import build_diagram
     from lift_drake.drives.hydraulic import stiffness
 
-    scenario = load_scenario(name).replace(model="plant")
-    real_rate, spool = stiffness(scenario)
+    spool = np.array(stiffness(scenario)[1])
     built = build_diagram(scenario)
     context = built.create_context(scenario)
     simulator = Simulator(built.diagram, context)
     drive = built.drive
-    largest = 0.0
-    for t in np.arange(0.05, scenario.duration, 0.1):
+    rows = []
+    for t in times:
         simulator.AdvanceTo(t)
         own = drive.GetMyContextFromRoot(context)
         law, x = drive._law_of(own), np.array(drive._states(own))
@@ -386,15 +382,74 @@ def test_the_stiffness_bounds_the_modes_met_on_a_run(name):
             jacobian[:, i] = (np.array(law(list(shifted), t))[:n]
                               - f_0) / dx
         eigenvalues = np.linalg.eigvals(jacobian)
-        spools = np.isclose(eigenvalues[:, None], np.array(spool)[None],
+        spools = np.isclose(eigenvalues[:, None], spool[None],
                             rtol=1e-4).any(axis=1)
-        nodes = eigenvalues[~spools]
-        assert np.all(np.abs(nodes.imag) <= 1e-4 * np.abs(nodes) + 1e-6)
-        largest = max(largest, np.max(np.abs(nodes)))
+        rows.append(eigenvalues[~spools])
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("name", ["B1_hydraulic", "N3_hydraulic"])
+def test_the_stiffness_bounds_the_modes_met_on_a_run(name):
+    """``stiffness``' real rate is at least the largest eigenvalue of the
+    pressures' Jacobian at every state of the scenario's SAP run (sampled
+    every 0.1 s), which the discrete drive's schedule keeps stable; those
+    eigenvalues are real (the pressures form an RC network)."""
+    from lift_drake.drives.hydraulic import stiffness
+
+    scenario = load_scenario(name).replace(model="plant")
+    modes = _pressure_modes(scenario, np.arange(0.05, scenario.duration,
+                                                0.1))
+    assert np.all(np.abs(modes.imag) <= 1e-4 * np.abs(modes) + 1e-6)
+    largest = np.max(np.abs(modes))
+    real_rate = stiffness(scenario)[0]
     assert real_rate >= largest
-    # and the run met modes close to the bound (B1 0.86 of it, N3 0.78):
+    # and the run met modes close to the bound (B1 0.89 of it, N3 0.79):
     # it does not waste stages.
     assert largest >= 0.7 * real_rate
+
+
+def test_the_stiffness_bounds_a_counterbalance_valves_pilot():
+    """A double-acting cylinder lowered through a counterbalance valve
+    (1.0 -> 0.4 m): at the states of its run where the valve's pilot
+    ramps its opening (0 < (p_A + r p_B - setting) / range < 1, 3.7 % of
+    the run), the pressures' modes stay real and within the bound
+    (trace and the pilot's term: 2.1e4 1/s; met 3.6e3)."""
+    from lift_drake.drives.hydraulic import stiffness
+
+    scenario = load_scenario("B1_hydraulic").replace(model="plant")
+    scenario.drive.hydraulic.cylinder.acting = "double"
+    holding = scenario.drive.hydraulic.load_holding
+    holding.type = "counterbalance"
+    scenario.lift.physical.initial_height = 1.0
+    scenario.lift.physical.final_height = 0.4
+    scenario = scenario.validate()
+    result = simulate(scenario)
+    opening = (result["chamber_a_pressure"] + holding.pilot_ratio
+               * result["chamber_b_pressure"] - holding.setting
+               ) / holding.range
+    ramp = result.time[(opening > 0) & (opening < 1)]
+    assert len(ramp) > 100
+    modes = _pressure_modes(scenario, ramp[::len(ramp) // 20])
+    assert np.all(np.abs(modes.imag) <= 1e-4 * np.abs(modes) + 1e-6)
+    assert stiffness(scenario)[0] >= np.max(np.abs(modes))
+
+
+@pytest.mark.parametrize("acting", ["single", "double"])
+def test_the_stiffness_bounds_a_lift_without_load_holding(acting):
+    """No load-holding valve: the line and chamber A are one node, which
+    the bound covers as it covers chamber B (before, it had neither: a
+    bound of 0)."""
+    from lift_drake.drives.hydraulic import node_rates, stiffness
+
+    scenario = load_scenario("B1_hydraulic").replace(model="plant")
+    scenario.drive.hydraulic.cylinder.acting = acting
+    scenario.drive.hydraulic.load_holding.type = "none"
+    scenario = scenario.validate()
+    modes = _pressure_modes(scenario, np.arange(0.05, scenario.duration,
+                                                0.5))
+    assert np.all(np.abs(modes.imag) <= 1e-4 * np.abs(modes) + 1e-6)
+    assert stiffness(scenario)[0] >= np.max(np.abs(modes))
+    assert ("chamber_b" in node_rates(scenario)) == (acting == "double")
 
 
 def test_a_drive_too_stiff_for_the_plants_step_is_refused():
@@ -406,7 +461,7 @@ def test_a_drive_too_stiff_for_the_plants_step_is_refused():
     scenario = load_scenario("B1_hydraulic").replace(model="plant")
     scenario.drive.hydraulic.cylinder.hose_volume_a = 1e-9
     with pytest.raises(UserError, match=r"too stiff for plant.time_step = "
-                       r"0.001 s: its volumes' modes \(up to 3.297e\+08 "
+                       r"0.001 s: its volumes' modes \(up to 3.299e\+08 "
                        r"1/s\) .* need more than 100 evaluations a step "
                        r"\(which hold volumes' modes up to 2.939e\+06"):
         scenario.validate()
