@@ -61,6 +61,14 @@ def test_the_floating_chassis_kinematics_equal_drakes():
         assert np.abs(p[0, k] - pose.translation()).max() < 1e-12
         assert np.abs(w[0, k] - velocity.rotational()).max() < 1e-12
         assert np.abs(v[0, k] - velocity.translational()).max() < 1e-12
+    # The outputs of the one state through Drake's kinematics (what the
+    # ports compute) are the batch's, to that round-off.
+    batch = model.lift.outputs_from_states(x[None])
+    one = model.lift.outputs_of_state(x)
+    assert one.keys() == batch.keys()
+    for name, values in batch.items():
+        np.testing.assert_allclose(one[name], values, rtol=1e-10, atol=1e-12,
+                                   err_msg=name)
 
 
 def static_reactions(scenario, height):

@@ -27,10 +27,11 @@ from pydrake.lcm import DrakeLcm
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (AddMultibodyPlant, MultibodyPlant,
                                      MultibodyPlantConfig)
-from pydrake.multibody.tree import JacobianWrtVariable, MultibodyForces, \
-    PrismaticJoint
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.tree import BodyIndex, JacobianWrtVariable, \
+    MultibodyForces, PrismaticJoint
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, \
-    LeafSystem
+    LeafSystem, ValueProducer
 from pydrake.symbolic import (Expression, Variable, cos as sym_cos,
                               sin as sym_sin)
 from pydrake.systems.primitives import AffineSystem, MatrixGain, Multiplexer
@@ -268,6 +269,10 @@ class LiftPlant:
         self._ball_p_AP = np.array([p for _, p, _, _ in self._balls])
         self._ball_p_BQ = np.array([p for *_, p in self._balls])
         self.kinematics = TreeKinematics(plant)
+        self._bodies = [plant.get_body(BodyIndex(i))
+                        for i in range(plant.num_bodies())]
+        self._scratch = plant.CreateDefaultContext()
+        """A context ``outputs_of_state`` sets, whole, at each call."""
         # The joints' zero: the mechanism posed at the built h_0 (Table 4),
         # posed once, not at every rest state.
         self._zero_poses = _body_poses(lift_mechanism(
@@ -404,8 +409,8 @@ class LiftPlant:
         plant, params = self.plant, self.params
         if self.chassis is not None:
             # Relative to the chassis: the batched kinematics.
-            return self.outputs_from_states(plant.GetPositionsAndVelocities(
-                plant_context)[None])["lift_state"][0]
+            return self.outputs_of_state(plant.GetPositionsAndVelocities(
+                plant_context))["lift_state"][0]
         q = plant.GetPositions(plant_context)
         v = plant.GetVelocities(plant_context)
         pivot, slider = self._pivot, self._slider
@@ -434,7 +439,7 @@ class LiftPlant:
     def constraint_violations(self, plant_context) -> np.ndarray:
         """|p_WP - p_WQ| (m) for each ball constraint (E, B, E', B', D')."""
         x = self.plant.GetPositionsAndVelocities(plant_context)
-        return self.outputs_from_states(x[None])["closure_gaps"][0]
+        return self.outputs_of_state(x)["closure_gaps"][0]
 
     def constraint_jacobian(self, plant_context) -> np.ndarray:
         """d(p_WP - p_WQ)/dq of all ball constraints, stacked (3 rows each).
@@ -463,7 +468,29 @@ class LiftPlant:
         ``constraint_violation`` (N, 1) their largest and ``platform_tilt``
         (N, 1), the largest of |roll| and |pitch|; vectorized."""
         states = np.atleast_2d(states)
-        R, p, w, vel = self.kinematics.calc(states)
+        return self._outputs(states, *self.kinematics.calc(states))
+
+    def outputs_of_state(self, x: np.ndarray) -> dict:
+        """``outputs_from_states`` of the one state x, its bodies' poses and
+        velocities from the plant's own kinematics (C++: for one state the
+        batched numpy costs 3.4 ms on N3, 20 bodies, this 0.2 ms)."""
+        plant, context = self.plant, self._scratch
+        plant.SetPositionsAndVelocities(context, x)
+        R, p, w, vel = (np.empty((1, self.kinematics.num_bodies, 3, 3)),
+                        np.empty((1, self.kinematics.num_bodies, 3)),
+                        np.empty((1, self.kinematics.num_bodies, 3)),
+                        np.empty((1, self.kinematics.num_bodies, 3)))
+        for i, body in enumerate(self._bodies):
+            pose = plant.EvalBodyPoseInWorld(context, body)
+            velocity = plant.EvalBodySpatialVelocityInWorld(context, body)
+            R[0, i], p[0, i] = pose.rotation().matrix(), pose.translation()
+            w[0, i], vel[0, i] = (velocity.rotational(),
+                                  velocity.translational())
+        return self._outputs(x[None], R, p, w, vel)
+
+    def _outputs(self, states, R, p, w, vel) -> dict:
+        """``outputs_from_states`` from the bodies' world poses and
+        velocities at ``states``."""
         chassis = {}
         if self.chassis is not None:
             chassis = self.chassis.calc(R, p, w, vel)
@@ -711,25 +738,33 @@ def AddLiftPlant(builder, params: LiftParameters,
 class PlantOutputs(LeafSystem):
     """Input ``plant_state`` x = [q; v]; outputs ``lift_state``,
     ``constraint_violation`` and ``platform_tilt``
-    (``LiftPlant.outputs_from_states`` of one state)."""
+    (``LiftPlant.outputs_of_state``, computed once for all of them in a
+    cache entry: read through the ports by the health checks while a run
+    goes on)."""
 
     NAMES = {"lift_state": 6, "constraint_violation": 1, "platform_tilt": 1}
 
     def __init__(self, lift: LiftPlant):
         super().__init__()
         self._lift = lift
-        self.DeclareVectorInputPort("plant_state",
-                                    lift.plant.num_multibody_states())
+        self._state = self.DeclareVectorInputPort(
+            "plant_state", lift.plant.num_multibody_states())
+        self._entry = self.DeclareCacheEntry(
+            "outputs", ValueProducer(
+                allocate=lambda: AbstractValue.Make({}),
+                calc=self._calc_outputs),
+            {self.all_input_ports_ticket()})
         for name, size in lift.output_sizes().items():
             self.DeclareVectorOutputPort(
-                name, size, self._calc(name),
-                {self.all_input_ports_ticket()})
+                name, size, self._calc(name), {self._entry.ticket()})
+
+    def _calc_outputs(self, context, value) -> None:
+        value.set_value(self._lift.outputs_of_state(
+            self._state.Eval(context)))
 
     def _calc(self, name):
         def calc(context, output: BasicVector):
-            x = self.get_input_port().Eval(context)
-            output.SetFromVector(
-                self._lift.outputs_from_states(x[None])[name][0])
+            output.SetFromVector(self._entry.Eval(context)[name][0])
         return calc
 
 

@@ -263,6 +263,13 @@ def test_constraint_violations_at_arbitrary_states(lift, paper):
             np.abs(lift.platform_tilt(context)).max(), rel=1e-12)
         assert batch["constraint_violation"][0, 0] == pytest.approx(
             max(expected), rel=1e-12)
+        # One state through Drake's kinematics (what the ports compute):
+        # the batch's values, to the kinematics' round-off (below).
+        one = lift.outputs_of_state(x)
+        assert one.keys() == batch.keys()
+        for name, values in batch.items():
+            np.testing.assert_allclose(one[name][0], values[0], rtol=1e-12,
+                                       atol=1e-13)
 
 
 def test_tree_kinematics_match_drake(lift):
