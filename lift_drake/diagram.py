@@ -68,7 +68,12 @@ class LiftDiagram:
     ``model.batch_outputs``, all samples at once."""
     controller_batched: tuple = ()
     """The signals computed afterwards by ``controller.batch_outputs``
-    (continuous models)."""
+    from the recorded times and actuator states (functions of those
+    alone: neither logged nor evaluated per sample)."""
+    state_period: float = 0.0
+    """s: > 0, a discrete model's state is logged at its steps of this
+    period, longer than the samples' (``output_period``): the samples are
+    read off them. 0: everything is logged at every sample."""
     records_state: bool = False
     """True: every signal is batched and the model holds the diagram's
     whole continuous state, so a continuous run's samples are the model's
@@ -193,25 +198,32 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
 
     result.batched = tuple(s.name for s in signals
                            if s.name in model.batched_outputs)
+    # Computed afterwards from the recorded time and actuator state.
+    result.controller_batched = tuple(
+        s.name for s in signals if s.name in controller.batched_outputs
+        and s.port.get_system() is controller)
     state_only = False
     if model.is_discrete:
+        # Logged at every sample: the model's state (when it batches some
+        # signals) and the signals no one batches.
         period = scenario.output_period
+        logged = [s for s in signals if s.name not in result.batched
+                  and s.name not in result.controller_batched]
+        result.state_period = state_log_period(
+            scenario, bool(result.batched) and not logged)
+        period = result.state_period or period
         if result.batched:
             result.loggers["model_state"] = LogVectorOutput(
                 model.GetOutputPort("state"), builder, period)
-        for signal in signals:
-            if signal.name not in result.batched:
-                result.loggers[signal.name] = LogVectorOutput(
-                    signal.port, builder, period)
+        for signal in logged:
+            result.loggers[signal.name] = LogVectorOutput(
+                signal.port, builder, period)
         for name, logger in result.loggers.items():
             logger.set_name(f"log_{name}")
     else:
         # Evaluated at every sample: the signals neither the model nor the
         # controller batches, then (when the model batches some) the
         # model's state.
-        result.controller_batched = tuple(
-            s.name for s in signals if s.name in controller.batched_outputs
-            and s.port.get_system() is controller)
         ports = [s.port for s in signals if s.name not in result.batched
                  and s.name not in result.controller_batched]
         if result.batched:
@@ -231,6 +243,19 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
             and model.state_of_continuous(np.zeros((1, n))) is not None)
     result.diagram.set_name(f"lift_{scenario.model}_{scenario.name}")
     return result
+
+
+def state_log_period(scenario: Scenario, only_state: bool) -> float:
+    """s: the period at which a discrete model's state is logged instead
+    of at every sample (``LiftDiagram.state_period``), or 0. Its plant's
+    time step, where that is longer than the samples' period and the
+    state is all there is to log (``only_state``): the plant holds its
+    state between its steps, so the samples are read off the steps'
+    logs (``simulation._record_logged``) and the simulator does not stop
+    at each sample as well (B1 at 1.8 ms, samples every 1 ms: 16 % of the
+    run's user-space instructions)."""
+    step = scenario.plant.time_step
+    return step if only_state and step > scenario.output_period else 0.0
 
 
 def EmergencyStop(time: float, neutral: float):

@@ -371,22 +371,55 @@ def _record_dense(lift_diagram: LiftDiagram, context, trajectory,
             for signal in lift_diagram.signals}
 
 
+def _held_samples(lift_diagram: LiftDiagram, context, log) -> tuple:
+    """(sample times, states) of a discrete model whose state is logged at
+    its steps (``LiftDiagram.state_period``), what a logger at each sample
+    would have read: the state the steps before the sample left (a
+    logger publishes at a time before the updates due then), that is the
+    one logged at the first step at or after the sample (or, past the
+    last, the context's: the run's end)."""
+    reached = context.get_time()
+    times = output_times(lift_diagram.scenario)
+    times = times[times <= reached + 1e-12]
+    step_times = log.sample_times()
+    states = np.column_stack([log.data(), lift_diagram.model.GetOutputPort(
+        "state").Eval(lift_diagram.model.GetMyContextFromRoot(context))])
+    # Compared as the simulator compares them: a step and a sample meant
+    # for the same instant may differ in their last bit (9 x 1 ms is
+    # 0.009000000000000001 s, 5 x 1.8 ms 0.009 s: the logger then
+    # publishes after that step).
+    index = np.searchsorted(step_times, times, side="left")
+    return times, states[:, index].T
+
+
 def _record_logged(lift_diagram: LiftDiagram, context):
     """(sample times, every signal) of a discrete model from its loggers;
-    the batched outputs from its logged state."""
+    the batched outputs from its logged state, the controller's from the
+    times and the actuator states."""
     logs = {name: logger.FindLog(context)
             for name, logger in lift_diagram.loggers.items()}
     times = next(iter(logs.values())).sample_times().copy()
     batched = {}
-    if lift_diagram.batched:
+    if lift_diagram.state_period:
+        times, states = _held_samples(lift_diagram, context,
+                                      logs["model_state"])
+        batched = lift_diagram.model.batch_outputs(states)
+    elif lift_diagram.batched:
         batched = lift_diagram.model.batch_outputs(
             logs["model_state"].data().T)
     signals = {}
     for signal in lift_diagram.signals:
-        signals[signal.name] = (batched[signal.name]
-                                if signal.name in lift_diagram.batched
-                                else logs[signal.name].data().T.copy())
-    return times, signals
+        if signal.name in lift_diagram.batched:
+            signals[signal.name] = batched[signal.name]
+        elif signal.name not in lift_diagram.controller_batched:
+            signals[signal.name] = logs[signal.name].data().T.copy()
+    if lift_diagram.controller_batched:
+        batch = lift_diagram.controller.batch_outputs(
+            context, times, signals["actuator_state"])
+        signals.update({name: batch[name]
+                        for name in lift_diagram.controller_batched})
+    return times, {signal.name: signals[signal.name]
+                   for signal in lift_diagram.signals}
 
 
 CHECK_PERIOD = 0.05

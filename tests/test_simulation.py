@@ -112,3 +112,57 @@ def test_a_step_budget_stops_a_run_at_the_same_step_on_any_machine():
     np.testing.assert_array_equal(free["h"], budgeted["h"])
     with pytest.raises(UserError, match="max_step_rate = 0.0"):
         simulate(scenario, max_step_rate=0.0)
+
+
+def _plant_run(name, time_step, duration=3.0):
+    scenario = load_scenario(name).replace(model="plant", duration=duration)
+    scenario.plant.time_step = time_step
+    scenario = scenario.validate()
+    built = build_diagram(scenario)
+    return built, simulate(scenario, lift_diagram=built)
+
+
+@pytest.mark.parametrize("name, time_step", [("B1", 1.8e-3),
+                                              ("N3_roller", 1.7e-3)])
+def test_a_plant_logged_at_its_steps_is_sampled_as_at_every_sample(
+        name, time_step, monkeypatch):
+    """A SAP plant of steps longer than the samples' 1 ms logs its state
+    at its steps only; the samples read off them are, to the bit, what a
+    logger at every sample records, at the instants a step and a sample
+    share too (9 ms: 5 steps of 1.8 ms, which the simulator takes as
+    before the 9th sample, 0.009000000000000001 s)."""
+    import lift_drake.diagram
+
+    built, result = _plant_run(name, time_step)
+    assert built.state_period == time_step
+    assert list(built.loggers) == ["model_state"]
+    monkeypatch.setattr(lift_drake.diagram, "state_log_period",
+                        lambda scenario, only_state: 0.0)
+    every, expected = _plant_run(name, time_step)
+    assert every.state_period == 0.0
+    np.testing.assert_array_equal(result.time, expected.time)
+    for signal in built.signals:
+        np.testing.assert_array_equal(result.signals[signal.name],
+                                      expected.signals[signal.name],
+                                      err_msg=signal.name)
+
+
+def test_a_plants_controller_outputs_are_batched_as_logged(monkeypatch):
+    """On the SAP plant the paper controller's outputs are computed after
+    the run from the samples' times and actuator states: the values a
+    logger of its ports records, to round-off (1e-15 of each signal's
+    largest: the same laws on numpy, where the ports run Drake's C++)."""
+    from lift_drake.controllers.paper import PaperController
+
+    built, result = _plant_run("B1", 1e-3)
+    assert set(built.controller_batched) == {
+        "feedforward_force", "feedback_force", "control_force"}
+    assert list(built.loggers) == ["model_state"]
+    monkeypatch.setattr(PaperController, "batched_outputs", ())
+    logged, expected = _plant_run("B1", 1e-3)
+    assert not logged.controller_batched
+    for name in built.controller_batched:
+        scale = np.abs(expected.signals[name]).max()
+        np.testing.assert_allclose(result.signals[name],
+                                   expected.signals[name], rtol=0,
+                                   atol=1e-15 * scale, err_msg=name)
