@@ -204,14 +204,14 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
         and s.port.get_system() is controller)
     state_only = False
     if model.is_discrete:
-        # Logged at every sample: the model's state (when it batches some
-        # signals) and the signals no one batches.
-        period = scenario.output_period
+        # Logged at every sample (or at the plant's steps: state_period):
+        # the model's state, when it batches some signals, and the
+        # signals no one batches.
         logged = [s for s in signals if s.name not in result.batched
                   and s.name not in result.controller_batched]
         result.state_period = state_log_period(
             scenario, bool(result.batched) and not logged)
-        period = result.state_period or period
+        period = result.state_period or scenario.output_period
         if result.batched:
             result.loggers["model_state"] = LogVectorOutput(
                 model.GetOutputPort("state"), builder, period)

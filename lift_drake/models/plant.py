@@ -473,13 +473,12 @@ class LiftPlant:
     def outputs_of_state(self, x: np.ndarray) -> dict:
         """``outputs_from_states`` of the one state x, its bodies' poses and
         velocities from the plant's own kinematics (C++: for one state the
-        batched numpy costs 3.4 ms on N3, 20 bodies, this 0.2 ms)."""
+        batched numpy costs 2.9 ms on N3's 20 bodies, this 0.5 ms)."""
         plant, context = self.plant, self._scratch
         plant.SetPositionsAndVelocities(context, x)
-        R, p, w, vel = (np.empty((1, self.kinematics.num_bodies, 3, 3)),
-                        np.empty((1, self.kinematics.num_bodies, 3)),
-                        np.empty((1, self.kinematics.num_bodies, 3)),
-                        np.empty((1, self.kinematics.num_bodies, 3)))
+        n = len(self._bodies)
+        R = np.empty((1, n, 3, 3))
+        p, w, vel = (np.empty((1, n, 3)) for _ in range(3))
         for i, body in enumerate(self._bodies):
             pose = plant.EvalBodyPoseInWorld(context, body)
             velocity = plant.EvalBodySpatialVelocityInWorld(context, body)
