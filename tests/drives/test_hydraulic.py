@@ -441,12 +441,13 @@ def test_the_stiffness_bounds_a_lift_without_load_holding(acting):
     bound of 0)."""
     from lift_drake.drives.hydraulic import node_rates, stiffness
 
-    scenario = load_scenario("B1_hydraulic").replace(model="plant")
+    scenario = load_scenario("B1_hydraulic").replace(model="plant",
+                                                     duration=5.0)
     scenario.drive.hydraulic.cylinder.acting = acting
     scenario.drive.hydraulic.load_holding.type = "none"
     scenario = scenario.validate()
     modes = _pressure_modes(scenario, np.arange(0.05, scenario.duration,
-                                                0.5))
+                                                0.25))
     assert np.all(np.abs(modes.imag) <= 1e-4 * np.abs(modes) + 1e-6)
     assert stiffness(scenario)[0] >= np.max(np.abs(modes))
     assert ("chamber_b" in node_rates(scenario)) == (acting == "double")
