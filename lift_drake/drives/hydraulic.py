@@ -1241,8 +1241,13 @@ def stiffness(scenario) -> tuple:
     valve's pilot adds a term E that is not symmetric: the eigenvalues
     then lie within |E| of real ones (Bauer-Fike), and the bound adds
     |E| (``node_rates``' ``pilot``); they stayed real on a lowering run
-    (tests/drives/test_hydraulic.py). spool: the spool's two eigenvalues
-    (1/s), roots of s^2 + 2 zeta omega s + omega^2."""
+    (tests/drives/test_hydraulic.py). Left out: the oil stiffening with
+    pressure adds d ln(beta_e)/dp p' to each node's diagonal (positive
+    while its pressure rises: the rise steepens), a term of the motion,
+    not of the orifices: 3e-9 1/Pa at 10 MPa, a few 1/s at the rates met,
+    but 1.7e-5 1/Pa near 0 gauge, where a volume filled from the tank's
+    pressure rises faster than linearly. spool: the spool's two
+    eigenvalues (1/s), roots of s^2 + 2 zeta omega s + omega^2."""
     config = scenario.drive.hydraulic
     rates = node_rates(scenario)
     omega = rates.pop("spool")
