@@ -14,6 +14,11 @@ framework. cProfile adds about a microsecond to every Python call, so the
 Python shares it prints are upper bounds; the plain run's total is the
 figure to compare with MuJoCo.
 
+With ``--perf`` (Linux ``perf`` installed and permitted) it also samples a
+third run's native stacks (``perf record -g``) and gives the share of
+``AdvanceTo`` spent in each of Drake's stages of a step (``CPP_STAGES``,
+with what they call): where the C++ time goes, which cProfile cannot see.
+
 Writes sap_step_profile_SCENARIO.md and .json into --out.
 """
 
@@ -21,6 +26,10 @@ import argparse
 import cProfile
 import json
 import pstats
+import shutil
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -100,6 +109,73 @@ def profile(scenario) -> dict:
                            for name, seconds in rows}}}
 
 
+CPP_STAGES = {
+    "the plant's discrete update": "Simulator<double>::HandleDiscreteUpdate",
+    "  SAP's results": "SapDriver<double>::CalcSapSolverResults",
+    "    the contact problem's build": "SapDriver<double>::"
+                                       "CalcContactProblemCache",
+    "      free-motion velocities": "SapDriver<double>::"
+                                    "CalcFreeMotionVelocities",
+    "      SAP's model": "SapModel<double>::SapModel",
+    "      the linear dynamics matrix": "SapDriver<double>::"
+                                        "CalcLinearDynamicsMatrix",
+    "      the ball constraints": "SapDriver<double>::AddBallConstraints",
+    "    the solve": "SapSolver<double>::SolveWithGuess",
+    "      its model's context, allocated": "SapModel<double>::MakeContext",
+    "the loggers' publishing": "Simulator<double>::HandlePublish",
+    "advancing time (no continuous state)": "Simulator<double>::"
+                                            "IntegrateContinuousState",
+    "the next event's time": "System<double>::CalcNextUpdateTime",
+    "SymbolicVectorSystems (controller, guides)":
+        "SymbolicVectorSystem<double>::EvaluateWithContext",
+}
+"""Row label -> the Drake function (as perf names it, after ``drake::``'s
+namespaces) whose samples, with its callees', make the row."""
+
+
+def perf_stages(scenario_name: str, duration: float, time_step: float):
+    """% of ``Simulator::AdvanceTo``'s samples in each of ``CPP_STAGES``
+    (a run of the scenario on the SAP plant under ``perf record -g``), or
+    None where perf is missing or not permitted."""
+    perf = shutil.which("perf")
+    if perf is None:
+        return None
+    code = ("from lift_drake.scenario import load_scenario\n"
+            "from lift_drake.simulation import simulate\n"
+            f"s = load_scenario({scenario_name!r}).replace(model='plant', "
+            f"duration={duration!r})\n"
+            f"s.plant.time_step = {time_step!r}\n"
+            "simulate(s)\n")
+    with tempfile.TemporaryDirectory() as folder:
+        data = str(Path(folder) / "perf.data")
+        recorded = subprocess.run(
+            [perf, "record", "-F", "499", "-g", "-o", data, sys.executable,
+             "-c", code], capture_output=True, text=True)
+        if recorded.returncode != 0:
+            return None
+        report = subprocess.run(
+            [perf, "report", "-i", data, "--children", "--sort", "symbol",
+             "--stdio", "-g", "none"], capture_output=True, text=True).stdout
+    children = {}
+    for line in report.splitlines():
+        fields = line.split()
+        if len(fields) >= 4 and fields[0].endswith("%"):
+            while fields[-1] == "-":         # perf's empty columns
+                fields.pop()
+            symbol = " ".join(fields[3:])
+            children.setdefault(symbol, float(fields[0].rstrip("%")))
+
+    def share(name):
+        return next((value for symbol, value in children.items()
+                     if symbol.split("(")[0].endswith(name)), 0.0)
+
+    advance = share("Simulator<double>::AdvanceTo")
+    if not advance:
+        return None
+    return {label: 100.0 * share(name) / advance
+            for label, name in CPP_STAGES.items()}
+
+
 def markdown(record) -> str:
     lines = [f"# One SAP step of {record['scenario']} "
              f"({record['duration_s']:g} s at {record['time_step_s']:g} s: "
@@ -115,6 +191,19 @@ def markdown(record) -> str:
              "| per step | us |", "|---|---|"]
     for name, us in record["per_step_us"].items():
         lines.append(f"| {name} | {us:.1f} |")
+    stages = record.get("cpp_stages_pct")
+    if stages:
+        lines += ["", "Inside AdvanceTo (`perf record -g` of a third run, "
+                  "each stage with what it calls, % of AdvanceTo's "
+                  "samples):", "", "| stage | part of | % of a step |",
+                  "|---|---|---|"]
+        parents = []                 # (depth, label) of the open rows
+        for label, pct in stages.items():
+            depth = (len(label) - len(label.lstrip())) // 2
+            parents = [p for p in parents if p[0] < depth]
+            within = parents[-1][1] if parents else "-"
+            lines.append(f"| {label.strip()} | {within} | {pct:.1f} |")
+            parents.append((depth, label.strip()))
     return "\n".join(lines) + "\n"
 
 
@@ -122,11 +211,21 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", default="B1")
     parser.add_argument("--duration", type=float, default=10.0)
+    parser.add_argument("--time-step", type=float, default=None,
+                        help="the plant's time step (s; default the "
+                        "scenario's)")
+    parser.add_argument("--perf", action="store_true",
+                        help="also sample the C++ stages with Linux perf")
     parser.add_argument("--out", type=Path, default=HERE / "results")
     args = parser.parse_args(argv)
     scenario = load_scenario(args.scenario).replace(
         model="plant", duration=args.duration)
+    if args.time_step is not None:
+        scenario.plant.time_step = args.time_step
     record = profile(scenario)
+    if args.perf:
+        record["cpp_stages_pct"] = perf_stages(
+            args.scenario, args.duration, scenario.plant.time_step)
     args.out.mkdir(parents=True, exist_ok=True)
     stem = f"sap_step_profile_{scenario.name}"
     (args.out / f"{stem}.json").write_text(
