@@ -166,3 +166,27 @@ def test_a_plants_controller_outputs_are_batched_as_logged(monkeypatch):
         np.testing.assert_allclose(result.signals[name],
                                    expected.signals[name], rtol=0,
                                    atol=1e-15 * scale, err_msg=name)
+
+
+def test_a_continuous_plant_run_is_recorded_from_its_states(monkeypatch):
+    """The continuous plant's state is its closed chain's [q; v]: with the
+    paper's controller its run is recorded from the dense output's states
+    all at once (``records_state``), the same signals to the bit as when
+    the diagram is evaluated at every sample."""
+    from lift_drake.models.continuous_plant import ContinuousPlantLiftModel
+
+    scenario = load_scenario("B1").replace(model="continuous_plant",
+                                           duration=2.0).validate()
+    built = build_diagram(scenario)
+    assert built.records_state
+    result = simulate(scenario, lift_diagram=built)
+    monkeypatch.setattr(ContinuousPlantLiftModel, "state_of_continuous",
+                        lambda self, x: None)
+    every = build_diagram(scenario)
+    assert not every.records_state
+    expected = simulate(scenario, lift_diagram=every)
+    np.testing.assert_array_equal(result.time, expected.time)
+    for signal in built.signals:
+        np.testing.assert_array_equal(result.signals[signal.name],
+                                      expected.signals[signal.name],
+                                      err_msg=signal.name)

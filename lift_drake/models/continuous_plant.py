@@ -812,6 +812,13 @@ class ContinuousPlantLiftModel(Diagram, PlantOutputsModel):
     def from_scenario(cls, scenario, meshcat=None):
         return cls(scenario.lift)
 
+    def state_of_continuous(self, x: np.ndarray) -> np.ndarray | None:
+        """The ``state`` output, the plant's [q; v], is the closed chain's
+        continuous state, the model's only one: the rows themselves."""
+        if self.num_continuous_states() != self.chain.n_q + self.chain.n_v:
+            return None
+        return x
+
     def SetRestState(self, context, height: float) -> None:
         q = self.lift.consistent_positions(height)
         q, _, _ = self.chain.project(q, np.zeros(self.chain.n_v))
