@@ -217,8 +217,34 @@ def _mujoco_runs(time_step: float, impedance, repeats: int) -> dict:
     scenario = b1_scenario("plant", {})
     runs = [simulate_mujoco(scenario, time_step, impedance)
             for _ in range(repeats + 1)]
+    counter = _counter()
+    with counter or contextlib.nullcontext():
+        simulate_mujoco(scenario, time_step, impedance)
     return {"walls": [r["wall"] for r in runs[1:]], "h": runs[-1]["h"],
-            "time": runs[-1]["time"]}
+            "time": runs[-1]["time"],
+            "instructions": counter and counter.instructions}
+
+
+def _counter():
+    """``instructions.Counter()`` (None where the machine has none)."""
+    if str(HERE) not in sys.path:
+        sys.path.insert(0, str(HERE))
+    from instructions import Counter
+
+    return Counter()
+
+
+def _counted_run(model: str, changes: dict):
+    """Worker (a fresh process): the user-space instructions of one whole
+    ``simulate()`` of case B1 after a warm-up (None without a counter)."""
+    from lift_drake.simulation import simulate
+
+    scenario = b1_scenario(model, changes)
+    simulate(scenario)
+    counter = _counter()
+    with counter or contextlib.nullcontext():
+        simulate(scenario)
+    return counter and counter.instructions
 
 
 def mujoco(repeats: int, ref, progress) -> dict:
@@ -244,6 +270,7 @@ def mujoco(repeats: int, ref, progress) -> dict:
             rows.append({"time_step": time_step, "impedance": impedance,
                          "median_simulate_s": statistics.median(
                              run["walls"]),
+                         "instructions": run["instructions"],
                          "finite": finite,
                          **(accuracy_figures(np.interp(ref[0], run["time"],
                                                        h), ref[0], *ref)
@@ -256,7 +283,9 @@ def mujoco(repeats: int, ref, progress) -> dict:
         progress(f"  {label} ...")
         run = in_fresh_process(_timed_runs, model, changes, repeats)
         peers[label] = {"median_simulate_s": statistics.median(
-            run["wholes"]), **accuracy_figures(run["h"], run["time"], *ref)}
+            run["wholes"]),
+            "instructions": in_fresh_process(_counted_run, model, changes),
+            **accuracy_figures(run["h"], run["time"], *ref)}
     return {"mujoco_version": _mujoco.__version__, "runs": rows,
             "plants": peers}
 
@@ -590,14 +619,10 @@ def _drive_run(model, drive, integration=None) -> dict:
     from lift_drake.diagram import build_diagram
     from lift_drake.simulation import simulate
 
-    if str(HERE) not in sys.path:
-        sys.path.insert(0, str(HERE))
-    from instructions import Counter
-
     scheme, accuracy = integration or (None, None)
     scenario = drive_scenario(model, drive, scheme, accuracy)
     built = build_diagram(scenario)
-    counter = Counter()
+    counter = _counter()
     with counter or contextlib.nullcontext():
         result = simulate(scenario, lift_diagram=built)
     return {"wall_s": result.wall_time, "h": result["h"],
@@ -885,24 +910,45 @@ def mujoco_markdown(m: dict) -> list:
              "`mj_step`, output every 1 ms; whole call (model compile, "
              "stepping, recording), median (`benchmarks/mujoco_peer.py`; "
              "closures: `connect` equalities with solref = 2 steps and the "
-             "impedance given)", "",
-             "| configuration | whole call (s) | max abs(dh) (m) | "
-             "steady-state error (m) | overshoot diff (%) |",
-             "|---|---|---|---|---|"]
+             "impedance given); instructions: user-space instructions of "
+             "one whole call (benchmarks/instructions.py), which do not "
+             "move with the machine's load as its wall clock does (an "
+             "instruction's time differs between the codes, so their "
+             "ratio is not the wall clock's)", "",
+             "| configuration | whole call (s) | instructions (G) | "
+             "max abs(dh) (m) | steady-state error (m) | "
+             "overshoot diff (%) |", "|---|---|---|---|---|---|"]
+
+    def giga(r):
+        count = r.get("instructions")
+        return f"{count / 1e9:.3f}" if count else "-"
+
     for label, r in m["plants"].items():
         lines.append(f"| {label} | {r['median_simulate_s']:.3f} | "
-                     f"{r['max_abs_dh']:.2e} | {r['steady_state_error']:.2e}"
+                     f"{giga(r)} | {r['max_abs_dh']:.2e} | "
+                     f"{r['steady_state_error']:.2e}"
                      f" | {r['overshoot_difference_pct']:+.2e} |")
     for r in m["runs"]:
         label = (f"MuJoCo {r['time_step'] * 1e3:g} ms, impedance "
                  f"{r['impedance'][0]:g}-{r['impedance'][1]:g}")
         if not r["finite"]:
             lines.append(f"| {label} | {r['median_simulate_s']:.3f} | "
-                         "diverged | | |")
+                         f"{giga(r)} | diverged | | |")
             continue
         lines.append(f"| {label} | {r['median_simulate_s']:.3f} | "
-                     f"{r['max_abs_dh']:.2e} | {r['steady_state_error']:.2e}"
+                     f"{giga(r)} | {r['max_abs_dh']:.2e} | "
+                     f"{r['steady_state_error']:.2e}"
                      f" | {r['overshoot_difference_pct']:+.2e} |")
+
+    def ratio(plant, peer):
+        """The wall clock's ratio and, where counted, the instructions'."""
+        text = (f"{plant['median_simulate_s'] / peer['median_simulate_s']:.2f}"
+                " x")
+        if plant.get("instructions") and peer.get("instructions"):
+            text += (f" (instructions "
+                     f"{plant['instructions'] / peer['instructions']:.2f} x)")
+        return text
+
     sap, continuous = m["plants"].values()
     sap_ratios, continuous_ratios = [], []
     for impedance in MUJOCO_IMPEDANCES:
@@ -913,17 +959,16 @@ def mujoco_markdown(m: dict) -> list:
         if equal:
             best = min(equal, key=lambda r: r["median_simulate_s"])
             sap_ratios.append(
-                f"{sap['median_simulate_s'] / best['median_simulate_s']:.2f}"
-                f" x MuJoCo with {name} (at {best['time_step'] * 1e3:g} ms,"
-                f" {best['steady_state_error']:.2e} m)")
+                f"{ratio(sap, best)} MuJoCo with {name} (at "
+                f"{best['time_step'] * 1e3:g} ms, "
+                f"{best['steady_state_error']:.2e} m)")
         else:
             sap_ratios.append(f"MuJoCo with {name} does not reach "
                               f"{MUJOCO_EQUAL_ERROR:g} m at these steps")
         at_02 = [r for r in runs if r["time_step"] == 2e-4]
         if at_02:
             continuous_ratios.append(
-                f"{continuous['median_simulate_s'] / at_02[0]['median_simulate_s']:.2f}"
-                f" x MuJoCo at 0.2 ms with {name}")
+                f"{ratio(continuous, at_02[0])} MuJoCo at 0.2 ms with {name}")
     labels = list(m["plants"])
     lines += ["", f"{labels[0]} (steady-state error "
               f"{sap['steady_state_error']:.2e} m), against MuJoCo's fastest "
