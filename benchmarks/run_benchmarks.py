@@ -128,8 +128,12 @@ def _timed_runs(model: str, changes: dict, repeats: int,
         start = time.perf_counter()
         simulate(scenario, lift_diagram=built)
         built_runs.append(time.perf_counter() - start)
+    counter = _counter()
+    with counter or contextlib.nullcontext():
+        simulate(scenario)
     peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return {"walls": walls, "wholes": wholes, "built_runs": built_runs,
+            "instructions": counter and counter.instructions,
             "h": result["h"], "time": result.time,
             "statistics": getattr(result, "statistics", {}),
             "violation": (None if result.constraint_violation is None
@@ -176,6 +180,7 @@ def model_speed(repeats: int, ref, progress, baseline=None) -> list:
                "median_simulate_s": statistics.median(run["wholes"]),
                "median_simulate_built_s": statistics.median(
                    run["built_runs"]),
+               "instructions": run["instructions"],
                "real_time_factor": run["duration"] / median,
                "peak_rss_mib": run["peak_rss_mib"],
                "max_constraint_violation": run["violation"],
@@ -194,7 +199,8 @@ def model_speed(repeats: int, ref, progress, baseline=None) -> list:
                 "median_wall_s": statistics.median(before["walls"]),
                 "median_simulate_s": statistics.median(before["wholes"]),
                 "median_simulate_built_s": statistics.median(
-                    before["built_runs"])}
+                    before["built_runs"]),
+                "instructions": before["instructions"]}
         rows.append(row)
     return rows
 
@@ -737,26 +743,31 @@ def markdown(results: dict) -> str:
     lines += ["", "**Whole `simulate()`** (median, seconds): the simulation "
               "itself (`wall_time`: stepping or integration), `simulate()` "
               "on a diagram built once (run + recording) and its ratio to "
-              "the simulation, and `simulate()` with its build"
+              "the simulation, and `simulate()` with its build, and the "
+              "user-space instructions of one `simulate()` with its build "
+              "(benchmarks/instructions.py: unlike the wall clock they do "
+              "not move with the machine's load)"
               + ("; before: the same on the baseline code, same machine, "
                  "same run (its continuous models' `wall_time` included "
                  "their sampling)" if "baseline" in results else "") + ".",
               "", "| configuration | simulation | simulate(), built | ratio |"
-              " simulate() with build |"
+              " simulate() with build | instructions (G) |"
               + (" before: simulation | before: simulate(), built |"
-                 " before: with build |" if "baseline" in results else ""),
-              "|---|---|---|---|---|"
-              + ("---|---|---|" if "baseline" in results else "")]
+                 " before: with build | before: instructions (G) |"
+                 if "baseline" in results else ""),
+              "|---|---|---|---|---|---|"
+              + ("---|---|---|---|" if "baseline" in results else "")]
+
     for r in results["models"]:
         line = (f"| {r['configuration']} | {r['median_wall_s']:.4f} | "
                 f"{r['median_simulate_built_s']:.4f} | "
                 f"{r['median_simulate_built_s'] / r['median_wall_s']:.2f} | "
-                f"{r['median_simulate_s']:.4f} |")
+                f"{r['median_simulate_s']:.4f} | {_giga(r)} |")
         if "before" in r:
             b = r["before"]
             line += (f" {b['median_wall_s']:.4f} | "
                      f"{b['median_simulate_built_s']:.4f} | "
-                     f"{b['median_simulate_s']:.4f} |")
+                     f"{b['median_simulate_s']:.4f} | {_giga(b)} |")
         lines.append(line)
     wp = results["work_precision"]
     lines += ["", "**Work-precision**", "",
@@ -900,6 +911,12 @@ def markdown(results: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _giga(record: dict) -> str:
+    """A record's user-space instructions in G ('-' where not counted)."""
+    count = record.get("instructions")
+    return f"{count / 1e9:.3f}" if count else "-"
+
+
 def mujoco_markdown(m: dict) -> list:
     """The peer table and issue 27's two ratios, per MuJoCo impedance: the
     SAP plant's whole call against MuJoCo's fastest configuration with a
@@ -919,13 +936,9 @@ def mujoco_markdown(m: dict) -> list:
              "max abs(dh) (m) | steady-state error (m) | "
              "overshoot diff (%) |", "|---|---|---|---|---|---|"]
 
-    def giga(r):
-        count = r.get("instructions")
-        return f"{count / 1e9:.3f}" if count else "-"
-
     for label, r in m["plants"].items():
         lines.append(f"| {label} | {r['median_simulate_s']:.3f} | "
-                     f"{giga(r)} | {r['max_abs_dh']:.2e} | "
+                     f"{_giga(r)} | {r['max_abs_dh']:.2e} | "
                      f"{r['steady_state_error']:.2e}"
                      f" | {r['overshoot_difference_pct']:+.2e} |")
     for r in m["runs"]:
@@ -933,10 +946,10 @@ def mujoco_markdown(m: dict) -> list:
                  f"{r['impedance'][0]:g}-{r['impedance'][1]:g}")
         if not r["finite"]:
             lines.append(f"| {label} | {r['median_simulate_s']:.3f} | "
-                         f"{giga(r)} | diverged | | |")
+                         f"{_giga(r)} | diverged | | |")
             continue
         lines.append(f"| {label} | {r['median_simulate_s']:.3f} | "
-                     f"{giga(r)} | {r['max_abs_dh']:.2e} | "
+                     f"{_giga(r)} | {r['max_abs_dh']:.2e} | "
                      f"{r['steady_state_error']:.2e}"
                      f" | {r['overshoot_difference_pct']:+.2e} |")
 
