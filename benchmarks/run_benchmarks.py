@@ -109,7 +109,8 @@ def _timed_runs(model: str, changes: dict, repeats: int,
                 code: str | None = None) -> dict:
     """Worker (a fresh process): warm-up, then ``repeats`` timed runs of
     ``simulate()`` as a whole (build + run + recording) and on a diagram
-    built once. ``code``: the folder of another lift_drake checkout to
+    built once, and the user-space instructions of one more whole run
+    (None without a counter). ``code``: the folder of another lift_drake checkout to
     time instead of this one (the before of a before/after)."""
     if code is not None:
         sys.path.insert(0, code)
@@ -240,19 +241,6 @@ def _counter():
     return Counter()
 
 
-def _counted_run(model: str, changes: dict):
-    """Worker (a fresh process): the user-space instructions of one whole
-    ``simulate()`` of case B1 after a warm-up (None without a counter)."""
-    from lift_drake.simulation import simulate
-
-    scenario = b1_scenario(model, changes)
-    simulate(scenario)
-    counter = _counter()
-    with counter or contextlib.nullcontext():
-        simulate(scenario)
-    return counter and counter.instructions
-
-
 def mujoco(repeats: int, ref, progress) -> dict:
     """MuJoCo against the SAP and continuous plants on case B1, in one run
     (issue 27's targets): each MuJoCo configuration and the two plants'
@@ -290,7 +278,7 @@ def mujoco(repeats: int, ref, progress) -> dict:
         run = in_fresh_process(_timed_runs, model, changes, repeats)
         peers[label] = {"median_simulate_s": statistics.median(
             run["wholes"]),
-            "instructions": in_fresh_process(_counted_run, model, changes),
+            "instructions": run["instructions"],
             **accuracy_figures(run["h"], run["time"], *ref)}
     return {"mujoco_version": _mujoco.__version__, "runs": rows,
             "plants": peers}

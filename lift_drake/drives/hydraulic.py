@@ -456,8 +456,14 @@ def effective_bulk_modulus(p, volume, hose, P):
     constant)."""
     if value_of(P["beta_const"]) > 0:
         return P["beta_const"]
+    return _with_walls(mixture_bulk_modulus(p, P), volume, hose, P)
+
+
+def _with_walls(modulus, volume, hose, P):
+    """``modulus`` in series with the hose's and the cylinder's walls,
+    each over its share of ``volume`` (of which ``hose`` is hose)."""
     share = hose / volume
-    return 1 / (1 / mixture_bulk_modulus(p, P) + share / P["beta_hose"]
+    return 1 / (1 / modulus + share / P["beta_hose"]
                 + (1 - share) / P["beta_cyl"])
 
 
@@ -1153,9 +1159,7 @@ def stiffest_bulk_modulus(volume: float, hose: float, P) -> float:
     stays below the oil's while p < E_l / n, 1 GPa; or the constant)."""
     if P["beta_const"] > 0:
         return P["beta_const"]
-    share = hose / volume
-    return 1 / (1 / P["E_l"] + share / P["beta_hose"]
-                + (1 - share) / P["beta_cyl"])
+    return _with_walls(P["E_l"], volume, hose, P)
 
 
 def node_rates(scenario) -> dict:
