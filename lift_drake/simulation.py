@@ -398,15 +398,16 @@ def _record_logged(lift_diagram: LiftDiagram, context):
     times and the actuator states."""
     logs = {name: logger.FindLog(context)
             for name, logger in lift_diagram.loggers.items()}
-    times = next(iter(logs.values())).sample_times().copy()
     batched = {}
     if lift_diagram.state_period:
         times, states = _held_samples(lift_diagram, context,
                                       logs["model_state"])
         batched = lift_diagram.model.batch_outputs(states)
-    elif lift_diagram.batched:
-        batched = lift_diagram.model.batch_outputs(
-            logs["model_state"].data().T)
+    else:
+        times = next(iter(logs.values())).sample_times().copy()
+        if lift_diagram.batched:
+            batched = lift_diagram.model.batch_outputs(
+                logs["model_state"].data().T)
     signals = {}
     for signal in lift_diagram.signals:
         if signal.name in lift_diagram.batched:
