@@ -607,14 +607,18 @@ def drive_scenario(model: str, drive: str, scheme, accuracy=None):
 
 
 def _drive_run(model, drive, integration=None) -> dict:
-    """Worker (a fresh process): one timed run after the diagram's build
-    (these runs take seconds to minutes: one each); ``integration``:
-    (scheme, accuracy) or None (the scenario's)."""
+    """Worker (a fresh process): a warm-up (the same run over 0.2 s: the
+    process's first simulate() loads scipy's BLAS for threadpoolctl,
+    0.77 G instructions, and writes out the laws, as every other
+    section's warm-up does), then one timed run after the diagram's
+    build (these runs take seconds to minutes: one each);
+    ``integration``: (scheme, accuracy) or None (the scenario's)."""
     from lift_drake.diagram import build_diagram
     from lift_drake.simulation import simulate
 
     scheme, accuracy = integration or (None, None)
     scenario = drive_scenario(model, drive, scheme, accuracy)
+    simulate(scenario.replace(duration=0.2))                # warm-up
     built = build_diagram(scenario)
     counter = _counter()
     with counter or contextlib.nullcontext():

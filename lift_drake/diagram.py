@@ -74,11 +74,18 @@ class LiftDiagram:
     """s: > 0, a discrete model's state is logged at its steps of this
     period, longer than the samples' (``output_period``): the samples are
     read off them. 0: everything is logged at every sample."""
+    drive_batched: tuple = ()
+    """The signals computed by ``drive.batch_outputs`` from the drive's
+    continuous states (a continuous run that ``records_state``)."""
     records_state: bool = False
-    """True: every signal is batched and the model holds the diagram's
-    whole continuous state, so a continuous run's samples are the model's
-    ``state_of_continuous`` of the dense output, with no evaluation of the
-    diagram per sample."""
+    """True: every signal is batched (the model's, the drive's and the
+    controller's), so a continuous run's samples come from the dense
+    output's states (the model's through its ``state_of_continuous``,
+    the drive's as they are: ``state_indices``), with no evaluation of
+    the diagram per sample."""
+    state_indices: dict = field(default_factory=dict)
+    """'model', 'drive' -> the indices of their continuous states in the
+    diagram's (``records_state``)."""
     drive: object = None
     """The drive between controller and model (``lift_drake.drives``)."""
     _structure: dict | None = None
@@ -198,11 +205,14 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
 
     result.batched = tuple(s.name for s in signals
                            if s.name in model.batched_outputs)
-    # Computed afterwards from the recorded time and actuator state.
-    result.controller_batched = tuple(
-        s.name for s in signals if s.name in controller.batched_outputs
-        and s.port.get_system() is controller)
-    state_only = False
+    # Computed afterwards from the recorded times, actuator states and
+    # the drive's signals the controller feeds back on.
+    names = {s.name for s in signals}
+    if set(controller.feedback_inputs) <= names:
+        result.controller_batched = tuple(
+            s.name for s in signals if s.name in controller.batched_outputs
+            and s.port.get_system() is controller)
+    records_state = False
     if model.is_discrete:
         # Logged at every sample (or at the plant's steps: state_period):
         # the model's state, when it batches some signals, and the
@@ -221,11 +231,22 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
         for name, logger in result.loggers.items():
             logger.set_name(f"log_{name}")
     else:
-        # Evaluated at every sample: the signals neither the model nor the
-        # controller batches, then (when the model batches some) the
-        # model's state.
+        # Every signal batched (the drive's from its own states) and the
+        # model's samples from its continuous states: the samples come
+        # from the dense output alone (records_state). Else evaluated at
+        # every sample: the signals no one batches, then (when the model
+        # batches some) the model's state.
+        drive_batched = tuple(
+            s.name for s in signals if s.port.get_system() is drive
+            and s.port.get_name() in drive.batched_outputs)
+        records_state = bool(result.batched) and names == {
+            *result.batched, *result.controller_batched, *drive_batched} \
+            and model.state_of_continuous(np.zeros(
+                (1, model.num_continuous_states()))) is not None
+        result.drive_batched = drive_batched if records_state else ()
         ports = [s.port for s in signals if s.name not in result.batched
-                 and s.name not in result.controller_batched]
+                 and s.name not in result.controller_batched
+                 and s.name not in result.drive_batched]
         if result.batched:
             ports.append(model.GetOutputPort("state"))
         recorded = builder.AddNamedSystem("recorded", Multiplexer(
@@ -233,16 +254,24 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
         for k, port in enumerate(ports):
             builder.Connect(port, recorded.get_input_port(k))
         builder.ExportOutput(recorded.get_output_port(), "recorded")
-        # Only the model's state left to evaluate per sample?
-        state_only = bool(result.batched) and len(ports) == 1
     result.diagram = builder.Build()
-    if state_only:
-        n = model.num_continuous_states()
-        result.records_state = (
-            result.diagram.num_continuous_states() == n
-            and model.state_of_continuous(np.zeros((1, n))) is not None)
+    if records_state:
+        result.records_state = True
+        result.state_indices = _continuous_state_indices(
+            result.diagram, {"model": model, "drive": drive})
     result.diagram.set_name(f"lift_{scenario.model}_{scenario.name}")
     return result
+
+
+def _continuous_state_indices(diagram, systems: dict) -> dict:
+    """name -> the indices of ``systems``' continuous states in
+    ``diagram``'s (read off a context whose state is its own indices)."""
+    context = diagram.CreateDefaultContext()
+    context.SetContinuousState(
+        np.arange(diagram.num_continuous_states(), dtype=float))
+    return {name: system.GetMyContextFromRoot(context)
+            .get_continuous_state_vector().CopyToVector().astype(int)
+            for name, system in systems.items()}
 
 
 def state_log_period(scenario: Scenario, only_state: bool) -> float:

@@ -339,8 +339,10 @@ def _record_dense(lift_diagram: LiftDiagram, context, trajectory,
     model's state read off the dense output directly; then the model's and
     the controller's batched signals, all samples at once."""
     states = trajectory.vector_values(times)
+    indices = lift_diagram.state_indices
     if lift_diagram.records_state:
-        values = lift_diagram.model.state_of_continuous(states.T)
+        values = lift_diagram.model.state_of_continuous(
+            states[indices["model"]].T)
     else:
         port = lift_diagram.diagram.GetOutputPort("recorded")
         values = np.empty((len(times), port.size()))
@@ -354,7 +356,8 @@ def _record_dense(lift_diagram: LiftDiagram, context, trajectory,
     signals, start = {}, 0
     for signal in lift_diagram.signals:
         if signal.name in lift_diagram.batched \
-                or signal.name in lift_diagram.controller_batched:
+                or signal.name in lift_diagram.controller_batched \
+                or signal.name in lift_diagram.drive_batched:
             continue
         width = len(signal.columns)
         signals[signal.name] = values[:, start:start + width]
@@ -362,9 +365,22 @@ def _record_dense(lift_diagram: LiftDiagram, context, trajectory,
     if lift_diagram.batched:
         batch = lift_diagram.model.batch_outputs(values[:, start:])
         signals.update({name: batch[name] for name in lift_diagram.batched})
+    if lift_diagram.drive_batched:
+        batch = lift_diagram.drive.batch_outputs(
+            context, states[indices["drive"]].T, signals["actuator_state"])
+        signals.update({s.name: batch[s.port.get_name()]
+                        for s in lift_diagram.signals
+                        if s.name in lift_diagram.drive_batched})
+    return _with_controller_batch(lift_diagram, context, times, signals)
+
+
+def _with_controller_batch(lift_diagram: LiftDiagram, context, times,
+                           signals: dict) -> dict:
+    """``signals`` and the controller's batched ones (from the times and
+    the recorded signals), in recording order."""
     if lift_diagram.controller_batched:
-        batch = lift_diagram.controller.batch_outputs(
-            context, times, signals["actuator_state"])
+        batch = lift_diagram.controller.batch_outputs(context, times,
+                                                      signals)
         signals.update({name: batch[name]
                         for name in lift_diagram.controller_batched})
     return {signal.name: signals[signal.name]
@@ -414,13 +430,8 @@ def _record_logged(lift_diagram: LiftDiagram, context):
             signals[signal.name] = batched[signal.name]
         elif signal.name not in lift_diagram.controller_batched:
             signals[signal.name] = logs[signal.name].data().T.copy()
-    if lift_diagram.controller_batched:
-        batch = lift_diagram.controller.batch_outputs(
-            context, times, signals["actuator_state"])
-        signals.update({name: batch[name]
-                        for name in lift_diagram.controller_batched})
-    return times, {signal.name: signals[signal.name]
-                   for signal in lift_diagram.signals}
+    return times, _with_controller_batch(lift_diagram, context, times,
+                                         signals)
 
 
 CHECK_PERIOD = 0.05

@@ -27,7 +27,27 @@ import collections
 import math
 import re
 
+import numpy as np
+
 _NAMESPACE = {"_tanh": math.tanh, "_sqrt": math.sqrt, "_float": float}
+
+
+def _clamp(x, low, high):
+    """min(max(x, low), high) elementwise, Python's choices among equal
+    values (max keeps x unless low > x, min that unless high < it)."""
+    larger = np.where(low > x, low, x)
+    return np.where(high < larger, high, larger)
+
+
+_ARRAY_NAMESPACE = {"_tanh": np.tanh, "_sqrt": np.sqrt, "_float": float,
+                    "_where": np.where, "_clamp": _clamp}
+_ARRAY_TEMPLATES = {
+    "({0} if {0} >= {1} else {1})": "_where({0} >= {1}, {0}, {1})",
+    "({0} if {0} <= {1} else {1})": "_where({0} <= {1}, {0}, {1})",
+    "({1} if {0} else {2})": "_where({0}, {1}, {2})",
+    "min(max({0}, {1}), {2})": "_clamp({0}, {1}, {2})"}
+"""The float lines' choices, elementwise on numpy arrays (``write_out``'s
+``arrays``): the same values chosen, both sides computed as before."""
 
 
 class _Tape:
@@ -35,11 +55,13 @@ class _Tape:
     again is the value it computed (the same operation on the same
     operands: the same float, so computed once)."""
 
-    def __init__(self):
+    def __init__(self, arrays: bool = False):
         self.lines = []
         self._named = {}
+        self._templates = _ARRAY_TEMPLATES if arrays else {}
 
     def new(self, template: str, *operands) -> "Traced":
+        template = self._templates.get(template, template)
         code = template.format(*map(_code, operands))
         if code not in self._named:
             name = f"_t{len(self.lines)}"
@@ -152,7 +174,8 @@ def _inlined(lines, returned: str) -> dict:
     return written
 
 
-def write_out(name: str, law, arguments, static=None, namespace=None):
+def write_out(name: str, law, arguments, static=None, namespace=None,
+              arrays: bool = False):
     """``law(*traced arguments)`` written out as a Python function of
     floats ``name(*arguments)`` that returns its outputs as a list.
 
@@ -163,8 +186,14 @@ def write_out(name: str, law, arguments, static=None, namespace=None):
     of a mapping fixed at these numbers instead of traced (the law may
     branch on them). ``namespace``: more names the lines may call (a
     ``call`` of a function of floats the law cannot be traced through,
-    such as an iteration's). The function's source is its ``source``."""
-    tape = _Tape()
+    such as an iteration's). ``arrays``: a function of numpy arrays
+    instead, every value a sample's (a recording's samples at once):
+    numpy's functions and ``np.where`` for the choices, each sample's
+    result the float function's (numpy's tanh may differ from Python's
+    in the last bit); call it under ``np.errstate(all="ignore")``, as a
+    choice computes both sides everywhere. The function's source is its
+    ``source``."""
+    tape = _Tape(arrays)
     static = static or {}
     params, values = [], []
     for argument, size in arguments:
@@ -192,7 +221,8 @@ def write_out(name: str, law, arguments, static=None, namespace=None):
                      for line_name, code in lines.items()) or "    pass"
     source = (f"def {name}({', '.join(params)}):\n{body}\n"
               f"    return [{returned}]\n")
-    namespace = {**_NAMESPACE, **(namespace or {})}
+    namespace = {**(_ARRAY_NAMESPACE if arrays else _NAMESPACE),
+                 **(namespace or {})}
     exec(compile(source, f"<written out: {name}>", "exec"), namespace)
     function = namespace[name]
     function.source = source

@@ -101,14 +101,15 @@ class LiftController:
 
     batched_outputs: tuple = ()
     """The outputs that ``batch_outputs`` computes: those that are
-    functions of time and ``actuator_state`` alone (none of a controller
-    with state or other inputs)."""
+    functions of time, ``actuator_state`` and the ``feedback_inputs``
+    alone (none of a controller with state of its own)."""
 
-    def batch_outputs(self, context, times, actuator_state) -> dict:
-        """The ``batched_outputs`` at ``times`` (N,) given the
-        ``actuator_state`` (N, 2) there, as name -> (N, 1), from the
-        parameters in ``context`` (a root context): a continuous model's
-        run is then recorded without a diagram evaluation per sample."""
+    def batch_outputs(self, context, times, signals) -> dict:
+        """The ``batched_outputs`` at ``times`` (N,) given the recorded
+        ``signals`` there (name -> (N, k): ``actuator_state`` and the
+        drive's ``feedback_inputs``), as name -> (N, 1), from the
+        parameters in ``context`` (a root context): a run is then
+        recorded without an evaluation of the controller per sample."""
         return {}
 
 

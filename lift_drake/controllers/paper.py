@@ -397,12 +397,13 @@ class PaperController(Diagram, LiftController):
         for block, values in zip(self.blocks, self.parameter_values(lift)):
             block.set_values(context, values)
 
-    def batch_outputs(self, context, times, actuator_state) -> dict:
-        """Every output at ``times`` (N,) for the actuator states (N, 2)
-        there, from the blocks' parameters in ``context``: each block's own
-        law (``Block.batch``), all samples at once."""
+    def batch_outputs(self, context, times, signals) -> dict:
+        """Every output at ``times`` (N,) for the recorded actuator
+        states (N, 2) there, from the blocks' parameters in ``context``:
+        each block's own law (``Block.batch``), all samples at once."""
         feedforward = self.blocks[0].batch(context, times, None)
-        feedback = self.blocks[1].batch(context, times, actuator_state)
+        feedback = self.blocks[1].batch(context, times,
+                                        signals["actuator_state"])
         return {"feedforward_force": feedforward[:, None],
                 "feedback_force": feedback[:, None],
                 "control_force": (feedforward + feedback)[:, None]}

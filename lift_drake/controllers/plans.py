@@ -207,6 +207,7 @@ class PlanReference(Diagram):
 
         Diagram.__init__(self)
         self.platform = platform
+        self._params = params
         builder = DiagramBuilder()
         self._heights = builder.AddNamedSystem("height", TrajectorySource(
             held_at_the_end(platform), output_derivative_order=2,
@@ -250,6 +251,29 @@ class PlanReference(Diagram):
         self._reference.GetMyMutableContextFromRoot(context) \
             .get_mutable_numeric_parameter(0).SetFromVector(
                 [load_mass, math.inf, 0.0])
+
+    def batch(self, context, times) -> np.ndarray:
+        """The ``plan`` output [s_ref, s_ref', F_ff] at ``times`` (N,)
+        all at once, (N, 3), from the plan and the parameters in
+        ``context`` (a root context): the trajectory's values and its
+        derivatives' (as the ``TrajectorySource`` takes them) through
+        ``actuator_reference`` on numpy, held from a hold's time on as
+        the C++ law holds them (``tests/controllers/test_plans.py``
+        compares the two)."""
+        load, stop, h_stop = self._reference.GetMyContextFromRoot(
+            context).get_numeric_parameter(0).CopyToVector()
+        times = np.asarray(times, float)
+        padded = held_at_the_end(self.platform)
+        rate = padded.MakeDerivative()
+        h, h_dot, h_ddot = (trajectory.vector_values(times)[0] for
+                            trajectory in (padded, rate,
+                                           rate.MakeDerivative()))
+        moving = np.where(times < stop, 1.0, 0.0)
+        with np.errstate(invalid="ignore"):
+            return np.column_stack(np.broadcast_arrays(*actuator_reference(
+                self._params, np.where(times < stop, h, h_stop),
+                moving * h_dot, moving * h_ddot, load, np.arcsin,
+                np.cos)))
 
     def hold(self, context, time: float) -> None:
         """Holds the plan still from ``time`` on in ``context`` (a root

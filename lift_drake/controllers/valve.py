@@ -157,6 +157,14 @@ def _written_law():
         ("inputs", len(INPUT_NAMES)), ("P", PARAMETERS)])
 
 
+@functools.cache
+def _array_law():
+    """``valve_command`` written out for numpy arrays, a recording's
+    samples at once (``ValveTrackingController.batch_outputs``)."""
+    return write_out("valve_command", valve_command, [
+        ("inputs", len(INPUT_NAMES)), ("P", PARAMETERS)], arrays=True)
+
+
 @template_system("ValveLaw_")
 def ValveLaw_(T):
 
@@ -206,6 +214,7 @@ class ValveTrackingController(Diagram, DrivePlanController):
     logged_outputs = ("flow_command", "reference_position",
                       "feedforward_force")
     feedback_inputs = ("drive_state",)
+    batched_outputs = ("control_force", *logged_outputs)
     law_parameters = staticmethod(parameter_values)
 
     def __init__(self, scenario):
@@ -242,6 +251,26 @@ class ValveTrackingController(Diagram, DrivePlanController):
         builder.BuildInto(self)
         self.set_name("valve_tracking_controller")
         self._tracking = scenario.tracking
+
+    def batch_outputs(self, context, times, signals) -> dict:
+        """Every output at ``times`` from the recorded actuator and drive
+        states there: the plan's (``PlanReference.batch``) and the law's
+        written out for arrays (``_array_law``), all samples at once."""
+        from lift_drake.drives.hydraulic import OUTPUT_NAMES
+
+        plan = self._plan.batch(context, times)
+        pressures = signals["drive_state"][:, [OUTPUT_NAMES.index(n) for n in (
+            "supply_pressure", "line_pressure", "chamber_a_pressure")]]
+        inputs = np.column_stack([plan, signals["actuator_state"],
+                                  pressures]).T
+        values = self._law.GetMyContextFromRoot(context) \
+            .get_numeric_parameter(0).CopyToVector().tolist()
+        with np.errstate(all="ignore"):
+            u, flow, x_ref = (np.broadcast_to(v, times.shape)[:, None]
+                              for v in _array_law()(inputs, values))
+        return {"control_force": u, "flow_command": flow,
+                "reference_position": x_ref,
+                "feedforward_force": plan[:, 2:3]}
 
     @classmethod
     def check_scenario(cls, scenario) -> None:

@@ -131,6 +131,18 @@ class LiftDrive:
         left to the error control. 0 for a drive without dynamics."""
         return 0.0
 
+    batched_outputs: tuple = ()
+    """The outputs that ``batch_outputs`` computes from the drive's own
+    continuous state (and the actuator's), all samples at once."""
+
+    def batch_outputs(self, context, states, actuator_state) -> dict:
+        """The ``batched_outputs`` at a continuous run's samples: name ->
+        (N, k), from the drive's continuous states (N, n) and the
+        ``actuator_state`` (N, 2) there and the parameters in ``context``
+        (a root context), so that the run is recorded without a diagram
+        evaluation per sample (``diagram.LiftDiagram.records_state``)."""
+        return {}
+
     def neutral_command(self) -> float:
         """The command that stops the drive (an emergency stop)."""
         return 0.0

@@ -779,6 +779,7 @@ def hydraulic_law(structure: dict, t, state, u, q, q_dot, P,
 
 _FLOAT_LAWS = {}
 _FLOAT_STEPS = {}
+_ARRAY_LAWS = {}
 """The laws (``float_laws``) and steps (``float_step``) written out."""
 
 
@@ -837,6 +838,82 @@ def float_laws(structure: dict, beta_const: float) -> tuple:
             write_out("supply_inputs", supply_inputs, [
                 state, ("P", PARAMETERS)], static))
     return _FLOAT_LAWS[key]
+
+
+def array_laws(structure: dict, beta_const: float) -> tuple:
+    """(outputs, force, supply_inputs): ``drive_outputs``, ``rod_force``
+    and the quasi-static supply's arguments written out for numpy arrays
+    (``lift_drake.traced``'s ``arrays``), a recording's samples at once:
+    outputs(state, p_s, P) -> ``OUTPUT_NAMES``, force(state, q_dot, P) ->
+    [sigma F], supply_inputs(state, P) as ``float_laws``'; state the (n,
+    N) states, q_dot and p_s (N,). Written once for each key in a
+    process."""
+    key = _key(structure, beta_const)
+    if key not in _ARRAY_LAWS:
+        _, outputs, supply_inputs = _float_parts(structure)
+        state, static = ("state", len(STATE_NAMES)), {
+            "P": {"beta_const": beta_const}}
+        _ARRAY_LAWS[key] = (
+            write_out("drive_outputs", outputs, [
+                state, ("p_s", None), ("P", PARAMETERS)], static,
+                arrays=True),
+            write_out("rod_force", lambda x, q_dot, P: [rod_force(
+                structure, x, q_dot, P)], [
+                state, ("q_dot", None), ("P", PARAMETERS)], static,
+                arrays=True),
+            write_out("supply_inputs", supply_inputs, [
+                state, ("P", PARAMETERS)], static, arrays=True))
+    return _ARRAY_LAWS[key]
+
+
+def _array_supply_root(double: bool, p_line, p_b, a_plus, a_minus,
+                       P) -> np.ndarray:
+    """``_float_supply_root`` of every sample at once (numpy arrays of
+    the same arguments): the same iteration, each sample's operations
+    the float one's, each sample leaving where that one returns."""
+    Q, K, c2 = P["pump_flow"], P["K_v"], P["p_lam"] ** 2
+    p_crack, band = P["p_crack"], P["p_full"] - P["p_crack"]
+    p_line, p_b, a_plus, a_minus = np.broadcast_arrays(
+        *(np.asarray(v, float) for v in (p_line, p_b, a_plus, a_minus)))
+    low = np.minimum(np.minimum(p_line, p_b), 0.0) - 1.0
+    high = np.maximum(np.maximum(P["p_full"], p_line), p_b) + 1e6
+    root = np.minimum(np.maximum(P["p_full"], low), high)
+    result = root.copy()
+    left = np.arange(root.size)          # the samples still iterating
+
+    def edge(opening, downstream, x):
+        dp = x - downstream
+        r = dp * dp + c2
+        r_4 = r ** 0.25
+        return (np.where(opening > 0, K * opening * dp / r_4, 0.0),
+                np.where(opening > 0, K * opening * (0.5 * dp * dp + c2)
+                         / (r * r_4), 0.0))
+
+    with np.errstate(all="ignore"):
+        for _ in range(100):
+            x = root[left]
+            over = x > p_crack
+            f = Q - np.where(over, Q * (x - p_crack) / band, 0.0)
+            slope = 0.0 - np.where(over, Q / band, 0.0)
+            pairs = [(a_plus, p_line)] + ([(a_minus, p_b)] if double else [])
+            for opening, downstream in pairs:
+                flow, rate = edge(opening[left], downstream[left], x)
+                f, slope = f - flow, slope - rate
+            lo = np.where(f > 0, x, low[left])
+            hi = np.where(f > 0, high[left], x)
+            low[left], high[left] = lo, hi
+            step = np.where(slope < 0, x - f / slope, 0.5 * (lo + hi))
+            converged = np.abs(step - x) < 1e-3
+            step = np.where(converged | ((lo < step) & (step < hi)), step,
+                            0.5 * (lo + hi))
+            done = (f == 0) | converged | (np.abs(step - x) < 1e-3) | (
+                hi - lo < 1e-3)
+            result[left] = np.where(f == 0, x, step)
+            root[left] = step
+            left = left[~done]
+            if not left.size:
+                break
+    return result
 
 
 def float_step(structure: dict, beta_const: float, schedule: tuple):
@@ -1072,6 +1149,33 @@ def HydraulicDrive_(T):
                     state, self._supply(state, P, values), values))
                 return
             output.SetFromVector(drive_outputs(self.structure, state, P))
+
+        batched_outputs = ("drive_state", "control_force")
+
+        def batch_outputs(self, context, states, actuator_state) -> dict:
+            """``drive_state`` and ``control_force`` at a continuous
+            run's samples, all at once (``array_laws``; a quasi-static
+            supply's pressure by ``_array_supply_root``): each sample's
+            the ports' value there, to round-off."""
+            values, P = self._parameter_entry.Eval(
+                self.GetMyContextFromRoot(context))
+            outputs, force, supply_inputs = array_laws(
+                self.structure, P["beta_const"])
+            x = np.asarray(states, float).T
+            n = x.shape[1]
+            with np.errstate(all="ignore"):
+                p_s = np.zeros(n)
+                if has_quasistatic_supply(self.structure):
+                    p_s = _array_supply_root(
+                        self.structure["acting"] == "double",
+                        *supply_inputs(x, values), P)
+                columns = outputs(x, p_s, values)
+                applied = force(x, np.asarray(actuator_state)[:, 1],
+                                values)
+            return {"drive_state": np.column_stack([
+                        np.broadcast_to(c, (n,)) for c in columns]),
+                    "control_force": np.broadcast_to(
+                        applied[0], (n,))[:, None].copy()}
 
         @classmethod
         def from_scenario(cls, scenario, time_step: float = 0.0):

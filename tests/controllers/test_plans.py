@@ -32,7 +32,9 @@ def test_the_reference_is_plan_reference_to_round_off(scenario, kind):
     """s_ref, s_ref' and F_ff equal the float plan_reference's at every
     time, the breaks and the end included (the smoothstep's h'' jumps to
     0 there), before a hold and after it: the same formula evaluated by
-    Drake's C++, so to a few ulps (1e-14 relative; 9.6e-16 measured)."""
+    Drake's C++, so to a few ulps (1e-14 relative; 9.6e-16 measured);
+    and so do all the times at once (``PlanReference.batch``: the formula
+    on numpy, as a recording takes it)."""
     lift = load_scenario(scenario).lift
     plan = plans_of(lift)[kind]
     system = PlanReference(lift, plan)
@@ -42,13 +44,15 @@ def test_the_reference_is_plan_reference_to_round_off(scenario, kind):
     hold = 0.4 * plan.end_time()
 
     def compare(times, hold_time):
-        for t in times:
+        batch = system.batch(context, times)
+        for t, batched in zip(times, batch):
             context.SetTime(t)
-            np.testing.assert_allclose(
-                port.Eval(context),
-                plan_reference(lift, plan, t, LOAD, hold_time),
-                rtol=1e-14, atol=1e-14 * abs(plan_reference(
-                    lift, plan, t, LOAD)[2]), err_msg=f"t = {t}")
+            expected = plan_reference(lift, plan, t, LOAD, hold_time)
+            for value in (port.Eval(context), batched):
+                np.testing.assert_allclose(
+                    value, expected, rtol=1e-14, atol=1e-14 * abs(
+                        plan_reference(lift, plan, t, LOAD)[2]),
+                    err_msg=f"t = {t}")
 
     times = times_of(plan)
     compare(times, np.inf)

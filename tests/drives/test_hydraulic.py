@@ -353,6 +353,71 @@ def test_the_laws_written_out_equal_the_laws_to_the_bit(
         assert step(t, state, u, q, q_dot, 1e-4, p["s"], values, P) == x
 
 
+@pytest.mark.parametrize("acting,holding", [
+    ("single", "check"), ("single", "none"), ("double", "counterbalance"),
+    ("double", "none")])
+@pytest.mark.parametrize("supply,volume", [
+    ("pump", False), ("pump", True), ("pressure", False)])
+@pytest.mark.parametrize("beta_const", [0.0, 1.2e9])
+def test_the_laws_written_out_for_arrays_equal_the_float_ones(
+        acting, holding, supply, volume, beta_const):
+    """A recording's path (``array_laws``, the outputs, the rod's force
+    and the quasi-static supply's arguments written out for numpy arrays;
+    ``_array_supply_root``, the supply's root of every sample at once)
+    gives, at 300 random states at once, each state's float results: the
+    same operations, equal but for numpy's tanh and pow, which may differ
+    from the C library's in the last bit (4e-16 relative each; 1e-13 of
+    each output's largest, a flow being a difference of terms up to 100
+    times larger, bounds the few roundings they go through)."""
+    import random
+
+    from lift_drake.drives.hydraulic import (
+        OUTPUT_NAMES, PARAMETERS, STATE_NAMES, _array_supply_root,
+        _float_supply_root, array_laws, float_laws, parameter_values,
+        rod_force)
+
+    scenario = hydraulic_scenario()
+    values = parameter_values(scenario.drive.hydraulic, scenario).tolist()
+    values[PARAMETERS.index("beta_const")] = beta_const
+    values[PARAMETERS.index("volume_s")] = 1e-3 if volume else 0.0
+    P = dict(zip(PARAMETERS, values))
+    structure = {"acting": acting, "supply": supply,
+                 "supply_volume": volume, "holding": holding,
+                 "burst": True}
+    _, outputs, supply_inputs = float_laws(structure, beta_const)
+    outputs_a, force_a, supply_inputs_a = array_laws(structure, beta_const)
+    rng = random.Random(5)
+    states = [[rng.uniform(-1.2, 1.2), rng.uniform(-2, 2)] + [
+        rng.uniform(-0.1, 2.5) for _ in range(4)] + [
+        rng.uniform(0, 5) for _ in STATE_NAMES[6:]] for _ in range(300)]
+    q_dot = [rng.uniform(-0.2, 0.2) for _ in states]
+    double = acting == "double"
+    quasistatic = supply == "pump" and not volume
+    p_s = [_float_supply_root(double, *supply_inputs(x, values), P)
+           if quasistatic else 0.0 for x in states]
+    x = np.array(states).T
+    with np.errstate(all="ignore"):
+        p_s_a = _array_supply_root(double, *supply_inputs_a(x, values), P) \
+            if quasistatic else np.zeros(len(states))
+        # The outputs from the float roots: the roots compared apart.
+        got = np.column_stack([np.broadcast_to(c, (len(states),)) for c in
+                               outputs_a(x, np.array(p_s), values)])
+        force = np.broadcast_to(force_a(x, np.array(q_dot), values)[0],
+                                (len(states),))
+    expected = np.array([outputs(s, p, values) for s, p in zip(states, p_s)])
+    for column, name in enumerate(OUTPUT_NAMES):
+        np.testing.assert_allclose(
+            got[:, column], expected[:, column], rtol=0, err_msg=name,
+            atol=1e-13 * np.abs(expected[:, column]).max())
+    expected_force = np.array([rod_force(structure, s, v, P)
+                               for s, v in zip(states, q_dot)])
+    np.testing.assert_allclose(force, expected_force, rtol=0,
+                               atol=1e-13 * np.abs(expected_force).max())
+    # The root iterates to 1e-3 Pa: a last-bit difference of a balance
+    # moves it by far less than that.
+    np.testing.assert_allclose(p_s_a, p_s, rtol=0, atol=1e-3)
+
+
 def _pressure_modes(scenario, times) -> np.ndarray:
     """The eigenvalues of the pressures' Jacobian, the spool's two left
     out, at each of ``times`` of ``scenario``'s run (one row each)."""
