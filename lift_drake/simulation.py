@@ -336,8 +336,9 @@ def _record_dense(lift_diagram: LiftDiagram, context, trajectory,
     """Every signal at ``times``: the diagram's ``recorded`` port evaluated
     on ``context`` set to each time and to the dense output's state then,
     or, when every signal is batched (``LiftDiagram.records_state``), the
-    model's state read off the dense output directly; then the model's and
-    the controller's batched signals, all samples at once."""
+    model's and the drive's states read off the dense output directly;
+    then the model's, the drive's and the controller's batched signals,
+    all samples at once."""
     states = trajectory.vector_values(times)
     indices = lift_diagram.state_indices
     if lift_diagram.records_state:
