@@ -184,6 +184,13 @@ class RedundantFormulation:
         self._v_cols = base[:, None] + np.arange(N_P)[None, :]
         self._moving_index = np.nonzero(self._v_moving)[0]
         self._moving_body = self._v_body[self._moving_index] - 1
+        # A(theta) u is quadratic in theta: (A u)_i = theta^T W_i theta,
+        # W_i (4 x 4, symmetric) half the constant Hessian. dA/d theta is
+        # linear in theta, so at the unit vectors e_b it gives W's columns
+        # exactly (entries 0 and +-2 times u's).
+        basis = _rotation_derivatives(np.eye(4))     # [b, a] = dA/da at e_b
+        self._quadratic = 0.5 * np.einsum(
+            "baij,kj->kiab", basis, self._v_local[self._moving_index])
         self._point_index = np.nonzero(self._v_point & self._v_moving)[0]
         self._point_body = self._v_body[self._point_index] - 1
         self._ground_value = np.where(self._v_moving[:, None], 0.0,
@@ -258,17 +265,19 @@ class RedundantFormulation:
         Q = q.reshape(-1, N_P)
         V = v.reshape(-1, N_P)
         m, body = self._moving_index, self._moving_body
-        u = self._v_local[m]
         value, velocity = self._ground_value.copy(), self._zeros_k3.copy()
         kappa, J = self._zeros_k3.copy(), self._zeros_J.copy()
-        # Per body once, then for each of its vectors.
-        A = _rotations(Q[:, 3:])[body]
-        dA = _rotation_derivatives(Q[:, 3:])[body]
-        A_dot = _rotations(V[:, 3:])[body]
-        J_theta = np.einsum("kmij,kj->kim", dA, u)
-        value[m] = np.einsum("kij,kj->ki", A, u)
-        kappa[m] = 2 * np.einsum("kij,kj->ki", A_dot, u)
-        velocity[m] = np.einsum("kim,km->ki", J_theta, V[body, 3:])
+        # Each vector's A u = theta^T W theta (``_quadratic``): d(A u)/d
+        # theta = 2 W theta, the velocity its product with theta', kappa
+        # 2 A(theta') u (a quarter of the instructions of forming each
+        # body's A and dA/d theta and contracting them with u).
+        W, theta, theta_dot = self._quadratic, Q[body, 3:], V[body, 3:]
+        half = np.einsum("kiab,kb->kia", W, theta)
+        J_theta = 2 * half
+        value[m] = np.einsum("kia,ka->ki", half, theta)
+        kappa[m] = 2 * np.einsum("kia,ka->ki", np.einsum(
+            "kiab,kb->kia", W, theta_dot), theta_dot)
+        velocity[m] = np.einsum("kia,ka->ki", J_theta, theta_dot)
         J[m, :, 3:] = J_theta
         points, point_body = self._point_index, self._point_body
         value[points] += Q[point_body, :3]
@@ -286,21 +295,24 @@ class RedundantFormulation:
             return (coef[:, 0, None] * x[index[:, 0]]
                     + coef[:, 1, None] * x[index[:, 1]])
 
-        a, b = combo(value, ai, ac), combo(value, bi, bc)
-        a_dot, b_dot = combo(velocity, ai, ac), combo(velocity, bi, bc)
+        # The value, velocity and kappa of each row's a and b together.
+        X = np.concatenate([value, velocity, kappa], axis=1)
+        A, B = combo(X, ai, ac), combo(X, bi, bc)
+        a, a_dot, a_kappa = A[:, :3], A[:, 3:6], A[:, 6:]
+        b, b_dot, b_kappa = B[:, :3], B[:, 3:6], B[:, 6:]
         C = _dot(a, b) - self._c0
-        kappa_rows = (_dot(a, combo(kappa, bi, bc))
-                      + _dot(b, combo(kappa, ai, ac)) + 2 * _dot(a_dot, b_dot))
+        kappa_rows = (_dot(a, b_kappa) + _dot(b, a_kappa)
+                      + 2 * _dot(a_dot, b_dot))
         vectors = (value, velocity, J)
         if not with_jacobian:
             return C, kappa_rows, None, vectors
-        # d(a.b)/dq = a^T J_b + b^T J_a, scattered from the compact blocks.
-        parts = []
-        for other, index, coef in ((a, bi, bc), (b, ai, ac)):
-            for t in (0, 1):
-                parts.append(coef[:, t, None] * np.einsum(
-                    "rx,rxj->rj", other, J[index[:, t]]))
-        weights = np.concatenate(parts, axis=0).ravel()
+        # d(a.b)/dq = a^T J_b + b^T J_a, scattered from the compact blocks
+        # (in _row_flat_index's order: b's two terms, then a's).
+        parts = [coef[:, :, None] * np.einsum("rx,rtxj->rtj", other,
+                                              J[index])
+                 for other, index, coef in ((a, bi, bc), (b, ai, ac))]
+        weights = np.concatenate([part.transpose(1, 0, 2) for part in parts],
+                                 axis=0).ravel()
         R = len(C)
         Cq = np.bincount(self._row_flat_index, weights,
                          minlength=R * self.n_q).reshape(R, self.n_q)
@@ -487,27 +499,37 @@ class RedundantFormulation:
         first iterate reused, a chord method: after an integration step the
         drift is tiny), then the linear velocity-level equations.
         Returns (q, v, position residual); keeps the dependent block's
-        1-norm condition number in ``last_condition``."""
+        1-norm condition number (LAPACK's estimate from its LU factors,
+        Higham's, a lower bound that is usually exact) in
+        ``last_condition``."""
+        from scipy.linalg import lu_factor, lu_solve
+        from scipy.linalg.lapack import dgecon
+
         q, v = q.copy(), v.copy()
         rows, dep = analysis.independent_rows, analysis.dependent_coordinates
         ind = analysis.independent_coordinates
         C, Cq, _ = self.constraint_terms(q)
         C, Cq = C[rows], Cq[rows]
-        Cd_inverse = np.linalg.inv(Cq[:, dep])
-        # 1-norm condition number of the dependent block: the partition
-        # chosen at one configuration can degenerate at another.
-        self.last_condition = float(np.abs(Cq[:, dep]).sum(axis=0).max()
-                                    * np.abs(Cd_inverse).sum(axis=0).max())
+        C_d = Cq[:, dep]
+        # One LU of C_d (a third of an inverse's instructions) for the
+        # chord iterations and the velocities.
+        factors = lu_factor(C_d, check_finite=False)
+        # The condition of the dependent block: the partition chosen at
+        # one configuration can degenerate at another.
+        norm = float(np.abs(C_d).sum(axis=0).max())
+        reciprocal, _ = dgecon(factors[0], norm, norm="1")
+        self.last_condition = math.inf if reciprocal == 0 else \
+            1.0 / reciprocal
         for _ in range(max_iterations):
             residual = np.abs(C).max()
             if residual < tolerance:
                 break
-            q[dep] -= Cd_inverse @ C
+            q[dep] -= lu_solve(factors, C, check_finite=False)
             C = self.constraints(q)[rows]
         else:
             raise RuntimeError(
                 f"GCP did not converge: constraint residual {residual:.3e}")
-        v[dep] = -Cd_inverse @ (Cq[:, ind] @ v[ind])
+        v[dep] = -lu_solve(factors, Cq[:, ind] @ v[ind], check_finite=False)
         return q, v, residual
 
 
