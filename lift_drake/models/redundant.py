@@ -127,6 +127,8 @@ class RedundantFormulation:
              self._vector(d.body_j, d.u_j, True), d.damping, d.coulomb,
              d.regularization)
             for d in mechanism.dampers]
+        self._dampers = tuple(np.array(column) for column in zip(
+            *self._damper_points)) if self._damper_points else ()
         self._actuators = [
             (self._vector(a.body, a.point, True), a.share,
              np.asarray(a.direction, float),
@@ -235,6 +237,7 @@ class RedundantFormulation:
         phi[self._phi_rows, self._phi_cols] = True
         self._cq_pattern = np.vstack([phi, psi])
         self._bands = {}
+        self._last_band = None
         self.masses = np.array([b.total_mass for b in self.mechanism.bodies])
         """Each body's mass with its payload (the default of the methods'
         ``masses`` argument)."""
@@ -400,16 +403,18 @@ class RedundantFormulation:
         omega = np.einsum("bxi,bi->bx", G, v.reshape(-1, N_P)[:, 3:])
         gyroscopic = _cross(omega, self._moments * omega)           # (133)
         Q.reshape(-1, N_P)[:, 3:] -= np.einsum("bxi,bx->bi", G, gyroscopic)
-        for i, j, sigma, coulomb, eps in self._damper_points:       # (123)
+        if self._damper_points:                                     # (123)
+            i, j, sigma, coulomb, eps = self._dampers
             l_vec = value[i] - value[j]
             l_dot = velocity[i] - velocity[j]
-            length = math.sqrt(l_vec @ l_vec)
-            rate = (l_vec @ l_dot) / length
-            # Viscous (eq. 123) and Coulomb along the element.
-            F = -(sigma * rate + coulomb * math.tanh(rate / eps)) \
-                * l_vec / length
-            Q[self._v_cols[i]] += J[i].T @ F
-            Q[self._v_cols[j]] -= J[j].T @ F
+            length = np.sqrt(_dot(l_vec, l_vec))
+            rate = _dot(l_vec, l_dot) / length
+            # Viscous (eq. 123) and Coulomb along each element, all at
+            # once (a loop over them cost a tenth of an evaluation).
+            F = (-(sigma * rate + coulomb * np.tanh(rate / eps)))[:, None] \
+                * l_vec / length[:, None]
+            np.add.at(Q, self._v_cols[i], np.einsum("dxj,dx->dj", J[i], F))
+            np.add.at(Q, self._v_cols[j], -np.einsum("dxj,dx->dj", J[j], F))
         for k, share, direction, anchor in self._actuators:     # (136)
             if anchor is not None:
                 # A cylinder pinned at the anchor: along its own line.
@@ -483,10 +488,14 @@ class RedundantFormulation:
         """The band of eq. (164)'s augmented matrix on the independent
         ``rows`` (built once per partition), or None where it does not pay
         (``linalg.Band.worthwhile``)."""
+        last = self._last_band
+        if last is not None and last[0] is rows:
+            return last[1]             # the same partition's rows again
         key = tuple(rows)
         if key not in self._bands:
             band = _AugmentedBand(self._cq_pattern[list(key)], self.n_bodies)
             self._bands[key] = band if band.band.worthwhile else None
+        self._last_band = (rows, self._bands[key])
         return self._bands[key]
 
     # --- constraint stabilization (GCP) -----------------------------------
@@ -742,11 +751,23 @@ class RedundantLiftModel(LeafSystem, LiftModel):
         n = self.formulation.n_q
         q, v = z[:n], z[n:]
         b, p, r = N_P * self._bar, N_P * self._platform, N_P * self._roller
-        theta_bar = q[b + 3:b + 7]
-        A = rotation_matrix(theta_bar)
-        omega_world = A @ (g_bar_matrices(theta_bar[None])[0]
-                           @ v[b + 3:b + 7])
-        return np.array([math.atan2(A[2, 0], A[0, 0]), -omega_world[1],
+        # The entries of A (eq. 84) and of A G-bar theta' (eq. 103) this
+        # needs, written out on floats (forming A and G-bar on numpy cost
+        # 8 % of a run with a cylinder, which reads it at every
+        # evaluation).
+        p0, p1, p2, p3 = q[b + 3:b + 7].tolist()
+        d0, d1, d2, d3 = v[b + 3:b + 7].tolist()
+        diagonal = p0 * p0 - (p1 * p1 + p2 * p2 + p3 * p3)
+        a00 = diagonal + 2 * p1 * p1
+        a20 = 2 * p3 * p1 - 2 * p0 * p2
+        # omega-bar = G-bar theta' = 2 (-p d0 + p0 d - p x d).
+        w1 = 2 * (-p1 * d0 + p0 * d1 - (p2 * d3 - p3 * d2))
+        w2 = 2 * (-p2 * d0 + p0 * d2 - (p3 * d1 - p1 * d3))
+        w3 = 2 * (-p3 * d0 + p0 * d3 - (p1 * d2 - p2 * d1))
+        omega_y = ((2 * p2 * p1 + 2 * p0 * p3) * w1
+                   + (diagonal + 2 * p2 * p2) * w2
+                   + (2 * p2 * p3 - 2 * p0 * p1) * w3)
+        return np.array([math.atan2(a20, a00), -omega_y,
                          q[p + 2], v[p + 2], q[r], v[r]])
 
     def _state(self, context):
