@@ -461,18 +461,20 @@ class RedundantFormulation:
         rows = analysis.independent_rows
         Cq, kappa, M, Q = terms or self.dynamics_terms(q, v, control_force,
                                                        masses)
-        Cq, Qd = Cq[rows], -kappa[rows]
+        Qd = -kappa[rows]
         if method == "augmented":
             n, m = self.n_q, len(rows)
             rhs = np.concatenate([Q, Qd])
             band = self._augmented_band(rows)
             if band is not None:
                 return band.solve(M, Cq, rhs)[:n]
+            Cq = Cq[rows]
             Ma = np.zeros((n + m, n + m))
             Ma[:n, :n] = M
             Ma[:n, n:], Ma[n:, :n] = Cq.T, Cq
             return np.linalg.solve(Ma, rhs)[:n]
         check_choice("method", method, ACCELERATION_METHODS)
+        Cq = Cq[rows]
         dep, ind = analysis.dependent_coordinates, \
             analysis.independent_coordinates
         solved = np.linalg.solve(Cq[:, dep],
@@ -493,7 +495,8 @@ class RedundantFormulation:
             return last[1]             # the same partition's rows again
         key = tuple(rows)
         if key not in self._bands:
-            band = _AugmentedBand(self._cq_pattern[list(key)], self.n_bodies)
+            band = _AugmentedBand(self._cq_pattern, self.n_bodies,
+                                  list(key))
             self._bands[key] = band if band.band.worthwhile else None
         self._last_band = (rows, self._bands[key])
         return self._bands[key]
@@ -572,7 +575,10 @@ class _AugmentedBand:
     lift's 125 x 125 matrix has a half-bandwidth of 22, three stages' 237 x
     237 one 26 (tests/models/test_redundant.py)."""
 
-    def __init__(self, cq_pattern: np.ndarray, n_bodies: int):
+    def __init__(self, cq_pattern: np.ndarray, n_bodies: int, rows):
+        """``cq_pattern``: C_q's structural pattern (all its rows),
+        ``rows``: the independent ones the matrix takes."""
+        cq_pattern = cq_pattern[rows]
         m, n = cq_pattern.shape
         pattern = np.zeros((n + m, n + m), bool)
         pattern[:n, :n] = np.kron(np.eye(n_bodies, dtype=bool),
@@ -582,21 +588,25 @@ class _AugmentedBand:
         (bi, bj), (si, sj) = self.band.entries
         in_m, upper = (si < n) & (sj < n), (si < n) & (sj >= n)
         lower = (si >= n) & (sj < n)
-        # M's entries; C_q's, from the lower block C and the upper C^T.
-        self._m = (bi[in_m], bj[in_m]), (si[in_m], sj[in_m])
-        self._c = ((np.concatenate([bi[lower], bi[upper]]),
-                    np.concatenate([bj[lower], bj[upper]])),
-                   (np.concatenate([si[lower] - n, sj[upper] - n]),
-                    np.concatenate([sj[lower], si[upper]])))
+        # Flat indices (a 1-D take and put cost a third of 2-D fancy
+        # indexing): into the band storage, M's entries' in M, and C_q's,
+        # from the lower block C and the upper C^T, in the whole C_q.
+        width = self.band.storage().shape[1]
+        rows = np.asarray(rows)
+        c_rows = np.concatenate([si[lower] - n, sj[upper] - n])
+        c_cols = np.concatenate([sj[lower], si[upper]])
+        self._m = (bi[in_m] * width + bj[in_m], si[in_m] * n + sj[in_m])
+        self._c = (np.concatenate([bi[lower], bi[upper]]) * width
+                   + np.concatenate([bj[lower], bj[upper]]),
+                   rows[c_rows] * n + c_cols)
 
-    def solve(self, M, C, rhs) -> np.ndarray:
-        """[q''; lambda] of eq. (164) for M and C (the independent rows of
-        C_q)."""
+    def solve(self, M, Cq, rhs) -> np.ndarray:
+        """[q''; lambda] of eq. (164) for M and C_q (all its rows: the
+        band takes the independent ones)."""
         ab = self.band.storage()
-        (to, source) = self._m
-        ab[to] = M[source]
-        (to, source) = self._c
-        ab[to] = C[source]
+        flat = ab.reshape(-1)
+        for (to, source), matrix in ((self._m, M), (self._c, Cq)):
+            flat[to] = matrix.reshape(-1)[source]
         return self.band.solve_stored(ab, rhs)
 
 
