@@ -311,9 +311,14 @@ class RedundantFormulation:
             return C, kappa_rows, None, vectors
         # d(a.b)/dq = a^T J_b + b^T J_a, scattered from the compact blocks
         # (in _row_flat_index's order: b's two terms, then a's).
-        parts = [coef[:, :, None] * np.einsum("rx,rtxj->rtj", other,
-                                              J[index])
-                 for other, index, coef in ((a, bi, bc), (b, ai, ac))]
+        parts = []
+        for other, index, coef in ((a, bi, bc), (b, ai, ac)):
+            w, J_terms = coef[:, :, None] * other[:, None, :], J[index]
+            # sum_x w_x J_x, written out (einsum's loops cost a third more
+            # at these sizes).
+            parts.append(w[..., 0, None] * J_terms[:, :, 0]
+                         + w[..., 1, None] * J_terms[:, :, 1]
+                         + w[..., 2, None] * J_terms[:, :, 2])
         weights = np.concatenate([part.transpose(1, 0, 2) for part in parts],
                                  axis=0).ravel()
         R = len(C)
