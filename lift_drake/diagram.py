@@ -86,6 +86,18 @@ class LiftDiagram:
     state_indices: dict = field(default_factory=dict)
     """'model', 'drive' -> the indices of their continuous states in the
     diagram's (``records_state``)."""
+    emergency_stop: tuple | None = None
+    """(time, neutral command) of the emergency stop between controller
+    and drive, or None."""
+
+    def drive_command(self, times, command) -> np.ndarray:
+        """The command the drive received at ``times`` given the
+        controller's ``command`` there (N,): the neutral command from an
+        emergency stop's time on (``EmergencyStop``)."""
+        if self.emergency_stop is None:
+            return command
+        time, neutral = self.emergency_stop
+        return np.where(times >= time, neutral, command)
     drive: object = None
     """The drive between controller and model (``lift_drake.drives``)."""
     _structure: dict | None = None
@@ -170,10 +182,12 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
         builder.Connect(model.GetOutputPort("actuator_state"),
                         drive.GetInputPort("actuator_state"))
     command = controller.GetOutputPort("control_force")
+    stop = None
     if math.isfinite(stop_time(scenario)):
+        stop = (stop_time(scenario), drive.neutral_command())
         with stateless_laws(laws):
-            gate = builder.AddNamedSystem("emergency_stop", EmergencyStop(
-                stop_time(scenario), drive.neutral_command()))
+            gate = builder.AddNamedSystem("emergency_stop",
+                                          EmergencyStop(*stop))
         builder.Connect(command, gate.get_input_port())
         command = gate.get_output_port()
     builder.Connect(command, drive.GetInputPort("command"))
@@ -201,7 +215,7 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
             "drive_state"), tuple(drive.state_names)))
     result = LiftDiagram(
         diagram=None, scenario=scenario, model=model, controller=controller,
-        signals=signals, drive=drive)
+        signals=signals, drive=drive, emergency_stop=stop)
 
     result.batched = tuple(s.name for s in signals
                            if s.name in model.batched_outputs)
@@ -236,9 +250,12 @@ def build_diagram(scenario: Scenario, meshcat=None) -> LiftDiagram:
         # from the dense output alone (records_state). Else evaluated at
         # every sample: the signals no one batches, then (when the model
         # batches some) the model's state.
+        # A drive batched from the command needs the controller's first.
         drive_batched = tuple(
             s.name for s in signals if s.port.get_system() is drive
-            and s.port.get_name() in drive.batched_outputs)
+            and s.port.get_name() in drive.batched_outputs) if (
+            not drive.batch_reads_command
+            or "control_force" in result.controller_batched) else ()
         records_state = bool(result.batched) and names == {
             *result.batched, *result.controller_batched, *drive_batched} \
             and model.state_of_continuous(np.zeros(

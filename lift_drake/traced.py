@@ -227,3 +227,106 @@ def write_out(name: str, law, arguments, static=None, namespace=None,
     function = namespace[name]
     function.source = source
     return function
+
+
+def _expression_kinds():
+    """Drake's symbolic kinds -> the numpy function of the arrays'
+    namespace that ``write_out_expressions`` calls for them."""
+    from pydrake.symbolic import ExpressionKind as E
+
+    return {E.Abs: "_np.abs", E.Exp: "_np.exp", E.Log: "_np.log",
+            E.Sqrt: "_np.sqrt", E.Sin: "_np.sin", E.Cos: "_np.cos",
+            E.Tan: "_np.tan", E.Asin: "_np.arcsin", E.Acos: "_np.arccos",
+            E.Atan: "_np.arctan", E.Atan2: "_np.arctan2",
+            E.Sinh: "_np.sinh", E.Cosh: "_np.cosh", E.Tanh: "_np.tanh",
+            E.Min: "_np.minimum", E.Max: "_np.maximum",
+            E.Ceil: "_np.ceil", E.Floor: "_np.floor", E.Pow: "_np.power"}
+
+
+def write_out_expressions(name: str, expressions, variables):
+    """Drake symbolic ``expressions`` written out as a Python function of
+    numpy arrays ``name(x)`` -> their values as a list, x the values of
+    ``variables`` in order (arrays of a recording's samples, or numbers):
+    what a ``SymbolicVectorSystem`` of them evaluates at each sample, all
+    samples at once (each node of the expressions once; an if-then-else
+    is ``np.where``, both sides computed, so call it under
+    ``np.errstate(all="ignore")``). Drake's evaluation and numpy's make
+    the same operations but may round tanh, pow and the like differently
+    in the last bit."""
+    from pydrake.symbolic import Expression
+    from pydrake.symbolic import ExpressionKind as E
+    from pydrake.symbolic import FormulaKind as F
+
+    calls = _expression_kinds()
+    comparisons = {F.Eq: "==", F.Neq: "!=", F.Gt: ">", F.Geq: ">=",
+                   F.Lt: "<", F.Leq: "<="}
+    index = {v.get_id(): k for k, v in enumerate(variables)}
+    lines, seen = [], {}
+
+    def line(code: str) -> str:
+        lines.append(f"    _e{len(lines)} = {code}")
+        return f"_e{len(lines) - 1}"
+
+    def formula(f) -> str:
+        kind = f.get_kind()
+        if kind in (F.True_, F.False_):
+            return repr(kind == F.True_)
+        _, args = f.Unapply()
+        if kind in comparisons:
+            return f"({emit(args[0])} {comparisons[kind]} {emit(args[1])})"
+        if kind == F.Not:
+            return f"_np.logical_not({formula(args[0])})"
+        if kind in (F.And, F.Or):
+            join = "_np.logical_and" if kind == F.And else "_np.logical_or"
+            code = formula(args[0])
+            for other in args[1:]:
+                code = f"{join}({code}, {formula(other)})"
+            return code
+        raise TypeError(f"cannot write out the formula {f} ({kind})")
+
+    def emit(e) -> str:
+        if isinstance(e, (int, float)):
+            return _code(float(e))
+        if not isinstance(e, Expression):
+            e = Expression(e)                  # a Variable
+        key = e.to_string()       # (Expressions are not hashable)
+        for other, code in seen.get(key, ()):
+            if other.EqualTo(e):
+                return code
+        kind = e.get_kind()
+        if kind == E.Constant:
+            code = _code(float(e.Evaluate()))
+        elif kind == E.Var:
+            (variable,) = e.GetVariables()
+            code = f"x[{index[variable.get_id()]}]"
+        else:
+            _, args = e.Unapply()
+            if kind in (E.Add, E.Mul):
+                # Drake's constant term (or factor) first; 0 (or 1) left
+                # out.
+                neutral = 0.0 if kind == E.Add else 1.0
+                if args[0] == neutral and len(args) > 2:
+                    args = args[1:]
+                join = " + " if kind == E.Add else " * "
+                code = line(join.join(emit(a) for a in args))
+            elif kind == E.Div:
+                code = line(f"{emit(args[0])} / {emit(args[1])}")
+            elif kind == E.IfThenElse:
+                code = line(f"_np.where({formula(args[0])}, "
+                            f"{emit(args[1])}, {emit(args[2])})")
+            elif kind in calls:
+                code = line(f"{calls[kind]}("
+                            + ", ".join(emit(a) for a in args) + ")")
+            else:
+                raise TypeError(f"cannot write out {e} ({kind})")
+        seen.setdefault(key, []).append((e, code))
+        return code
+
+    returned = ", ".join(emit(e) for e in expressions)
+    body = "\n".join(lines) or "    pass"
+    source = f"def {name}(x):\n{body}\n    return [{returned}]\n"
+    namespace = {"_np": np, "_float": float}
+    exec(compile(source, f"<written out: {name}>", "exec"), namespace)
+    function = namespace[name]
+    function.source = source
+    return function

@@ -192,38 +192,41 @@ def test_a_continuous_plant_run_is_recorded_from_its_states(monkeypatch):
                                       err_msg=signal.name)
 
 
-@pytest.mark.parametrize("name, model", [("B1_hydraulic", "minimal"),
-                                         ("N3_hydraulic", "continuous_plant")])
-def test_a_hydraulic_run_is_recorded_from_its_states(name, model,
-                                                     monkeypatch):
-    """With the hydraulic drive and its valve controller every signal is
-    batched: the drive's from its own states (``HydraulicDrive
-    .batch_outputs``), the controller's from the plan and the recorded
-    actuator and drive states (``ValveTrackingController.batch_outputs``),
-    so the run is recorded from the dense output alone. The signals equal
-    the diagram's ports evaluated at every sample: the model's to the bit,
-    the others to 1e-12 of each column's largest (the same laws on numpy:
-    numpy's tanh and pow, and the plan's formula on numpy instead of
-    Drake's symbolic tree, differ in the last bits, 1e-15 relative, and
-    the valve's flow is a difference of terms up to 100 times larger;
-    measured 2.5e-13 on B1_hydraulic's command)."""
-    from lift_drake.controllers.valve import ValveTrackingController
-    from lift_drake.drives.hydraulic import HydraulicDrive
+@pytest.mark.parametrize("name, model, stop", [
+    ("B1_hydraulic", "minimal", None),
+    ("N3_hydraulic", "continuous_plant", None),
+    ("N3_electric", "minimal", 0.8)])
+def test_a_drives_run_is_recorded_from_its_states(name, model, stop,
+                                                 monkeypatch):
+    """With the hydraulic drive and its valve controller, or the electric
+    drive and its speed controller, every signal is batched: the drive's
+    from its own states (``batch_outputs``; the electric one's from the
+    command it received too, held neutral from an emergency stop on), the
+    controller's from the plan and the recorded actuator (and drive)
+    states, so the run is recorded from the dense output alone. The
+    signals equal the diagram's ports evaluated at every sample: the
+    model's to the bit, the others to 1e-11 of each column's largest (the
+    same laws on numpy: numpy's tanh and pow, and the plan's formula on
+    numpy instead of Drake's symbolic tree, differ in the last bits,
+    1e-15 relative; the valve's flow is a difference of terms up to 100
+    times larger, the screw's force k_s (r theta - x) one of terms 1e3
+    times larger: measured 2.5e-13 and 8.9e-13)."""
+    from lift_drake.drives import Fault
 
-    scenario = load_scenario(name).replace(model=model,
-                                           duration=1.5).validate()
+    scenario = load_scenario(name).replace(model=model, duration=1.5)
+    if stop is not None:
+        scenario.faults = [Fault(type="emergency_stop", time=stop)]
+    scenario = scenario.validate()
     built = build_diagram(scenario)
     assert built.records_state
     assert set(built.drive_batched) == {"drive_state", "applied_force"}
     assert set(built.controller_batched) == {
-        "control_force", "flow_command", "reference_position",
-        "feedforward_force"}
+        "control_force", *built.controller.logged_outputs}
     result = simulate(scenario, lift_diagram=built)
-    monkeypatch.setattr(ValveTrackingController, "batched_outputs", ())
+    monkeypatch.setattr(type(built.controller), "batched_outputs", ())
     monkeypatch.setattr(type(built.drive), "batched_outputs", ())
     every = build_diagram(scenario)
     assert not every.records_state and not every.drive_batched
-    assert type(every.drive) is HydraulicDrive
     expected = simulate(scenario, lift_diagram=every)
     np.testing.assert_array_equal(result.time, expected.time)
     for signal in built.signals:
@@ -234,4 +237,4 @@ def test_a_hydraulic_run_is_recorded_from_its_states(name, model,
         for k, column in enumerate(signal.columns):
             np.testing.assert_allclose(
                 got[:, k], want[:, k], rtol=0,
-                atol=1e-12 * np.abs(want[:, k]).max(), err_msg=column)
+                atol=1e-11 * np.abs(want[:, k]).max(), err_msg=column)

@@ -15,6 +15,7 @@ rotor's inertia with the lift's reflected to it at h_e, r^2 I_e /
 (dx/dtheta)^2), keeps the cascade's loops apart.
 """
 
+import functools
 import typing
 from dataclasses import dataclass
 
@@ -29,6 +30,7 @@ from lift_drake.controllers.tracking import (DrivePlanController,
 from lift_drake.errors import UserError
 from lift_drake.parameters import check_positive
 from lift_drake.scalars import symbolic_function
+from lift_drake.traced import write_out_expressions
 
 PARAMETERS = ("sigma", "r", "k_x")
 
@@ -89,6 +91,14 @@ def speed_law():
     return [q_ref, dq_ref, q, dq], params, [omega]
 
 
+@functools.cache
+def _array_law():
+    """``speed_law`` written out for numpy arrays, a recording's samples
+    at once (``SpeedTrackingController.batch_outputs``)."""
+    inputs, params, outputs = speed_law()
+    return write_out_expressions("speed_law", outputs, [*inputs, *params])
+
+
 class SpeedTrackingController(Diagram, DrivePlanController):
     """See the module docstring. Ports: input ``actuator_state``; outputs
     ``control_force`` (the motor speed command, rad/s) and
@@ -97,6 +107,7 @@ class SpeedTrackingController(Diagram, DrivePlanController):
     command_kind = "speed"
     logged_outputs = ("reference_position",)
     law_parameters = staticmethod(parameter_values)
+    batched_outputs = ("control_force", "reference_position")
 
     def __init__(self, scenario):
         Diagram.__init__(self)
@@ -123,6 +134,20 @@ class SpeedTrackingController(Diagram, DrivePlanController):
                              "reference_position")
         builder.BuildInto(self)
         self.set_name("speed_tracking_controller")
+
+    def batch_outputs(self, context, times, signals) -> dict:
+        """Both outputs at ``times`` from the recorded actuator states
+        there: the plan's (``PlanReference.batch``) and the law written
+        out for arrays, all samples at once."""
+        plan = self._plan.batch(context, times)
+        params = self._law.GetMyContextFromRoot(context) \
+            .get_numeric_parameter(0).CopyToVector()
+        actuator = signals["actuator_state"]
+        (omega,) = _array_law()([plan[:, 0], plan[:, 1], actuator[:, 0],
+                                 actuator[:, 1], *params])
+        return {"control_force": np.broadcast_to(
+                    omega, times.shape)[:, None].copy(),
+                "reference_position": plan[:, :1].copy()}
 
     @classmethod
     def check_scenario(cls, scenario) -> None:

@@ -134,12 +134,19 @@ class LiftDrive:
     batched_outputs: tuple = ()
     """The outputs that ``batch_outputs`` computes from the drive's own
     continuous state (and the actuator's), all samples at once."""
+    batch_reads_command = False
+    """True: ``batch_outputs`` needs the command the drive received (the
+    controller's, through the emergency stop), so the controller's
+    outputs are batched first; False: the drive's come first (a
+    controller may feed back on them)."""
 
-    def batch_outputs(self, context, states, actuator_state) -> dict:
+    def batch_outputs(self, context, states, actuator_state,
+                      command=None) -> dict:
         """The ``batched_outputs`` at a continuous run's samples: name ->
-        (N, k), from the drive's continuous states (N, n) and the
-        ``actuator_state`` (N, 2) there and the parameters in ``context``
-        (a root context), so that the run is recorded without a diagram
+        (N, k), from the drive's continuous states (N, n), the
+        ``actuator_state`` (N, 2) there (and the ``command``, (N,), if
+        ``batch_reads_command``) and the parameters in ``context`` (a root
+        context), so that the run is recorded without a diagram
         evaluation per sample (``diagram.LiftDiagram.records_state``)."""
         return {}
 

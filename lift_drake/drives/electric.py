@@ -54,6 +54,7 @@ from pydrake.systems.primitives import (MatrixGain, Multiplexer,
 from lift_drake.drives import LiftDrive
 from lift_drake.errors import UserError, check_choice
 from lift_drake.parameters import check_nonnegative, check_positive
+from lift_drake.traced import write_out_expressions
 
 COMMANDS = ("speed", "current")
 BRAKES = ("auto", "released", "engaged")
@@ -243,6 +244,10 @@ def electric_dynamics(structure: dict):
     return state, [u, q, q_dot], params, derivatives, outputs
 
 
+_ARRAY_OUTPUTS = {}
+"""structure -> the drive's outputs written out for arrays."""
+
+
 class ElectricDrive(Diagram, LiftDrive):
     """The electric drive of the module docstring. Ports: inputs
     ``command`` (rad/s of the motor, or A), ``actuator_state``; outputs
@@ -269,6 +274,13 @@ class ElectricDrive(Diagram, LiftDrive):
         laws = SymbolicVectorSystem(state=state, input=inputs,
                                     parameter=params, dynamics=derivatives,
                                     output=outputs)
+        # The outputs on numpy, for a recording's samples at once
+        # (batch_outputs), written once for each structure in a process.
+        key = tuple(sorted(structure.items()))
+        if key not in _ARRAY_OUTPUTS:
+            _ARRAY_OUTPUTS[key] = write_out_expressions(
+                "electric_outputs", outputs, [*state, *inputs, *params])
+        self._array_outputs = _ARRAY_OUTPUTS[key]
         builder = DiagramBuilder()
         builder.AddNamedSystem("electric", laws)
         feed = builder.AddNamedSystem("inputs", Multiplexer([1, 2]))
@@ -285,6 +297,28 @@ class ElectricDrive(Diagram, LiftDrive):
         builder.BuildInto(self)
         self.set_name("electric_drive")
         self._laws = laws
+
+    batched_outputs = ("control_force", "limited_command", "drive_state")
+    batch_reads_command = True
+
+    def batch_outputs(self, context, states, actuator_state,
+                      command=None) -> dict:
+        """Every output at a continuous run's samples, all at once: the
+        laws' output expressions written out for numpy
+        (``traced.write_out_expressions``) at the drive's states (N, 5),
+        its ``command`` (N,) and the ``actuator_state`` (N, 2) there."""
+        params = self._laws.GetMyContextFromRoot(context) \
+            .get_numeric_parameter(0).CopyToVector()
+        n = len(states)
+        with np.errstate(all="ignore"):
+            values = self._array_outputs([
+                *np.asarray(states, float).T, np.asarray(command, float),
+                *np.asarray(actuator_state, float).T, *params])
+        columns = [np.broadcast_to(np.asarray(v, float), (n,))
+                   for v in values]
+        return {"control_force": columns[0][:, None].copy(),
+                "limited_command": columns[1][:, None].copy(),
+                "drive_state": np.column_stack(columns[2:])}
 
     @classmethod
     def from_scenario(cls, scenario, time_step: float = 0.0):

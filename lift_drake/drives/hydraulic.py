@@ -1152,7 +1152,8 @@ def HydraulicDrive_(T):
 
         batched_outputs = ("drive_state", "control_force")
 
-        def batch_outputs(self, context, states, actuator_state) -> dict:
+        def batch_outputs(self, context, states, actuator_state,
+                          command=None) -> dict:
             """``drive_state`` and ``control_force`` at a continuous
             run's samples, all at once (``array_laws``; a quasi-static
             supply's pressure by ``_array_supply_root``): each sample's
