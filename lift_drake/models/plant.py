@@ -107,14 +107,6 @@ def _roll_pitch(R) -> np.ndarray:
                      np.arctan2(x_axis[..., 2], x_axis[..., 0])], axis=-1)
 
 
-def _rodrigues(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Rotations (N, 3, 3) by ``angle`` (N,) about the unit ``axis``."""
-    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]],
-                  [-axis[1], axis[0], 0]])
-    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
-    return np.eye(3) + s * K + (1 - c) * (K @ K)
-
-
 def _quaternion_matrices(quaternion: np.ndarray) -> np.ndarray:
     """Rotations (N, 3, 3) of quaternions (N, 4) [w, x, y, z], normalized
     first (as Drake's QuaternionFloatingJoint reads its q)."""
@@ -190,46 +182,77 @@ class TreeKinematics:
         states = np.atleast_2d(states)
         n = len(states)
         q, v = states[:, :self.n_q], states[:, self.n_q:]
-        R = np.zeros((n, self.num_bodies, 3, 3))
-        p = np.zeros((n, self.num_bodies, 3))
-        w = np.zeros((n, self.num_bodies, 3))
-        vel = np.zeros((n, self.num_bodies, 3))
-        R[:, 0] = np.eye(3)
+        zero = np.zeros((n, 3))
+        R, p = {0: np.broadcast_to(np.eye(3), (n, 3, 3))}, {0: zero}
+        w, vel = {0: zero}, {0: zero}
         for (child, parent, kind, R_PF, p_PF, R_MC, p_MC, axis, R_FM_weld,
              p_FM_weld, iq, iv) in self._steps:
-            R_WP, p_WP = R[:, parent], p[:, parent]
-            R_WF = R_WP @ R_PF
-            p_WF = p_WP + R_WP @ p_PF
+            R_WP, p_WP = R[parent], p[parent]
+            R_WF = _times(R_WP, R_PF)
+            p_WF = p_WP + _applied(R_WP, p_PF)
             if kind == "revolute":
-                R_WM = R_WF @ _rodrigues(axis, q[:, iq])
+                # R_WF (I + s K + (1 - c) K^2), Rodrigues' formula with
+                # the axis's K: two products with constants.
+                K = _skew(axis)
+                angle = q[:, iq, None, None]
+                R_WM = (R_WF + np.sin(angle) * _times(R_WF, K)
+                        + (1 - np.cos(angle)) * _times(R_WF, K @ K))
                 p_WM = p_WF
             elif kind == "prismatic":
                 R_WM = R_WF
-                p_WM = p_WF + (R_WF @ axis) * q[:, iq, None]
+                p_WM = p_WF + _applied(R_WF, axis) * q[:, iq, None]
             elif kind == "quaternion_floating":
                 R_WM = R_WF @ _quaternion_matrices(q[:, iq:iq + 4])
-                p_WM = p_WF + (R_WF @ q[:, iq + 4:iq + 7, None])[..., 0]
+                p_WM = p_WF + np.einsum("nij,nj->ni", R_WF,
+                                        q[:, iq + 4:iq + 7])
             else:
-                R_WM = R_WF @ R_FM_weld
-                p_WM = p_WF + R_WF @ p_FM_weld
-            R[:, child] = R_WM @ R_MC
-            p[:, child] = p_WM + R_WM @ p_MC
-            w_C, v_C = w[:, parent].copy(), vel[:, parent] + np.cross(
-                w[:, parent], p[:, child] - p_WP)
+                R_WM = _times(R_WF, R_FM_weld)
+                p_WM = p_WF + _applied(R_WF, p_FM_weld)
+            R[child] = _times(R_WM, R_MC)
+            p[child] = p_WM + _applied(R_WM, p_MC)
+            w_C, v_C = w[parent], vel[parent] + _cross(
+                w[parent], p[child] - p_WP)
             if kind == "revolute":
-                w_rel = (R_WF @ axis) * v[:, iv, None]
-                w_C += w_rel
-                v_C += np.cross(w_rel, p[:, child] - p_WM)
+                w_rel = _applied(R_WF, axis) * v[:, iv, None]
+                w_C = w_C + w_rel
+                v_C = v_C + _cross(w_rel, p[child] - p_WM)
             elif kind == "prismatic":
-                v_C += (R_WF @ axis) * v[:, iv, None]
+                v_C = v_C + _applied(R_WF, axis) * v[:, iv, None]
             elif kind == "quaternion_floating":
                 # v = [w_FM; v_FM], both expressed in F.
-                w_rel = (R_WF @ v[:, iv:iv + 3, None])[..., 0]
-                w_C += w_rel
-                v_C += (R_WF @ v[:, iv + 3:iv + 6, None])[..., 0] \
-                    + np.cross(w_rel, p[:, child] - p_WM)
-            w[:, child], vel[:, child] = w_C, v_C
-        return R, p, w, vel
+                w_rel = np.einsum("nij,nj->ni", R_WF, v[:, iv:iv + 3])
+                w_C = w_C + w_rel
+                v_C = v_C + np.einsum("nij,nj->ni", R_WF,
+                                      v[:, iv + 3:iv + 6]) \
+                    + _cross(w_rel, p[child] - p_WM)
+            w[child], vel[child] = w_C, v_C
+        bodies = range(self.num_bodies)
+        return tuple(np.stack([part.get(b, 0.0 * part[0]) for b in bodies],
+                              axis=1) for part in (R, p, w, vel))
+
+
+def _times(R: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """R @ M for rotations R (N, 3, 3) and a constant M (3, 3), as one
+    (3N, 3) x (3, 3) product (BLAS: a tenth of numpy's stacked matmul's
+    instructions)."""
+    return (np.ascontiguousarray(R).reshape(-1, 3) @ M).reshape(R.shape)
+
+
+def _applied(R: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """R @ x for rotations R (N, 3, 3) and a constant vector x (3,)."""
+    return (np.ascontiguousarray(R).reshape(-1, 3) @ x).reshape(R.shape[:-1])
+
+
+def _skew(u) -> np.ndarray:
+    return np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise a x b of (N, 3) arrays (numpy's ``cross`` costs twice as
+    much)."""
+    return np.column_stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]])
 
 
 @dataclass
