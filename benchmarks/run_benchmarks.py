@@ -623,7 +623,8 @@ def _drive_run(model, drive, integration=None) -> dict:
     counter = _counter()
     with counter or contextlib.nullcontext():
         result = simulate(scenario, lift_diagram=built)
-    return {"wall_s": result.wall_time, "h": result["h"],
+    return {"wall_s": result.wall_time, "record_s": result.record_time,
+            "h": result["h"],
             "instructions": counter and counter.instructions,
             "time": result.time,
             "statistics": {k: v for k, v in result.statistics.items()
@@ -640,7 +641,7 @@ def drives(progress) -> dict:
         run = in_fresh_process(_drive_run, model, drive, integration)
         n = min(len(run["h"]), len(ref["h"]))
         rows.append({"configuration": label, "model": model, "drive": drive,
-                     "wall_s": run["wall_s"],
+                     "wall_s": run["wall_s"], "record_s": run["record_s"],
                      "instructions": run["instructions"],
                      "steps": run["statistics"].get("steps"),
                      "derivative_evaluations": run["statistics"].get(
@@ -850,20 +851,24 @@ def markdown(results: dict) -> str:
                   "accuracy 1e-10; targets, hydraulic / force: "
                   + ", ".join(f"{m} {t:g} x" for m, t in
                               results["drives"]["targets"].items())
-                  + "; instructions: user-space instructions of the "
-                  "simulate() call, run and recording, which unlike the "
-                  "wall clock do not move with the machine's load, "
-                  "benchmarks/instructions.py)",
-                  "", "| configuration | wall (s) | x force | instructions "
-                  "(G) | x force | steps | evaluations | max abs(dh) (m) |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  + "; run: the integration's wall clock alone, recording: "
+                  "the samples' after it; instructions: user-space "
+                  "instructions of the simulate() call, run and recording, "
+                  "which unlike the wall clock do not move with the "
+                  "machine's load, benchmarks/instructions.py)",
+                  "", "| configuration | run (s) | x force | recording (s) "
+                  "| instructions (G) | x force | steps | evaluations | "
+                  "max abs(dh) (m) |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for r in results["drives"]["rows"]:
             dh = "-" if r["max_abs_dh"] is None else f"{r['max_abs_dh']:.2e}"
             count = r.get("instructions")
             ratio = r.get("instructions_to_force")
+            record = r.get("record_s")
             lines.append(
                 f"| {r['configuration']} | {r['wall_s']:.2f} | "
                 f"{r['ratio_to_force']:.1f} | "
+                f"{'-' if record is None else f'{record:.2f}'} | "
                 f"{'-' if count is None else f'{count / 1e9:.2f}'} | "
                 f"{'-' if ratio is None else f'{ratio:.2f}'} | "
                 f"{r['steps'] or '-'} | "
