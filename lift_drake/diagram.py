@@ -89,6 +89,9 @@ class LiftDiagram:
     emergency_stop: tuple | None = None
     """(time, neutral command) of the emergency stop between controller
     and drive, or None."""
+    drive: object = None
+    """The drive between controller and model (``lift_drake.drives``)."""
+    _structure: dict | None = None
 
     def drive_command(self, times, command) -> np.ndarray:
         """The command the drive received at ``times`` given the
@@ -98,9 +101,6 @@ class LiftDiagram:
             return command
         time, neutral = self.emergency_stop
         return np.where(times >= time, neutral, command)
-    drive: object = None
-    """The drive between controller and model (``lift_drake.drives``)."""
-    _structure: dict | None = None
 
     @property
     def is_discrete(self) -> bool:

@@ -367,34 +367,35 @@ def _record_dense(lift_diagram: LiftDiagram, context, trajectory,
         batch = lift_diagram.model.batch_outputs(values[:, start:])
         signals.update({name: batch[name] for name in lift_diagram.batched})
     drive = lift_diagram.drive
-    if not lift_diagram.drive_batched:
-        return _with_controller_batch(lift_diagram, context, times, signals)
     if drive.batch_reads_command:     # the controller's outputs first
-        signals = _with_controller_batch(lift_diagram, context, times,
-                                         signals)
-    batch = drive.batch_outputs(
-        context, states[indices["drive"]].T, signals["actuator_state"],
-        lift_diagram.drive_command(times, signals["control_force"][:, 0])
-        if drive.batch_reads_command else None)
-    signals.update({s.name: batch[s.port.get_name()]
-                    for s in lift_diagram.signals
-                    if s.name in lift_diagram.drive_batched})
-    return _with_controller_batch(lift_diagram, context, times, signals)
+        _add_controller_batch(lift_diagram, context, times, signals)
+    if lift_diagram.drive_batched:
+        batch = drive.batch_outputs(
+            context, states[indices["drive"]].T, signals["actuator_state"],
+            lift_diagram.drive_command(times,
+                                       signals["control_force"][:, 0])
+            if drive.batch_reads_command else None)
+        signals.update({s.name: batch[s.port.get_name()]
+                        for s in lift_diagram.signals
+                        if s.name in lift_diagram.drive_batched})
+    _add_controller_batch(lift_diagram, context, times, signals)
+    return _in_order(lift_diagram, signals)
 
 
-def _with_controller_batch(lift_diagram: LiftDiagram, context, times,
-                           signals: dict) -> dict:
-    """``signals`` and the controller's batched ones (from the times and
-    the recorded signals) where not in them yet, in recording order
-    where all are there."""
+def _add_controller_batch(lift_diagram: LiftDiagram, context, times,
+                          signals: dict) -> None:
+    """Adds the controller's batched signals not in ``signals`` yet,
+    computed from the times and the recorded signals."""
     missing = [name for name in lift_diagram.controller_batched
                if name not in signals]
     if missing:
         batch = lift_diagram.controller.batch_outputs(context, times,
                                                       signals)
         signals.update({name: batch[name] for name in missing})
-    if not all(s.name in signals for s in lift_diagram.signals):
-        return signals
+
+
+def _in_order(lift_diagram: LiftDiagram, signals: dict) -> dict:
+    """``signals`` in recording order."""
     return {signal.name: signals[signal.name]
             for signal in lift_diagram.signals}
 
@@ -442,8 +443,8 @@ def _record_logged(lift_diagram: LiftDiagram, context):
             signals[signal.name] = batched[signal.name]
         elif signal.name not in lift_diagram.controller_batched:
             signals[signal.name] = logs[signal.name].data().T.copy()
-    return times, _with_controller_batch(lift_diagram, context, times,
-                                         signals)
+    _add_controller_batch(lift_diagram, context, times, signals)
+    return times, _in_order(lift_diagram, signals)
 
 
 CHECK_PERIOD = 0.05

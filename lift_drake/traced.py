@@ -15,6 +15,11 @@ variable), and the rest compiled into one Python function of floats.
 That function makes the law's own floating-point operations on the same
 operands, so its results equal the law's on floats bit for bit.
 
+``write_out(..., arrays=True)`` writes the same law for numpy arrays, each
+value a sample's (a recording's samples at once: the choices as
+``np.where``), and ``write_out_expressions`` does the same for Drake's
+symbolic expressions (a ``SymbolicVectorSystem``'s laws).
+
 A law whose Python branches on a traced value (``if x > 0``, ``float(x)``)
 cannot be written out: the tape raises ``TypeError`` there. Branches on
 the law's structure (which nodes exist) and on arguments passed as plain

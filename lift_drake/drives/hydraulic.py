@@ -780,7 +780,8 @@ def hydraulic_law(structure: dict, t, state, u, q, q_dot, P,
 _FLOAT_LAWS = {}
 _FLOAT_STEPS = {}
 _ARRAY_LAWS = {}
-"""The laws (``float_laws``) and steps (``float_step``) written out."""
+"""The laws (``float_laws``), steps (``float_step``) and recording laws
+(``array_laws``) written out."""
 
 
 def _float_parts(structure: dict) -> tuple:

@@ -415,7 +415,8 @@ class RedundantFormulation:
             length = np.sqrt(_dot(l_vec, l_vec))
             rate = _dot(l_vec, l_dot) / length
             # Viscous (eq. 123) and Coulomb along each element, all at
-            # once (a loop over them cost a tenth of an evaluation).
+            # once (a loop over N3's four cost 60k instructions more an
+            # evaluation).
             F = (-(sigma * rate + coulomb * np.tanh(rate / eps)))[:, None] \
                 * l_vec / length[:, None]
             np.add.at(Q, self._v_cols[i], np.einsum("dxj,dx->dj", J[i], F))
@@ -596,12 +597,12 @@ class _AugmentedBand:
         # Flat indices (a 1-D take and put cost a third of 2-D fancy
         # indexing): into the band storage, M's entries' in M, and C_q's,
         # from the lower block C and the upper C^T, in the whole C_q.
-        width = self.band.storage().shape[1]
+        columns = self.band.storage().shape[1]
         rows = np.asarray(rows)
         c_rows = np.concatenate([si[lower] - n, sj[upper] - n])
         c_cols = np.concatenate([sj[lower], si[upper]])
-        self._m = (bi[in_m] * width + bj[in_m], si[in_m] * n + sj[in_m])
-        self._c = (np.concatenate([bi[lower], bi[upper]]) * width
+        self._m = (bi[in_m] * columns + bj[in_m], si[in_m] * n + sj[in_m])
+        self._c = (np.concatenate([bi[lower], bi[upper]]) * columns
                    + np.concatenate([bj[lower], bj[upper]]),
                    rows[c_rows] * n + c_cols)
 
@@ -768,7 +769,7 @@ class RedundantLiftModel(LeafSystem, LiftModel):
         b, p, r = N_P * self._bar, N_P * self._platform, N_P * self._roller
         # The entries of A (eq. 84) and of A G-bar theta' (eq. 103) this
         # needs, written out on floats (forming A and G-bar on numpy cost
-        # 8 % of a run with a cylinder, which reads it at every
+        # 5 % of N3_electric's run: a cylinder reads it at every
         # evaluation).
         p0, p1, p2, p3 = q[b + 3:b + 7].tolist()
         d0, d1, d2, d3 = v[b + 3:b + 7].tolist()
