@@ -294,12 +294,38 @@ def test_the_energy_of_a_raise_balances():
     # limits its speed: 0.56 m in 8 s)
 
 
-@pytest.mark.parametrize("acting,holding", [
-    ("single", "check"), ("single", "none"), ("double", "counterbalance"),
-    ("double", "none")])
-@pytest.mark.parametrize("supply,volume", [
-    ("pump", False), ("pump", True), ("pressure", False)])
-@pytest.mark.parametrize("beta_const", [0.0, 1.2e9])
+def every_structure(test):
+    """``test`` for every structure of the circuit (acting and load
+    holding, supply, a supply volume or not) and either bulk modulus (the
+    mixture's or a constant)."""
+    for mark in (pytest.mark.parametrize("beta_const", [0.0, 1.2e9]),
+                 pytest.mark.parametrize("supply,volume", [
+                     ("pump", False), ("pump", True), ("pressure", False)]),
+                 pytest.mark.parametrize("acting,holding", [
+                     ("single", "check"), ("single", "none"),
+                     ("double", "counterbalance"), ("double", "none")])):
+        test = mark(test)
+    return test
+
+
+def structure_case(acting, holding, supply, volume, beta_const):
+    """(values, P, structure) of ``hydraulic_scenario``'s drive for the
+    structure, its parameters as Python floats (as the drive reads them,
+    ``_values``) in order and by name, a hose burst at 0.5 s."""
+    from lift_drake.drives.hydraulic import PARAMETERS, parameter_values
+
+    scenario = hydraulic_scenario()
+    values = parameter_values(scenario.drive.hydraulic, scenario).tolist()
+    values[PARAMETERS.index("beta_const")] = beta_const
+    values[PARAMETERS.index("burst_time")] = 0.5
+    values[PARAMETERS.index("volume_s")] = 1e-3 if volume else 0.0
+    structure = {"acting": acting, "supply": supply,
+                 "supply_volume": volume, "holding": holding,
+                 "burst": True}
+    return values, dict(zip(PARAMETERS, values)), structure
+
+
+@every_structure
 def test_the_laws_written_out_equal_the_laws_to_the_bit(
         acting, holding, supply, volume, beta_const):
     """The float path (``float_laws``, the laws and the quasi-static
@@ -311,19 +337,11 @@ def test_the_laws_written_out_equal_the_laws_to_the_bit(
 
     from lift_drake import rkc
     from lift_drake.drives.hydraulic import (
-        PARAMETERS, STATE_NAMES, _float_supply_root, drive_outputs,
-        float_laws, float_step, hydraulic_law, parameter_values, pressures)
+        STATE_NAMES, _float_supply_root, drive_outputs, float_laws,
+        float_step, hydraulic_law, pressures)
 
-    scenario = hydraulic_scenario()
-    # Python floats, as the drive reads them (_values).
-    values = parameter_values(scenario.drive.hydraulic, scenario).tolist()
-    values[PARAMETERS.index("beta_const")] = beta_const
-    values[PARAMETERS.index("burst_time")] = 0.5
-    values[PARAMETERS.index("volume_s")] = 1e-3 if volume else 0.0
-    P = dict(zip(PARAMETERS, values))
-    structure = {"acting": acting, "supply": supply,
-                 "supply_volume": volume, "holding": holding,
-                 "burst": True}
+    values, P, structure = structure_case(acting, holding, supply, volume,
+                                          beta_const)
     law, outputs, supply_inputs = float_laws(structure, beta_const)
     step = float_step(structure, beta_const, (2, 3))
     quasistatic = supply == "pump" and not volume
@@ -353,12 +371,7 @@ def test_the_laws_written_out_equal_the_laws_to_the_bit(
         assert step(t, state, u, q, q_dot, 1e-4, p["s"], values, P) == x
 
 
-@pytest.mark.parametrize("acting,holding", [
-    ("single", "check"), ("single", "none"), ("double", "counterbalance"),
-    ("double", "none")])
-@pytest.mark.parametrize("supply,volume", [
-    ("pump", False), ("pump", True), ("pressure", False)])
-@pytest.mark.parametrize("beta_const", [0.0, 1.2e9])
+@every_structure
 def test_the_laws_written_out_for_arrays_equal_the_float_ones(
         acting, holding, supply, volume, beta_const):
     """A recording's path (``array_laws``, the outputs, the rod's force
@@ -372,18 +385,11 @@ def test_the_laws_written_out_for_arrays_equal_the_float_ones(
     import random
 
     from lift_drake.drives.hydraulic import (
-        OUTPUT_NAMES, PARAMETERS, STATE_NAMES, _array_supply_root,
-        _float_supply_root, array_laws, float_laws, parameter_values,
-        rod_force)
+        OUTPUT_NAMES, STATE_NAMES, _array_supply_root, _float_supply_root,
+        array_laws, float_laws, rod_force)
 
-    scenario = hydraulic_scenario()
-    values = parameter_values(scenario.drive.hydraulic, scenario).tolist()
-    values[PARAMETERS.index("beta_const")] = beta_const
-    values[PARAMETERS.index("volume_s")] = 1e-3 if volume else 0.0
-    P = dict(zip(PARAMETERS, values))
-    structure = {"acting": acting, "supply": supply,
-                 "supply_volume": volume, "holding": holding,
-                 "burst": True}
+    values, P, structure = structure_case(acting, holding, supply, volume,
+                                          beta_const)
     _, outputs, supply_inputs = float_laws(structure, beta_const)
     outputs_a, force_a, supply_inputs_a = array_laws(structure, beta_const)
     rng = random.Random(5)
