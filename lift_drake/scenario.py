@@ -142,8 +142,9 @@ class Scenario:
     round-off, the feedforward's values kept in the system)."""
     redundant_method: str = "augmented"
     """For the redundant model, how q'' is solved: 'augmented' (eq. 164 as
-    it stands) or 'partitioned' (the same equations in the GCP partition,
-    faster; see RedundantFormulation.accelerations)."""
+    it stands, solved in its band) or 'partitioned' (the same equations in
+    the GCP partition, equal to round-off and no faster since the band's
+    fill; see RedundantFormulation.accelerations)."""
     lift: LiftParameters = field(default_factory=LiftParameters)
     """Tables 1-3; ``lift.control`` holds T_a and the gains (Table 10)."""
     mechanism: typing.Optional[str] = None
