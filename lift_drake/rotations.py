@@ -35,6 +35,14 @@ def euler_parameters_from_rotation(A: np.ndarray) -> np.ndarray:
     return np.array([0.0, *p])
 
 
+def cross_rows(a, b) -> np.ndarray:
+    """Row-wise a x b of (n, 3) arrays (numpy's ``cross`` costs two to
+    three times as much at these sizes)."""
+    return np.column_stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]])
+
+
 def skew(v) -> np.ndarray:
     """v-tilde, eq. (86)."""
     return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])

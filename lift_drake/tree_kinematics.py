@@ -30,6 +30,8 @@ Drake's per-body calls for the others.
 import numpy as np
 from pydrake.multibody.tree import JointIndex
 
+from lift_drake.rotations import cross_rows
+
 SUPPORTED_JOINTS = ("revolute", "prismatic", "weld")
 
 
@@ -51,14 +53,6 @@ def moved_bodies(plant) -> np.ndarray:
                 int(b) for b in plant.GetBodiesKinematicallyAffectedBy(
                     [JointIndex(int(index))])]] = True
     return moves
-
-
-def _cross(a, b):
-    """Row-wise a x b of (n, 3) arrays (numpy's ``cross`` costs three
-    times as much at these sizes)."""
-    return np.column_stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
-                            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]])
 
 
 class PointKinematics:
@@ -121,7 +115,7 @@ class PointKinematics:
         k, i = self._pair_joint, self._pair_point
         columns = a[k].copy()
         rev = self._pair_revolute
-        columns[rev] = _cross(a[k[rev]], points[i[rev]] - o[k[rev]])
+        columns[rev] = cross_rows(a[k[rev]], points[i[rev]] - o[k[rev]])
         J = np.zeros((len(r), 3, self.n_v))
         J[i, :, self._speed[k]] = columns
         J = J.reshape(-1, self.n_v)
@@ -133,7 +127,7 @@ class PointKinematics:
             context, np.zeros(self.n_v))
         A = np.array([accelerations[b].get_coeffs()
                       for b in self._point_bodies]).reshape(-1, 6)
-        bias = (A[:, 3:] + _cross(A[:, :3], r)
+        bias = (A[:, 3:] + cross_rows(A[:, :3], r)
                 + w * (w * r).sum(axis=1)[:, None]
                 - r * (w * w).sum(axis=1)[:, None])
         return J, bias.ravel()

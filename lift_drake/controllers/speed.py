@@ -140,8 +140,7 @@ class SpeedTrackingController(Diagram, DrivePlanController):
         there: the plan's (``PlanReference.batch``) and the law written
         out for arrays, all samples at once."""
         plan = self._plan.batch(context, times)
-        params = self._law.GetMyContextFromRoot(context) \
-            .get_numeric_parameter(0).CopyToVector()
+        params = self.law_values(context)
         actuator = signals["actuator_state"]
         (omega,) = _array_law()([plan[:, 0], plan[:, 1], actuator[:, 0],
                                  actuator[:, 1], *params])

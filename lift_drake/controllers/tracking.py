@@ -223,3 +223,9 @@ class DrivePlanController(PlanFollower):
             self._law.GetMyMutableContextFromRoot(context) \
                 .get_mutable_numeric_parameter(0).SetFromVector(
                     self.law_parameters(scenario))
+
+    def law_values(self, context) -> np.ndarray:
+        """The law's numeric parameters in ``context`` (a root context),
+        as ``SetParameters`` wrote them."""
+        return self._law.GetMyContextFromRoot(context) \
+            .get_numeric_parameter(0).CopyToVector()

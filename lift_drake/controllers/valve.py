@@ -263,8 +263,7 @@ class ValveTrackingController(Diagram, DrivePlanController):
             "supply_pressure", "line_pressure", "chamber_a_pressure")]]
         inputs = np.column_stack([plan, signals["actuator_state"],
                                   pressures]).T
-        values = self._law.GetMyContextFromRoot(context) \
-            .get_numeric_parameter(0).CopyToVector().tolist()
+        values = self.law_values(context).tolist()
         with np.errstate(all="ignore"):
             u, flow, x_ref = (np.broadcast_to(v, times.shape)[:, None]
                               for v in _array_law()(inputs, values))

@@ -809,6 +809,13 @@ def _float_parts(structure: dict) -> tuple:
     return law, outputs, supply_inputs
 
 
+_OUTPUTS_ARGUMENTS = [("state", len(STATE_NAMES)), ("p_s", None),
+                      ("P", PARAMETERS)]
+_SUPPLY_ARGUMENTS = [("state", len(STATE_NAMES)), ("P", PARAMETERS)]
+"""``write_out``'s arguments of ``drive_outputs`` and of the quasi-static
+supply's inputs (for floats and for arrays alike)."""
+
+
 def _key(structure: dict, *more) -> tuple:
     return (tuple(sorted(structure.items())), *more)
 
@@ -834,10 +841,9 @@ def float_laws(structure: dict, beta_const: float) -> tuple:
             write_out("hydraulic_law", law, [
                 ("t", None), state, ("u", None), ("q", None),
                 ("q_dot", None), ("p_s", None), ("P", PARAMETERS)], static),
-            write_out("drive_outputs", outputs, [
-                state, ("p_s", None), ("P", PARAMETERS)], static),
-            write_out("supply_inputs", supply_inputs, [
-                state, ("P", PARAMETERS)], static))
+            write_out("drive_outputs", outputs, _OUTPUTS_ARGUMENTS, static),
+            write_out("supply_inputs", supply_inputs, _SUPPLY_ARGUMENTS,
+                      static))
     return _FLOAT_LAWS[key]
 
 
@@ -855,15 +861,14 @@ def array_laws(structure: dict, beta_const: float) -> tuple:
         state, static = ("state", len(STATE_NAMES)), {
             "P": {"beta_const": beta_const}}
         _ARRAY_LAWS[key] = (
-            write_out("drive_outputs", outputs, [
-                state, ("p_s", None), ("P", PARAMETERS)], static,
-                arrays=True),
+            write_out("drive_outputs", outputs, _OUTPUTS_ARGUMENTS, static,
+                      arrays=True),
             write_out("rod_force", lambda x, q_dot, P: [rod_force(
                 structure, x, q_dot, P)], [
                 state, ("q_dot", None), ("P", PARAMETERS)], static,
                 arrays=True),
-            write_out("supply_inputs", supply_inputs, [
-                state, ("P", PARAMETERS)], static, arrays=True))
+            write_out("supply_inputs", supply_inputs, _SUPPLY_ARGUMENTS,
+                      static, arrays=True))
     return _ARRAY_LAWS[key]
 
 

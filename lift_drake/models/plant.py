@@ -42,7 +42,7 @@ from lift_drake.errors import UserError
 from lift_drake.mechanism import lift_mechanism
 from lift_drake.models import LiftModel
 from lift_drake.parameters import LiftParameters, check_height
-from lift_drake.rotations import rotation_from_euler
+from lift_drake.rotations import cross_rows, rotation_from_euler, skew
 from lift_drake.scalars import laws_are_stateless, symbolic_function
 from lift_drake.sdf_model import (DECK, GROUND, LOAD, MODEL_NAME,
                                   MOUNT_JOINTS, PLATFORM, actuated_joints,
@@ -162,6 +162,7 @@ class TreeKinematics:
             else:
                 axis = None
             X_FM = joint.X_FM() if kind == "weld" else None
+            K = skew(axis) if kind == "revolute" else None
             self._steps.append((
                 body_index, parent, kind,
                 X_PF.rotation().matrix(), X_PF.translation(),
@@ -169,7 +170,9 @@ class TreeKinematics:
                 None if X_FM is None else X_FM.rotation().matrix(),
                 None if X_FM is None else X_FM.translation(),
                 joint.position_start() if kind != "weld" else -1,
-                joint.velocity_start() if kind != "weld" else -1))
+                joint.velocity_start() if kind != "weld" else -1,
+                # Rodrigues' K and K^2 of a revolute joint's axis.
+                None if K is None else (K, K @ K)))
             done.add(body_index)
 
         for body_index in sorted(joints):
@@ -186,17 +189,17 @@ class TreeKinematics:
         R, p = {0: np.broadcast_to(np.eye(3), (n, 3, 3))}, {0: zero}
         w, vel = {0: zero}, {0: zero}
         for (child, parent, kind, R_PF, p_PF, R_MC, p_MC, axis, R_FM_weld,
-             p_FM_weld, iq, iv) in self._steps:
+             p_FM_weld, iq, iv, rodrigues) in self._steps:
             R_WP, p_WP = R[parent], p[parent]
             R_WF = _times(R_WP, R_PF)
             p_WF = p_WP + _applied(R_WP, p_PF)
             if kind == "revolute":
                 # R_WF (I + s K + (1 - c) K^2), Rodrigues' formula with
                 # the axis's K: two products with constants.
-                K = _skew(axis)
+                K, K2 = rodrigues
                 angle = q[:, iq, None, None]
                 R_WM = (R_WF + np.sin(angle) * _times(R_WF, K)
-                        + (1 - np.cos(angle)) * _times(R_WF, K @ K))
+                        + (1 - np.cos(angle)) * _times(R_WF, K2))
                 p_WM = p_WF
             elif kind == "prismatic":
                 R_WM = R_WF
@@ -210,12 +213,12 @@ class TreeKinematics:
                 p_WM = p_WF + _applied(R_WF, p_FM_weld)
             R[child] = _times(R_WM, R_MC)
             p[child] = p_WM + _applied(R_WM, p_MC)
-            w_C, v_C = w[parent], vel[parent] + _cross(
+            w_C, v_C = w[parent], vel[parent] + cross_rows(
                 w[parent], p[child] - p_WP)
             if kind == "revolute":
                 w_rel = _applied(R_WF, axis) * v[:, iv, None]
                 w_C = w_C + w_rel
-                v_C = v_C + _cross(w_rel, p[child] - p_WM)
+                v_C = v_C + cross_rows(w_rel, p[child] - p_WM)
             elif kind == "prismatic":
                 v_C = v_C + _applied(R_WF, axis) * v[:, iv, None]
             elif kind == "quaternion_floating":
@@ -224,7 +227,7 @@ class TreeKinematics:
                 w_C = w_C + w_rel
                 v_C = v_C + np.einsum("nij,nj->ni", R_WF,
                                       v[:, iv + 3:iv + 6]) \
-                    + _cross(w_rel, p[child] - p_WM)
+                    + cross_rows(w_rel, p[child] - p_WM)
             w[child], vel[child] = w_C, v_C
         bodies = range(self.num_bodies)
         return tuple(np.stack([part.get(b, 0.0 * part[0]) for b in bodies],
@@ -241,18 +244,6 @@ def _times(R: np.ndarray, M: np.ndarray) -> np.ndarray:
 def _applied(R: np.ndarray, x: np.ndarray) -> np.ndarray:
     """R @ x for rotations R (N, 3, 3) and a constant vector x (3,)."""
     return (np.ascontiguousarray(R).reshape(-1, 3) @ x).reshape(R.shape[:-1])
-
-
-def _skew(u) -> np.ndarray:
-    return np.array([[0, -u[2], u[1]], [u[2], 0, -u[0]], [-u[1], u[0], 0]])
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Row-wise a x b of (N, 3) arrays (numpy's ``cross`` costs twice as
-    much)."""
-    return np.column_stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
-                            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]])
 
 
 @dataclass

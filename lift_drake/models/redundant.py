@@ -28,7 +28,8 @@ from lift_drake.errors import UserError, check_choice
 from lift_drake.linalg import Band, Partition, partition
 from lift_drake.mechanism import Mechanism, lift_mechanism
 from lift_drake.models import LiftModel
-from lift_drake.rotations import (euler_parameters_from_rotation, joint_triad,
+from lift_drake.rotations import (cross_rows,
+                                  euler_parameters_from_rotation, joint_triad,
                                   rotation_from_euler, skew)
 
 N_P = 7
@@ -42,15 +43,6 @@ ACCELERATION_METHODS = ("augmented", "partitioned")
 def rotation_matrix(theta) -> np.ndarray:
     """A = E E-bar^T, eqs. (84)-(86), of one set of Euler parameters."""
     return _rotations(np.asarray(theta, float)[None])[0]
-
-
-def _cross(a, b):
-    """Row-wise cross product of (K, 3) arrays (np.cross is slow here)."""
-    out = np.empty_like(a)
-    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
-    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
-    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-    return out
 
 
 def _dot(a, b):
@@ -406,7 +398,7 @@ class RedundantFormulation:
         Q = np.zeros(self.n_q)
         Q[self._gravity_rows] = -masses * self.mechanism.gravity    # (114)
         omega = np.einsum("bxi,bi->bx", G, v.reshape(-1, N_P)[:, 3:])
-        gyroscopic = _cross(omega, self._moments * omega)           # (133)
+        gyroscopic = cross_rows(omega, self._moments * omega)           # (133)
         Q.reshape(-1, N_P)[:, 3:] -= np.einsum("bxi,bx->bi", G, gyroscopic)
         if self._damper_points:                                     # (123)
             i, j, sigma, coulomb, eps = self._dampers
